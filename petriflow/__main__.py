@@ -1,0 +1,5 @@
+import sys
+
+from petriflow.cli import main
+
+sys.exit(main())

@@ -1,0 +1,153 @@
+"""The one error tree of petriflow.
+
+Every error petriflow raises on bad input derives from :class:`PetriflowError` and
+also from the builtin it stands for, so ``except ValueError`` keeps working for callers
+who do not know petriflow.  Each class keeps the offending element on attributes
+(``.node``, ``.port``, ``.place`` ...) and its message names the element, the rule and,
+where there is a short list of them, the valid alternatives.
+
+Broken *internal* invariants are not part of this tree: they raise ``AssertionError``
+explicitly (never a bare ``assert``, which ``python -O`` removes).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "CheckError",
+    "CompileError",
+    "ContractError",
+    "ExportError",
+    "FiringError",
+    "GraphError",
+    "GraphFileError",
+    "NetError",
+    "NodeError",
+    "PetriflowError",
+    "PnmlError",
+    "ReplayError",
+    "RunError",
+]
+
+
+class PetriflowError(Exception):
+    """Root of every error petriflow raises on bad input or a failed run."""
+
+
+class NetError(PetriflowError, ValueError):
+    """A Petri net is malformed: a duplicate name, an arc to an unknown element, a bad weight.
+
+    ``element`` names the place, transition or arc at fault (or is ``None``).
+    """
+
+    def __init__(self, message: str, *, element: str | None = None) -> None:
+        super().__init__(message)
+        self.element = element
+
+
+class FiringError(NetError):
+    """A transition was fired in a marking that does not enable it.
+
+    ``transition`` is the transition's name, ``place`` the first input place (consumed or
+    read) that lacks tokens.
+    """
+
+    def __init__(self, message: str, *, transition: str, place: str | None = None) -> None:
+        super().__init__(message, element=transition)
+        self.transition = transition
+        self.place = place
+
+
+class PnmlError(PetriflowError, ValueError):
+    """A PNML document cannot be read: ``file``, ``line`` and ``element`` say where."""
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | None = None,
+        line: int | None = None,
+        element: str | None = None,
+    ) -> None:
+        where = ":".join(str(x) for x in (file, line) if x is not None)
+        super().__init__(f"{where}: {message}" if where else message)
+        self.file = file
+        self.line = line
+        self.element = element
+
+
+class ExportError(PetriflowError, ValueError):
+    """A net cannot be written in the requested format (e.g. Promela needs bounded counts)."""
+
+
+class GraphError(PetriflowError, ValueError):
+    """A dataflow graph breaks a rule of SEMANTICS.md section 5.
+
+    ``node``, ``port`` and ``rule`` name the element and the rule it breaks.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        node: str | None = None,
+        port: str | None = None,
+        rule: str | None = None,
+    ) -> None:
+        super().__init__(message)
+        self.node = node
+        self.port = port
+        self.rule = rule
+
+
+class GraphFileError(PetriflowError, ValueError):
+    """A graph file (``graph.py``) fails to import or defines no graph; ``file`` names it."""
+
+    def __init__(self, message: str, *, file: str | None = None) -> None:
+        super().__init__(message)
+        self.file = file
+
+
+class CompileError(PetriflowError, ValueError):
+    """A valid graph cannot be compiled at the requested level (``node``/``port`` at fault)."""
+
+    def __init__(
+        self, message: str, *, node: str | None = None, port: str | None = None
+    ) -> None:
+        super().__init__(message)
+        self.node = node
+        self.port = port
+
+
+class CheckError(PetriflowError, ValueError):
+    """A check was asked for something it cannot decide (an unknown property, a bad budget)."""
+
+
+class ReplayError(PetriflowError, ValueError):
+    """A recorded run is not a firing sequence of its net: ``step`` and ``transition`` say where."""
+
+    def __init__(
+        self, message: str, *, step: int | None = None, transition: str | None = None
+    ) -> None:
+        super().__init__(message)
+        self.step = step
+        self.transition = transition
+
+
+class RunError(PetriflowError, RuntimeError):
+    """The runtime cannot run a graph (stopped, misconfigured, or a node failed)."""
+
+    def __init__(self, message: str, *, node: str | None = None) -> None:
+        super().__init__(message)
+        self.node = node
+
+
+class NodeError(RunError):
+    """Node code raised; ``node`` names the node and ``__cause__`` holds the original error."""
+
+
+class ContractError(RunError):
+    """A node broke its declared contract: ``node`` and ``port`` name where."""
+
+    def __init__(self, message: str, *, node: str | None = None, port: str | None = None) -> None:
+        super().__init__(message, node=node)
+        self.port = port
