@@ -1,0 +1,93 @@
+"""Answers of the checker: three-valued verdicts with their witness and statistics.
+
+No property is ever reported as holding from a partial exploration: a run that hits a
+budget answers :attr:`Verdict.INCONCLUSIVE` with the numbers it reached.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+from petriflow.nets import Marking, Net
+
+__all__ = ["Result", "Stats", "Trace", "Verdict"]
+
+
+class Verdict(enum.Enum):
+    """The answer to one property."""
+
+    HOLDS = "holds"
+    VIOLATED = "violated"
+    INCONCLUSIVE = "inconclusive"
+
+    def __repr__(self) -> str:
+        return f"Verdict.{self.name}"
+
+
+@dataclass(frozen=True, slots=True)
+class Trace:
+    """A firing sequence from the initial marking of ``net`` (transition indices).
+
+    ``final`` is the marking the sequence reaches.
+    """
+
+    net: Net = field(repr=False)
+    transitions: tuple[int, ...]
+    final: Marking
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The transition names, in firing order."""
+        return tuple(self.net.transitions[t].name for t in self.transitions)
+
+    def __len__(self) -> int:
+        return len(self.transitions)
+
+
+@dataclass(frozen=True, slots=True)
+class Stats:
+    """What a check cost and how it decided.
+
+    ``method`` says how the answer was reached: ``"explicit"`` (full exploration),
+    ``"explicit+por"`` (stubborn-set reduced exploration), or ``"structural:<proof>"``
+    (``siphon-trap``, ``state-equation``, ``invariant``) for proofs that explore nothing.
+    """
+
+    states: int = 0
+    edges: int = 0
+    seconds: float = 0.0
+    peak_bytes: int = 0
+    method: str = "explicit"
+
+
+@dataclass(frozen=True, slots=True)
+class Result:
+    """The answer to one property of one net.
+
+    ``trace`` is the shortest witness when ``verdict`` is ``VIOLATED`` (``None`` for
+    structural refutations that have none); ``reason`` says which budget ran out when it is
+    ``INCONCLUSIVE``, or what a structural proof showed.
+    """
+
+    property: str
+    verdict: Verdict
+    stats: Stats = field(default_factory=Stats)
+    trace: Trace | None = None
+    reason: str | None = None
+    details: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def holds(self) -> bool:
+        """Whether the property was proved."""
+        return self.verdict is Verdict.HOLDS
+
+    @property
+    def violated(self) -> bool:
+        """Whether the property was refuted."""
+        return self.verdict is Verdict.VIOLATED
+
+    @property
+    def inconclusive(self) -> bool:
+        """Whether a budget ran out before an answer."""
+        return self.verdict is Verdict.INCONCLUSIVE
