@@ -6,6 +6,7 @@ budget answers :attr:`Verdict.INCONCLUSIVE` with the numbers it reached.
 
 from __future__ import annotations
 
+import builtins
 import enum
 from dataclasses import dataclass, field
 
@@ -77,17 +78,17 @@ class Result:
     reason: str | None = None
     details: dict[str, object] = field(default_factory=dict)
 
-    @property
+    @builtins.property
     def holds(self) -> bool:
         """Whether the property was proved."""
         return self.verdict is Verdict.HOLDS
 
-    @property
+    @builtins.property
     def violated(self) -> bool:
         """Whether the property was refuted."""
         return self.verdict is Verdict.VIOLATED
 
-    @property
+    @builtins.property
     def inconclusive(self) -> bool:
         """Whether a budget ran out before an answer."""
         return self.verdict is Verdict.INCONCLUSIVE
