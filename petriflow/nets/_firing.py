@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petriflow.errors import FiringError, NetError
-from petriflow.nets._net import Marking, Net, Transition, TransitionRef
+from petriflow.nets._net import Marking, Net, Transition, TransitionRef, check_counts
 
 __all__ = [
     "enabled",
@@ -31,9 +31,11 @@ __all__ = [
 
 
 def _check_marking(net: Net, marking: Sequence[int]) -> None:
-    if len(marking) != len(net.places):
-        raise NetError(f"a marking of net {net.name!r} has {len(net.places)} counts, "
-                       f"not {len(marking)}")
+    if isinstance(marking, Marking):  # its counts were checked when it was made
+        if len(marking) != len(net.places):
+            check_counts(net.name, net.places, marking)
+    else:
+        check_counts(net.name, net.places, marking)
 
 
 def _missing_place(net: Net, marking: Sequence[int], t: int) -> int | None:

@@ -12,6 +12,7 @@ and the index arrays and bitmasks every algorithm needs are computed in the cons
 from __future__ import annotations
 
 import difflib
+import numbers
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -100,7 +101,11 @@ class Marking(tuple[int, ...]):
     __slots__ = ()
 
     def __new__(cls, counts: Iterable[int] = ()) -> Marking:
-        return super().__new__(cls, counts)
+        values = tuple(counts)
+        for n in values:
+            if not _is_count(n):
+                raise NetError(f"a marking holds token counts (ints >= 0), not {n!r}")
+        return super().__new__(cls, (int(n) for n in values))
 
     def __repr__(self) -> str:
         return f"Marking({tuple(self)!r})"
@@ -116,6 +121,33 @@ class Marking(tuple[int, ...]):
 
 TransitionRef = Transition | str | int
 PlaceRef = Place | str | int
+
+
+def _is_count(n: object) -> bool:
+    return isinstance(n, numbers.Integral) and not isinstance(n, bool) and int(n) >= 0
+
+
+def check_counts(net_name: str, places: Sequence[Place], counts: Sequence[object]) -> None:
+    """Refuse a marking that is not one int ``>= 0`` per place of the net."""
+    if len(counts) != len(places):
+        raise NetError(f"a marking of net {net_name!r} has {len(places)} counts, "
+                       f"not {len(counts)}")
+    for place, n in zip(places, counts, strict=True):
+        if not _is_count(n):
+            raise NetError(f"place {place.name!r} cannot hold {n!r} tokens; counts are "
+                           f"ints >= 0", element=place.name)
+
+
+def _index(ref: object, size: int) -> int | None:
+    if isinstance(ref, numbers.Integral) and not isinstance(ref, bool) and 0 <= int(ref) < size:
+        return int(ref)
+    return None
+
+
+def _arc_table(table: Sequence[Sequence[tuple[int, int]]]) -> ArcTable:
+    if isinstance(table, tuple) and all(isinstance(arcs, tuple) for arcs in table):
+        return table  # already a value: share it (with_initial keeps the arc tables)
+    return tuple(tuple((int(p), int(w)) for p, w in arcs) for arcs in table)
 
 
 def _frozen(array: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
@@ -142,6 +174,7 @@ class Net:
     """
 
     __slots__ = (
+        "_hash",
         "_key",
         "consumers",
         "incidence",
@@ -198,6 +231,7 @@ class Net:
     #: Every arc weight is 1.
     is_ordinary: bool
     _key: tuple[object, ...]
+    _hash: int
 
     def __init__(
         self,
@@ -211,15 +245,19 @@ class Net:
     ) -> None:
         places = tuple(places)
         transitions = tuple(transitions)
+        pre, post, read = (_arc_table(table) for table in (pre, post, read))
         n_p, n_t = len(places), len(transitions)
         place_index = {p.name: i for i, p in enumerate(places)}
         transition_index = {t.name: i for i, t in enumerate(transitions)}
-        if len(place_index) != n_p or len(transition_index) != n_t:
-            raise NetError(f"net {name!r} has duplicate place or transition names")
+        for kind, names in (("places", [p.name for p in places]),
+                            ("transitions", [t.name for t in transitions])):
+            if len(set(names)) != len(names):
+                dup = next(x for x in names if names.count(x) > 1)
+                raise NetError(f"net {name!r} has two {kind} named {dup!r}; names must be "
+                               f"unique", element=dup)
         if not (len(pre) == len(post) == len(read) == n_t):
             raise AssertionError("arc tables must have one entry per transition")
-        if len(initial) != n_p or any(n < 0 for n in initial):
-            raise NetError(f"the initial marking of net {name!r} must give >= 0 tokens per place")
+        check_counts(name, places, initial)
 
         def matrix(table: ArcTable) -> npt.NDArray[np.int64]:
             m = np.zeros((n_t, n_p), dtype=np.int64)
@@ -264,6 +302,7 @@ class Net:
         set_(self, "is_ordinary", all(w == 1 for table in (pre, post, read)
                                       for arcs in table for _, w in arcs))
         set_(self, "_key", (name, places, transitions, pre, post, read, self.initial))
+        set_(self, "_hash", hash(self._key))
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError(f"Net is frozen; cannot set {key!r}")
@@ -277,7 +316,7 @@ class Net:
         return bool(self._key == other._key)
 
     def __hash__(self) -> int:
-        return hash(self._key)
+        return self._hash
 
     def __repr__(self) -> str:
         n_arcs = sum(len(a) for table in (self.pre, self.post, self.read) for a in table)
@@ -321,7 +360,8 @@ class Net:
         for kind in ("consume", "produce", "read"):
             for t, spec in tables[kind].items():
                 transition_names.setdefault(t)
-                weights = spec if isinstance(spec, Mapping) else dict.fromkeys(spec, 1)
+                names = [spec] if isinstance(spec, str) else spec
+                weights = spec if isinstance(spec, Mapping) else dict.fromkeys(names, 1)
                 for p, w in weights.items():
                     place_names.setdefault(p)
                     arcs.append((kind, p, t, w))
@@ -343,7 +383,11 @@ class Net:
 
     def with_initial(self, marking: Mapping[str, int] | Sequence[int]) -> Net:
         """The same net with another initial marking (a new value; this one is unchanged)."""
-        m = self.marking(marking) if isinstance(marking, Mapping) else Marking(marking)
+        if isinstance(marking, Mapping):
+            m = self.marking(marking)
+        else:
+            check_counts(self.name, self.places, marking)
+            m = Marking(marking)
         return Net(self.name, self.places, self.transitions, self.pre, self.post, self.read, m)
 
     # -- lookup ------------------------------------------------------------------------
@@ -357,9 +401,11 @@ class Net:
                 return self.place_index[ref]
             except KeyError:
                 raise _unknown("place", ref, list(self.place_index)) from None
-        if isinstance(ref, int) and not isinstance(ref, bool) and 0 <= ref < len(self.places):
-            return ref
-        raise NetError(f"place index {ref!r} is out of range 0..{len(self.places) - 1}")
+        index = _index(ref, len(self.places))
+        if index is not None:
+            return index
+        raise NetError(f"place {ref!r} is neither a name nor an index in "
+                       f"0..{len(self.places) - 1}")
 
     def transition_id(self, ref: TransitionRef) -> int:
         """The index of a transition given as a :class:`Transition`, a name or an index."""
@@ -370,10 +416,11 @@ class Net:
                 return self.transition_index[ref]
             except KeyError:
                 raise _unknown("transition", ref, list(self.transition_index)) from None
-        n = len(self.transitions)
-        if isinstance(ref, int) and not isinstance(ref, bool) and 0 <= ref < n:
-            return ref
-        raise NetError(f"transition index {ref!r} is out of range 0..{n - 1}")
+        index = _index(ref, len(self.transitions))
+        if index is not None:
+            return index
+        raise NetError(f"transition {ref!r} is neither a name nor an index in "
+                       f"0..{len(self.transitions) - 1}")
 
     def place(self, ref: PlaceRef) -> Place:
         """The :class:`Place` given by name or index."""
@@ -403,9 +450,11 @@ class Net:
         Marking((0, 1))
         """
         counts = [0] * len(self.places)
+        if isinstance(tokens, str):
+            tokens = [tokens]
         items = tokens.items() if isinstance(tokens, Mapping) else ((p, 1) for p in tokens)
         for p, n in items:
-            if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+            if not _is_count(n):
                 raise NetError(f"place {p!r} cannot hold {n!r} tokens; counts are ints >= 0",
                                element=str(p))
             counts[self.place_id(p)] = n
@@ -504,9 +553,11 @@ transition 'nowhere'
 
     def _add(self, key: tuple[str, str, ArcKind], weight: int) -> None:
         if key in self._arcs:
-            raise NetError(f"net {self.name!r} already has a {key[2]} arc {key[0]!r} -> "
-                           f"{key[1]!r}; give one arc its total weight instead",
-                           element=f"{key[0]}->{key[1]}")
+            place, transition, kind = key
+            source, target = (transition, place) if kind == "produce" else (place, transition)
+            raise NetError(f"net {self.name!r} already has a {kind} arc {source!r} -> "
+                           f"{target!r}; give one arc its total weight instead",
+                           element=f"{source}->{target}")
         self._arcs[key] = weight
 
     def arc(self, source: str, target: str, weight: int = 1) -> None:

@@ -1,0 +1,79 @@
+"""Fixtures shared by the whole test suite.
+
+The benchmark nets live outside the repository, in ``shared/`` beside it (CI checks the
+repository out fresh with ``../shared`` next to it); tests that need them skip, saying why,
+when it is absent.  Tests that need Graphviz's ``dot`` program ask for ``requires_dot``.
+"""
+
+from __future__ import annotations
+
+import csv
+import shutil
+from pathlib import Path
+from typing import NamedTuple
+
+import pytest
+
+#: The repository root (the folder holding ``pyproject.toml``).
+REPO_ROOT = Path(__file__).resolve().parents[1]
+#: Where the shared material (dissertation, benchmark nets) is expected.
+SHARED_DIR = (REPO_ROOT.parent / "shared").resolve()
+
+
+class MccModel(NamedTuple):
+    """One row of ``benchmarks/mcc/known.csv``: a contest net and its published answers."""
+
+    name: str
+    path: Path
+    places: int
+    transitions: int
+    states: int
+    state_edges: int
+    max_tokens_in_place: int
+    deadlock: bool
+
+
+@pytest.fixture(scope="session")
+def shared_dir() -> Path:
+    """``<repo>/../shared``; skips the test when it is absent."""
+    if not SHARED_DIR.is_dir():
+        pytest.skip(f"shared material not found at {SHARED_DIR} (expected beside the repository)")
+    return SHARED_DIR
+
+
+@pytest.fixture(scope="session")
+def mcc_dir(shared_dir: Path) -> Path:
+    """The folder of Model Checking Contest nets (``shared/benchmarks/mcc``)."""
+    path = shared_dir / "benchmarks" / "mcc"
+    if not (path / "known.csv").is_file():
+        pytest.skip(f"MCC benchmark nets not found at {path}")
+    return path
+
+
+@pytest.fixture(scope="session")
+def mcc_models(mcc_dir: Path) -> dict[str, MccModel]:
+    """The rows of ``known.csv`` by model name, with the path of each PNML file."""
+    models = {}
+    with (mcc_dir / "known.csv").open(newline="") as handle:
+        for row in csv.DictReader(handle):
+            name = row["model"]
+            models[name] = MccModel(
+                name=name,
+                path=mcc_dir / f"{name}.pnml",
+                places=int(row["places"]),
+                transitions=int(row["transitions"]),
+                states=int(row["states"]),
+                state_edges=int(row["state_edges"]),
+                max_tokens_in_place=int(row["max_tokens_in_place"]),
+                deadlock=row["deadlock"].strip().upper() == "TRUE",
+            )
+    return models
+
+
+@pytest.fixture(scope="session")
+def requires_dot() -> str:
+    """The path of Graphviz's ``dot``; skips the test when it is not installed."""
+    dot = shutil.which("dot")
+    if dot is None:
+        pytest.skip("Graphviz's 'dot' program is not installed")
+    return dot
