@@ -17,6 +17,24 @@ from petriflow.nets._firing import (
     to_bits,
 )
 from petriflow.nets._net import Arc, Marking, Net, NetBuilder, Place, Transition
+from petriflow.nets.pnml import parse_pnml, read_pnml, to_pnml, write_pnml
+from petriflow.nets.promela import (
+    SpinResult,
+    promela_identifier,
+    run_spin,
+    to_promela,
+    write_promela,
+)
+from petriflow.nets.structure import (
+    StructuralFacts,
+    is_extended_free_choice,
+    is_free_choice,
+    is_marked_graph,
+    is_ordinary,
+    is_pure,
+    is_state_machine,
+    structural_facts,
+)
 
 __all__ = [
     "Arc",
@@ -24,6 +42,8 @@ __all__ = [
     "Net",
     "NetBuilder",
     "Place",
+    "SpinResult",
+    "StructuralFacts",
     "Transition",
     "enabled",
     "enabled_bits",
@@ -33,5 +53,20 @@ __all__ = [
     "from_bits",
     "incidence_matrix",
     "is_enabled",
+    "is_extended_free_choice",
+    "is_free_choice",
+    "is_marked_graph",
+    "is_ordinary",
+    "is_pure",
+    "is_state_machine",
+    "parse_pnml",
+    "promela_identifier",
+    "read_pnml",
+    "run_spin",
+    "structural_facts",
     "to_bits",
+    "to_pnml",
+    "to_promela",
+    "write_pnml",
+    "write_promela",
 ]
