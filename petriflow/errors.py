@@ -22,10 +22,12 @@ __all__ = [
     "GraphFileError",
     "NetError",
     "NodeError",
+    "ParameterError",
     "PetriflowError",
     "PnmlError",
     "ReplayError",
     "RunError",
+    "SimError",
 ]
 
 
@@ -151,3 +153,24 @@ class ContractError(RunError):
     def __init__(self, message: str, *, node: str | None = None, port: str | None = None) -> None:
         super().__init__(message, node=node)
         self.port = port
+
+
+class ParameterError(PetriflowError, ValueError):
+    """An algorithm of the node library got an argument it cannot use (a wrong shape, a
+    negative threshold, a cell outside the grid); ``parameter`` names the argument.
+    """
+
+    def __init__(self, message: str, *, parameter: str | None = None) -> None:
+        super().__init__(message)
+        self.parameter = parameter
+
+
+class SimError(PetriflowError, ValueError):
+    """The simulated world was given bad input (a bad shape, limit, rate or name).
+
+    ``element`` names the world element, robot or sensor at fault (or is ``None``).
+    """
+
+    def __init__(self, message: str, *, element: str | None = None) -> None:
+        super().__init__(message)
+        self.element = element

@@ -1,0 +1,1 @@
+"""Tests of petriflow.sim, the simulated robot world."""
