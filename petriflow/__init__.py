@@ -11,4 +11,18 @@ try:
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0.0.0+unknown"
 
-__all__ = ["__version__"]
+from petriflow.compile import compile_graph
+from petriflow.graph import Event, Graph, Input, Node, Output, Slot, graph_factory, node
+
+__all__ = [
+    "Event",
+    "Graph",
+    "Input",
+    "Node",
+    "Output",
+    "Slot",
+    "__version__",
+    "compile_graph",
+    "graph_factory",
+    "node",
+]

@@ -1,0 +1,39 @@
+"""Graph -> Petri net: nodes, connections, slots and events, relays, FSMs, colours.
+
+:func:`compile_graph` gives exactly the places and transitions of SEMANTICS.md, each
+carrying its ``name``, ``role`` (the part after ``/`` without the ``[...]`` suffix) and the
+graph ``element`` it comes from: a node id ``k``, a connection id ``src.port->dst.port``,
+or ``k.e``/``k.s`` for the parts of event ``e`` and slot ``s`` of ``k``.
+:func:`analyse_pruning` is the execution-pruning analysis the colour level uses.
+
+Names beyond those SEMANTICS.md lists (all stable):
+
+- only connected ports exist for the net: an unconnected output, event, slot or optional
+  input has no places, and ``k/ti`` reads ``k.e/enabled`` of connected events only;
+- nodes of a sub-graph node ``v`` are ``v:k``, its inner connections ``v:a.x->v:*y``;
+  ``v`` itself is a relay with ``v/enabled``, ``v/running``, ``v/sent``, ``v/notify`` and
+  ``v/ti``, ``v/to``, ``v/no``, ``v/ni``; an iterating one adds ``v/element``,
+  ``v/gathered`` and ``v/next``, ``v/gather``, ``v/resume``; a slot or event ``p`` of ``v``
+  relays through ``v.p/enabled``, ``v.p/busy[c]``, ``v.p/fire[c]``, ``v.p/done[c]``;
+- a port ``x`` of the top-level graph is the environment, element ``*x``: ``*O`` a source
+  node, ``*I`` a sink, ``*S`` a slot-only node (``*x.x/fire[c]``), ``*E`` an event with
+  ``*x/enabled``, ``*x/sent``, ``*x/fire``, ``*x/notified`` (an ``init`` port is never
+  re-enabled, so it fires once);
+- an FSM ``F`` (element ``F``) has ``F/state[s]`` (role ``state``, or ``final`` for states
+  of ``F``: a marking holding a ``final`` place is terminal, not a deadlock),
+  ``F/delta[t]`` per transition, ``F/ignore[s:c]`` for an event ``c`` that state ``s`` does
+  not wait for, and, when the initial state emits on entry, ``F/start`` and
+  ``F/enter[s0]``; it listens on connections ``k.e->F.k_e`` and emits through the event
+  parts ``F.k_s`` (connections ``F.k_s->k.s``).
+
+Colour level: place variants are ``p[B]``, ``p[⊥]``, ``p[B+]``, ``p[B-]``, ``p[E]``,
+``p[E+]``, ``p[E-]`` and ``k/busy[B]`` (``fk`` runs) or ``k/busy[⊥]`` (skipped).  A
+transition variant is ``t[binding]``: for ``k/ti`` the colours taken, input by input; for
+``k/to`` ``busy:emitted`` (one colour per connected output), or ``⊥:pruned`` when the
+``⊥`` is dropped; each followed by ``;active``/``;inactive`` where activity matters.
+"""
+
+from petriflow.compile._compiler import compile_graph
+from petriflow.compile._pruning import PruningInfo, analyse_pruning
+
+__all__ = ["PruningInfo", "analyse_pruning", "compile_graph"]

@@ -1,0 +1,134 @@
+"""Graph files: a Python file that defines the graphs ``petriflow check`` and the runtime use.
+
+A graph file gives its graphs in any of three ways, collected in this order:
+
+1. a module-level ``graph`` (a :class:`Graph`);
+2. a module-level ``graphs``: a list or tuple of graphs, or a ``{name: Graph}`` dict;
+3. functions decorated with :func:`graph_factory`, called without arguments, in the order
+   they are defined (for graphs that need parameters of their own or are costly to build).
+
+The same graph object found twice (say, ``graph`` also listed in ``graphs``) counts once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from types import ModuleType
+from typing import Any, TypeVar
+
+from petriflow.errors import GraphFileError, PetriflowError
+from petriflow.graph._graph import Graph
+
+__all__ = ["graph_factory", "load_graphs"]
+
+F = TypeVar("F", bound=Callable[[], Graph])
+_MARK = "__petriflow_graph_factory__"
+
+
+def graph_factory(fn: F) -> F:
+    """Mark a function of a graph file as one that builds a graph (see :func:`load_graphs`).
+
+    >>> @graph_factory
+    ... def demo() -> Graph:
+    ...     return Graph("demo")
+    >>> demo().name
+    'demo'
+    """
+    setattr(fn, _MARK, True)
+    return fn
+
+
+def _import(path: Path) -> ModuleType:
+    digest = hashlib.sha1(str(path).encode()).hexdigest()[:10]
+    name = f"petriflow_graphfile_{path.stem}_{digest}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise GraphFileError(f"cannot import {str(path)!r}: not a Python file", file=str(path))
+    module = importlib.util.module_from_spec(spec)
+    # Registered before running, so that annotations and dataclasses of the file resolve
+    # their module; the file's folder is importable so it can import its neighbours.
+    sys.modules[name] = module
+    sys.path.insert(0, str(path.parent))
+    try:
+        spec.loader.exec_module(module)
+    except PetriflowError:
+        del sys.modules[name]
+        raise
+    except Exception as error:
+        del sys.modules[name]
+        raise GraphFileError(f"cannot import {str(path)!r}{_line(error, path)}: "
+                             f"{type(error).__name__}: {error}", file=str(path)) from error
+    finally:
+        sys.path.remove(str(path.parent))
+    return module
+
+
+def _line(error: Exception, path: Path) -> str:
+    """`` (line N)`` of the innermost frame of the file in the traceback, if any."""
+    line = None
+    tb = error.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_code.co_filename == str(path):
+            line = tb.tb_lineno
+        tb = tb.tb_next
+    if line is None and isinstance(error, SyntaxError):
+        line = error.lineno
+    return "" if line is None else f" (line {line})"
+
+
+def _check(value: object, what: str, path: Path) -> Graph:
+    if not isinstance(value, Graph):
+        raise GraphFileError(f"{str(path)!r}: {what} is {type(value).__name__}, not a Graph",
+                             file=str(path))
+    return value
+
+
+def load_graphs(path: str | Path) -> list[tuple[str, Graph]]:
+    """The ``(name, graph)`` pairs a graph file defines, in the order described above.
+
+    Raises :class:`~petriflow.errors.GraphFileError` (one line, naming the file) when the
+    file does not exist, fails to import or defines no graph.  Petriflow errors raised while
+    the file builds its graphs (a :class:`~petriflow.errors.GraphError` naming node, port
+    and rule) pass through unchanged.
+
+    >>> load_graphs("missing.py")
+    Traceback (most recent call last):
+    ...
+    petriflow.errors.GraphFileError: cannot import 'missing.py': no such file
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise GraphFileError(f"cannot import {str(path)!r}: no such file", file=str(path))
+    module = _import(path.resolve())
+    found: list[tuple[str, Graph]] = []
+    ns: dict[str, Any] = vars(module)
+    if "graph" in ns:
+        g = _check(ns["graph"], "'graph'", path)
+        found.append((g.name, g))
+    if "graphs" in ns:
+        many = ns["graphs"]
+        if isinstance(many, Mapping):
+            found += [(str(k), _check(v, f"graphs[{k!r}]", path)) for k, v in many.items()]
+        elif isinstance(many, list | tuple):
+            found += [(g.name, g) for g in (_check(v, f"graphs[{i}]", path)
+                                            for i, v in enumerate(many))]
+        else:
+            raise GraphFileError(f"{str(path)!r}: 'graphs' is {type(many).__name__}; give a "
+                                 f"list, tuple or dict of graphs", file=str(path))
+    for attr, value in ns.items():
+        if callable(value) and getattr(value, _MARK, False):
+            g = _check(value(), f"the result of {attr}()", path)
+            found.append((g.name, g))
+    unique: list[tuple[str, Graph]] = []
+    for name, g in found:
+        if all(g is not other for _, other in unique):
+            unique.append((name, g))
+    if not unique:
+        raise GraphFileError(f"{str(path)!r} defines no graph; give it a module-level "
+                             f"'graph' or 'graphs', or a function decorated with "
+                             f"@petriflow.graph_factory", file=str(path))
+    return unique

@@ -1,0 +1,232 @@
+"""Node types: a class with port declarations, or a decorated function.
+
+The graph model reads only the declarations, collected once into a frozen
+:class:`NodeSpec` when the class is created; node code (``process``, slot handlers) is the
+runtime's business and is never called here.
+"""
+
+from __future__ import annotations
+
+import inspect
+import typing
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
+from typing import Any, ClassVar, Literal
+
+from petriflow.errors import GraphError
+from petriflow.graph._ports import Emits, Event, Input, Output, Param, Port, Slot
+
+__all__ = ["Node", "NodeSpec", "node"]
+
+Activity = Literal["agnostic", "gate", "state"]
+_ACTIVITY = ("agnostic", "gate", "state")
+_KINDS = ("inputs", "outputs", "slots", "events")
+
+
+@dataclass(frozen=True, slots=True)
+class NodeSpec:
+    """Everything the model knows of a node type: its ports, parameters and contract.
+
+    ``has_process`` says whether the type has a processing function (``process``); a type
+    without one has only slots and events.  ``essential`` nodes must see ``⊥`` (they process
+    it); ``activity`` is ``"agnostic"``, ``"gate"`` (forwards messages only while active)
+    or ``"state"`` (triggers its events only while active).
+    """
+
+    name: str
+    inputs: tuple[Input, ...] = ()
+    outputs: tuple[Output, ...] = ()
+    slots: tuple[Slot, ...] = ()
+    events: tuple[Event, ...] = ()
+    params: tuple[Param, ...] = ()
+    has_process: bool = True
+    essential: bool = False
+    activity: Activity = "agnostic"
+
+    def ports(self) -> Iterator[Port]:
+        """Every port: inputs, outputs, slots, then events."""
+        yield from self.inputs
+        yield from self.outputs
+        yield from self.slots
+        yield from self.events
+
+    def port(self, name: str) -> Port | None:
+        """The port called ``name``, or ``None``."""
+        return next((p for p in self.ports() if p.name == name), None)
+
+    def handlers(self) -> tuple[str, ...]:
+        """The handlers that may trigger events: ``process`` (if any) and every slot."""
+        return (("process",) if self.has_process else ()) + tuple(s.name for s in self.slots)
+
+    def triggers(self, event: Event) -> tuple[str, ...]:
+        """The handlers that may trigger ``event`` (its contract; default: all)."""
+        if event.triggered_by is None:
+            return self.handlers()
+        return event.triggered_by
+
+    def describe_ports(self) -> str:
+        """``its inputs are: a, b; its outputs are: out`` for error messages."""
+        parts = []
+        for kind in _KINDS:
+            names = [p.name for p in getattr(self, kind)]
+            if names:
+                parts.append(f"its {kind} are: {', '.join(names)}")
+        return "; ".join(parts) if parts else "it has no ports"
+
+
+def _spec_error(cls_name: str, message: str, port: str | None, rule: str) -> GraphError:
+    return GraphError(f"node type {cls_name!r}: {message}", node=cls_name, port=port, rule=rule)
+
+
+def _slot_type(fn: Callable[..., Any], declared: Any) -> Any:
+    if declared is not None:
+        return declared
+    try:
+        hints = typing.get_type_hints(fn)
+    except (NameError, TypeError):
+        hints = {}
+    names = [n for n in inspect.signature(fn).parameters if n != "self"]
+    return hints.get(names[0], Any) if names else Any
+
+
+def _collect(cls: type[Node]) -> NodeSpec:
+    found: dict[str, list[Any]] = {k: [] for k in (*_KINDS, "params")}
+    seen: dict[str, str] = {}
+    buckets = {Input: "inputs", Output: "outputs", Slot: "slots", Event: "events"}
+    for klass in reversed(cls.__mro__):
+        for attr, value in vars(klass).items():
+            decl: Any = None
+            if isinstance(value, Port):
+                decl = replace(value, name=attr)
+                if isinstance(decl, Slot) and decl.handler is None and callable(
+                        getattr(cls, attr, None)):
+                    decl = replace(decl, handler=attr)
+            elif isinstance(value, Param):
+                decl = replace(value, name=attr)
+            elif callable(value) and hasattr(value, "__petriflow_slot__"):
+                decl = Slot(_slot_type(value, value.__petriflow_slot__), name=attr, handler=attr)
+            if decl is None:
+                continue
+            bucket = "params" if isinstance(decl, Param) else buckets[type(decl)]
+            for name, items in found.items():
+                found[name] = [d for d in items if d.name != attr]
+            found[bucket].append(decl)
+            seen[attr] = bucket
+    params: list[Param] = found["params"]
+    for p in params:
+        found["inputs"].append(Input(p.type, name=f"in_{p.name}", optional=True))
+        found["outputs"].append(Output(p.type, name=f"out_{p.name}", emits="maybe"))
+    names = [p.name for k in _KINDS for p in found[k]]
+    dup = next((n for n in names if names.count(n) > 1), None)
+    if dup is not None:
+        raise _spec_error(cls.__name__, f"port {dup!r} is declared twice (a parameter "
+                          f"declares in_<name> and out_<name>)", dup, "duplicate-port")
+    has_process = callable(getattr(cls, "process", None))
+    essential = bool(getattr(cls, "essential", False))
+    activity: Activity = getattr(cls, "activity", "agnostic")
+    if activity not in _ACTIVITY:
+        raise _spec_error(cls.__name__, f"activity={activity!r} is not a contract; use one "
+                          f"of: {', '.join(_ACTIVITY)}", None, "contract")
+    spec = NodeSpec(cls.__name__, tuple(found["inputs"]), tuple(found["outputs"]),
+                    tuple(found["slots"]), tuple(found["events"]), tuple(params),
+                    has_process, essential, activity)
+    if not has_process:
+        data = [p.name for p in (*spec.inputs, *spec.outputs)]
+        if data:
+            raise _spec_error(cls.__name__, f"ports {', '.join(data)} are synchronous but the "
+                              f"type has no process method; give it one or use slots and "
+                              f"events only", data[0], "no-process")
+    handlers = spec.handlers()
+    for event in spec.events:
+        for h in event.triggered_by or ():
+            if h not in handlers:
+                raise _spec_error(cls.__name__, f"event {event.name!r} is triggered_by "
+                                  f"{h!r}, which is no handler; its handlers are: "
+                                  f"{', '.join(handlers) or 'none'}", event.name,
+                                  "event-handler")
+    return spec
+
+
+class Node:
+    """Base class of node types: declare ports as class attributes.
+
+    The class attributes ``essential`` (the node must see ``⊥``) and ``activity``
+    (``"agnostic"``, ``"gate"``, ``"state"``) complete the contract.  The declarations are
+    read once into :attr:`spec`.
+
+    >>> class Blur(Node):
+    ...     image = Input(int)
+    ...     blurred = Output(int, emits="maybe")
+    ...     def process(self, image): ...
+    >>> Blur.spec.describe_ports()
+    'its inputs are: image; its outputs are: blurred'
+    """
+
+    spec: ClassVar[NodeSpec] = NodeSpec("Node", has_process=False)
+    essential: ClassVar[bool] = False
+    activity: ClassVar[str] = "agnostic"
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.spec = _collect(cls)
+
+    def __init__(self, **params: Any) -> None:
+        known = {p.name: p.default for p in self.spec.params}
+        unknown = sorted(set(params) - set(known))
+        if unknown:
+            raise GraphError(f"node type {self.spec.name!r} has no parameter {unknown[0]!r}; "
+                             f"its parameters are: {', '.join(known) or 'none'}",
+                             node=self.spec.name, rule="unknown-param")
+        self.params = {**known, **params}
+
+
+def _function_node(fn: Callable[..., Any], emits: Emits, essential: bool) -> type[Node]:
+    try:
+        hints = typing.get_type_hints(fn)
+    except (NameError, TypeError):
+        hints = {}
+    ns: dict[str, Any] = {"__doc__": fn.__doc__, "__module__": fn.__module__,
+                          "__qualname__": fn.__qualname__, "essential": essential}
+    inputs = []
+    for p in inspect.signature(fn).parameters.values():
+        tp = hints.get(p.name, Any)
+        if p.kind is inspect.Parameter.KEYWORD_ONLY:
+            ns[p.name] = Param(None if p.default is p.empty else p.default, tp)
+        elif p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD):
+            ns[p.name] = Input(tp, optional=p.default is not p.empty)
+            inputs.append(p.name)
+    result = hints.get("return", Any)
+    if result is not type(None):
+        parts = typing.get_args(result) if typing.get_origin(result) is tuple else ()
+        if parts and Ellipsis not in parts:
+            for i, tp in enumerate(parts):
+                ns[f"out{i}"] = Output(tp, emits=emits)
+        else:
+            ns["out"] = Output(result, emits=emits)
+
+    def process(self: Node, *args: Any) -> Any:
+        return fn(*args, **self.params)
+
+    ns["process"] = process
+    ns["function"] = staticmethod(fn)
+    return type(fn.__name__, (Node,), ns)
+
+
+def node(fn: Callable[..., Any] | None = None, *, emits: Emits = "always",
+         essential: bool = False) -> Any:
+    """A node type from a function: positional arguments are inputs, keyword-only ones
+    parameters, the return annotation the outputs.
+
+    An argument with a default is an optional input; ``-> None`` declares no output,
+    ``-> tuple[A, B]`` the outputs ``out0``, ``out1``, any other annotation the output
+    ``out``.  ``emits`` is the outputs' contract.
+
+    >>> @node
+    ... def threshold(image: int, *, level: float = 0.5) -> bool:
+    ...     return image > level
+    >>> threshold.spec.describe_ports()
+    'its inputs are: image, in_level; its outputs are: out, out_level'
+    """
+    if fn is None:
+        return lambda f: _function_node(f, emits, essential)
+    return _function_node(fn, emits, essential)

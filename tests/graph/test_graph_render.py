@@ -1,0 +1,93 @@
+"""petriflow.graph.render (named apart from tests/nets/test_render.py)."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node
+from petriflow.graph.render import render
+
+
+@node
+def src() -> int: ...
+
+
+class Two(Node):
+    a = Input(int)
+    b = Input(int)
+    out = Output(int)
+    s = Slot()
+    e = Event(triggered_by="process")
+
+    def process(self, a, b): ...
+
+
+def _graph() -> Graph:
+    g = Graph("fig", level="afg")
+    s, k, j = g.add(src, "s", active=True), g.add(Two, "k"), g.add(Two, "j")
+    g.connect(s.out, k.a, active=True)
+    g.connect(s.out, k.b)
+    g.connect(k.out, j.a)
+    g.connect(k.e, j.s)
+    g.connect(k.e, j.b)
+    sub = Graph("inner", level="afg")
+    sub.add_slot("go")
+    g.add(sub, "v")
+    g.connect(j.e, g.handle("v").go)
+    g.add_init()
+    return g
+
+
+def test_nodes_are_boxes_without_ports() -> None:
+    source = render(_graph()).source
+    assert 's [label="s\\nsrc" fillcolor=lightyellow shape=box style="rounded,filled"]' in source
+    assert 'k [label="k\\nTwo" shape=box style=rounded]' in source
+    assert "peripheries=2" in source  # the sub-graph node
+    assert '"*init" [label="*init (init)"' in source
+    assert ".a" not in source and ".out" not in source
+
+
+def test_arcs_by_kind_active_doubled_and_merged() -> None:
+    source = render(_graph()).source
+    assert 's -> k [color="black:invis:black"]' in source  # active
+    assert "s -> k [color=black]" in source  # the inactive one is an arc of its own
+    assert "k -> j [color=black]" in source
+    assert "k -> j [color=gray60 constraint=false]" in source  # event -> slot
+    assert "k -> j [color=black style=dashed]" in source  # event -> input: hybrid
+    assert "j -> v [color=gray60 constraint=false]" in source
+
+
+def test_several_connections_between_two_nodes_are_one_arc() -> None:
+    g = Graph("two")
+    s, k = g.add(Two, "s"), g.add(Two, "k")
+    g.connect(g.add(src, "x").out, s.a)
+    g.connect(g.add(src, "y").out, s.b)
+    g.connect(s.out, k.a)
+    g.connect(s.e, k.s)
+    assert render(g).source.count("s -> k") == 2
+
+
+def test_fsm_states_and_transitions() -> None:
+    class Det(Node):
+        found = Event(triggered_by="process")
+
+        def process(self): ...
+
+    g = Graph("m")
+    d, t = g.add(Det, "det"), g.add(Two, "t")
+    fsm = g.fsm("ctl", ["a", "b"], "a", final=["b"])
+    fsm.transition("a", "b", on=d.found)
+    fsm.on_entry("b", t.s)
+    source = render(g).source
+    assert "subgraph cluster_ctl" in source
+    assert '"ctl/b" [label=b fontsize=9 shape=doublecircle]' in source
+    assert '"ctl/a" -> "ctl/b" [label="det.found"' in source
+    assert '"ctl/start" -> "ctl/a"' in source
+    assert '"ctl/b" -> t' in source
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz's dot program is absent")
+def test_dot_accepts_the_source() -> None:
+    assert render(_graph()).pipe(format="svg").startswith(b"<?xml")

@@ -1,0 +1,281 @@
+"""One case per rule of SEMANTICS.md section 5 (and the declaration rules of section 7).
+
+Each case makes one mistake and expects the GraphError to name the rule, the node and the
+port; a refused call must leave the graph exactly as it was.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+
+from petriflow.errors import GraphError
+from petriflow.graph import Event, Graph, Input, Node, Output, Param, Slot, node
+
+
+class Pose:
+    pass
+
+
+class Stamped(Pose):
+    pass
+
+
+class Path:
+    pass
+
+
+class Source(Node):
+    out = Output(Pose)
+    done = Event(triggered_by="process")
+
+    def process(self): ...
+
+
+class Relay(Node):
+    inp = Input(Pose)
+    out = Output(Pose)
+    kick = Slot()
+    fired = Event()
+
+    def process(self, inp): ...
+
+
+class Planner(Node):
+    goal = Input(Pose)
+    path = Output(Path, emits="maybe")
+    level = Param(0.5)
+
+    def process(self, goal): ...
+
+
+@node
+def split(x: Pose) -> tuple[Pose, Pose]: ...
+
+
+def _base(level: str = "hfg") -> tuple[Graph, dict[str, Any]]:
+    g = Graph("g", level=level)  # type: ignore[arg-type]
+    h = {"src": g.add(Source, "src"), "a": g.add(Relay, "a"), "b": g.add(Relay, "b"),
+         "plan": g.add(Planner, "plan"), "split": g.add(split, "split")}
+    g.connect(h["src"].out, h["a"].inp)
+    return g, h
+
+
+def _sub(level: str = "hfg") -> Graph:
+    sub = Graph("sub", level=level)  # type: ignore[arg-type]
+    sub.add_input("x", Pose)
+    return sub
+
+
+def _snapshot(g: Graph) -> tuple[object, ...]:
+    return (tuple(g.nodes), g.connections, tuple(g.ports), tuple(g.fsms))
+
+
+Case = tuple[str, Callable[[Graph, dict[str, Any]], object], str, str | None, str | None]
+
+CASES: list[Case] = [
+    ("bad-id", lambda g, h: g.add(Source, "a.b"), "bad-id", "a.b", None),
+    ("duplicate-id", lambda g, h: g.add(Source, "src"), "duplicate-id", "src", None),
+    ("duplicate-id-fsm", lambda g, h: g.fsm("a", ["s"], "s"), "duplicate-id", "a", None),
+    ("unknown-node", lambda g, h: g.connect("nope.out", "a.inp"), "unknown-node", "nope",
+     None),
+    ("unknown-port", lambda g, h: g.connect(h["split"].out2, h["b"].inp), "unknown-port",
+     "split", "out2"),
+    ("unknown-param", lambda g, h: g.add(Planner, "p2", speed=1), "unknown-param", "p2",
+     None),
+    ("node-type", lambda g, h: g.add(int, "x"), "node-type", "x", None),  # type: ignore
+    ("iterate-node", lambda g, h: g.add(Source, "x", iterate=True), "iterate", "x", None),
+    ("iterate-no-input", lambda g, h: g.add(Graph("empty", "hfg"), "x", iterate=True),
+     "iterate", "x", None),
+    ("recursive-subgraph", lambda g, h: g.add(g, "self"), "recursive-subgraph", "self", None),
+    ("subgraph-params", lambda g, h: g.add(_sub(), "s", level=1), "unknown-param", "s", None),
+    ("subgraph-above-parent", lambda g, h: g.add(_sub("afg"), "s"), "level-subgraph", "s",
+     None),
+    ("port-ref", lambda g, h: g.connect(42, h["a"].inp), "port-ref", None, None),  # type: ignore
+    ("foreign-port", lambda g, h: g.connect(_base()[1]["src"].out, h["b"].inp),
+     "foreign-port", "src", "out"),
+    ("direction-source", lambda g, h: g.connect(h["a"].inp, h["b"].inp), "direction", "a",
+     "inp"),
+    ("direction-target", lambda g, h: g.connect(h["a"].out, h["b"].out), "direction", "b",
+     "out"),
+    ("type-mismatch", lambda g, h: g.connect(h["plan"].path, h["b"].inp), "type-mismatch",
+     "b", "inp"),
+    ("duplicate-connection", lambda g, h: g.connect(h["src"].out, h["a"].inp),
+     "duplicate-connection", "a", "inp"),
+    ("input-fan-in", lambda g, h: g.connect(h["b"].out, h["a"].inp), "input-fan-in", "a",
+     "inp"),
+    ("sync-cycle-self", lambda g, h: g.connect(h["b"].out, h["b"].inp), "sync-cycle", "b",
+     "inp"),
+    ("sync-cycle-event-into-input", lambda g, h: (g.connect(h["a"].out, h["b"].inp),
+                                                  g.connect(h["b"].fired, h["plan"].goal),
+                                                  g.connect(h["plan"].out_level,
+                                                            h["split"].x),
+                                                  g.connect(h["split"].out0, h["plan"].in_level)),
+     "sync-cycle", "plan", "in_level"),
+    ("activity-connection", lambda g, h: g.connect(h["a"].out, h["b"].inp, active=True),
+     "level-activity", "b", "inp"),
+    ("activity-node", lambda g, h: g.add(Source, "x", active=True), "level-activity", "x",
+     None),
+    ("activity-init", lambda g, h: g.add_init("go"), "level-activity", None, "*go"),
+    ("duplicate-graph-port", lambda g, h: (g.add_input("x"), g.add_output("x")),
+     "duplicate-id", None, "*x"),
+    ("unknown-graph-port", lambda g, h: g.connect("*zz", h["b"].inp), "unknown-port", None,
+     "*zz"),
+    ("fsm-state", lambda g, h: g.fsm("m", ["s"], "t"), "fsm-state", "m", None),
+    ("fsm-final", lambda g, h: g.fsm("m", ["s", "f"], "s", ["f"]).transition("f", "s"),
+     "fsm-final", "m", None),
+    ("fsm-trigger", lambda g, h: g.fsm("m", ["s", "t"], "s").transition("s", "t",
+                                                                     on=h["a"].out),
+     "fsm-trigger", "a", "out"),
+    ("fsm-emit", lambda g, h: g.fsm("m", ["s"], "s").on_entry("s", h["a"].inp), "fsm-emit",
+     "a", "inp"),
+]
+
+
+@pytest.mark.parametrize(("case", "mistake", "rule", "node_id", "port"), CASES,
+                         ids=[c[0] for c in CASES])
+def test_each_rule_is_refused_and_leaves_the_graph_unchanged(
+        case: str, mistake: Callable[[Graph, dict[str, Any]], object], rule: str,
+        node_id: str | None, port: str | None) -> None:
+    g, h = _base()
+    before = _snapshot(g)
+    if case == "sync-cycle-event-into-input":
+        with pytest.raises(GraphError) as info:
+            mistake(g, h)
+        # the first three connections were valid and stay; only the last was refused
+        assert len(g.connections) == len(before[1]) + 3
+    else:
+        with pytest.raises(GraphError) as info:
+            mistake(g, h)
+        if not case.startswith("fsm") and case != "duplicate-graph-port":
+            assert _snapshot(g) == before
+    err = info.value
+    assert (err.rule, err.node, err.port) == (rule, node_id, port)
+    assert f"[rule: {rule}]" in str(err)
+
+
+SDF_CASES: list[Case] = [
+    ("hybrid-event-to-input", lambda g, h: g.connect(h["src"].done, h["b"].inp),
+     "level-kinds", "b", "inp"),
+    ("hybrid-output-to-slot", lambda g, h: g.connect(h["a"].out, h["b"].kick), "level-kinds",
+     "b", "kick"),
+    ("graph-port", lambda g, h: g.add_input("x"), "level-graph-port", None, "*x"),
+    ("subgraph", lambda g, h: g.add(Graph("empty"), "s"), "level-subgraph", "s", None),
+]
+
+
+@pytest.mark.parametrize(("case", "mistake", "rule", "node_id", "port"), SDF_CASES,
+                         ids=[c[0] for c in SDF_CASES])
+def test_sdf_plus_refuses_what_only_hybrid_graphs_allow(
+        case: str, mistake: Callable[[Graph, dict[str, Any]], object], rule: str,
+        node_id: str | None, port: str | None) -> None:
+    g, h = _base("sdf+")
+    before = _snapshot(g)
+    with pytest.raises(GraphError) as info:
+        mistake(g, h)
+    assert (info.value.rule, info.value.node, info.value.port) == (rule, node_id, port)
+    assert _snapshot(g) == before
+
+
+def test_afg_refuses_an_fsm() -> None:
+    g = Graph("g", level="afg")
+    with pytest.raises(GraphError) as info:
+        g.fsm("m", ["s"], "s")
+    assert info.value.rule == "level-fsm"
+    assert not g.fsms
+
+
+def test_a_subgraph_node_has_no_activity_of_its_own() -> None:
+    g = Graph("g", level="afg")
+    with pytest.raises(GraphError) as info:
+        g.add(Graph("inner", level="afg"), "v", active=True)
+    assert (info.value.rule, info.value.node) == ("subgraph-activity", "v")
+    assert not g.nodes
+
+
+def test_unknown_port_message_lists_the_alternatives() -> None:
+    _, h = _base()
+    with pytest.raises(GraphError, match=r"^node 'split' has no port 'out2'; its inputs are: "
+                       r"x; its outputs are: out0, out1"):
+        h["split"].out2  # noqa: B018
+
+
+def test_slots_take_many_connections_inputs_one() -> None:
+    g, h = _base()
+    g.connect(h["src"].done, h["b"].kick)
+    g.connect(h["a"].fired, h["b"].kick)
+    assert len(g.incoming(h["b"].kick)) == 2
+
+
+def test_a_cycle_through_a_slot_is_allowed() -> None:
+    g, h = _base()
+    g.connect(h["a"].out, h["b"].inp)
+    g.connect(h["b"].out, h["a"].kick)
+    assert len(g.connections) == 3
+
+
+def test_subtypes_flow_into_supertypes_only() -> None:
+    class Emit(Node):
+        out = Output(Stamped)
+
+        def process(self): ...
+
+    class Take(Node):
+        inp = Input(Stamped)
+
+        def process(self, inp): ...
+
+    g, h = _base()
+    e, t = g.add(Emit, "e"), g.add(Take, "t")
+    g.connect(e.out, h["b"].inp)
+    with pytest.raises(GraphError, match=r"sends Pose, 't\.inp' expects Stamped"):
+        g.connect(h["b"].out, t.inp)
+
+
+def test_a_sync_cycle_through_a_subgraph_is_found_at_connect() -> None:
+    def sub(through: bool) -> Graph:
+        inner = Graph("sub", level="hfg")
+        x, y = inner.add_input("x", Pose), inner.add_output("y", Pose)
+        r, src = inner.add(Relay, "r"), inner.add(Source, "src")
+        inner.connect(x, r.inp)
+        inner.connect(r.out if through else src.out, y)
+        return inner
+
+    g, _ = _base()
+    c, s = g.add(Relay, "c"), g.add(sub(through=True), "s")
+    g.connect(c.out, s.x)
+    with pytest.raises(GraphError) as info:
+        g.connect(s.y, c.inp)
+    assert (info.value.rule, info.value.node, info.value.port) == ("sync-cycle", "c", "inp")
+    assert "cycle s.y -> c.inp -> c.out -> s.x -> s.y;" in str(info.value)
+    d, t = g.add(Relay, "d"), g.add(sub(through=False), "t")
+    g.connect(d.out, t.x)
+    g.connect(t.y, d.inp)  # no inner path from x to y: no cycle
+
+
+def test_validate_catches_a_subgraph_changed_after_it_was_added() -> None:
+    sub = _sub()
+    g, _ = _base()
+    g.add(sub, "s")
+    sub.add_output("late")
+    with pytest.raises(GraphError) as info:
+        g.validate()
+    assert info.value.rule == "subgraph-changed"
+
+
+@pytest.mark.parametrize(("make", "rule"), [
+    (lambda: type("T", (Node,), {"x": Input(int)}), "no-process"),
+    (lambda: type("T", (Node,), {"e": Event(triggered_by="reset"),
+                                 "process": lambda self: None}), "event-handler"),
+    (lambda: type("T", (Node,), {"level": Param(1), "in_level": Input(int),
+                                 "process": lambda self: None}), "duplicate-port"),
+    (lambda: Output(int, emits="often"), "contract"),  # type: ignore[arg-type]
+    (lambda: type("T", (Node,), {"activity": "sleepy"}), "contract"),
+], ids=["no-process", "event-handler", "duplicate-port", "emits", "activity"])
+def test_node_type_declarations_are_checked_when_the_class_is_made(
+        make: Callable[[], object], rule: str) -> None:
+    with pytest.raises(GraphError) as info:
+        make()
+    assert info.value.rule == rule
