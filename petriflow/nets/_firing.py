@@ -91,7 +91,7 @@ it needs 1
     t = net.transition_id(transition)
     missing = _missing_place(net, marking, t)
     if missing is not None:
-        need = int(net.need_matrix[t, missing])
+        need = max(w for arcs in (net.pre[t], net.read[t]) for p, w in arcs if p == missing)
         name, place = net.transitions[t].name, net.places[missing].name
         raise FiringError(
             f"transition {name!r} is not enabled: place {place!r} holds "

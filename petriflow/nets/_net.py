@@ -176,25 +176,21 @@ class Net:
     __slots__ = (
         "_hash",
         "_key",
+        "_matrices",
         "consumers",
-        "incidence",
         "initial",
         "is_ordinary",
         "name",
         "need_bits",
-        "need_matrix",
         "place_index",
         "places",
         "post",
         "post_bits",
-        "post_matrix",
         "pre",
         "pre_bits",
-        "pre_matrix",
         "producers",
         "read",
         "read_bits",
-        "read_matrix",
         "readers",
         "transition_index",
         "transitions",
@@ -212,13 +208,6 @@ class Net:
     initial: Marking
     place_index: Mapping[str, int]
     transition_index: Mapping[str, int]
-    #: ``(T, P)`` weights of consuming, producing and read arcs, and what enabling needs.
-    pre_matrix: npt.NDArray[np.int64]
-    post_matrix: npt.NDArray[np.int64]
-    read_matrix: npt.NDArray[np.int64]
-    need_matrix: npt.NDArray[np.int64]
-    #: ``(P, T)`` incidence matrix ``post - pre`` (read arcs leave no trace in it).
-    incidence: npt.NDArray[np.int64]
     #: Per transition, bitmasks over place indices (bit ``i`` is place ``i``).
     pre_bits: tuple[int, ...]
     post_bits: tuple[int, ...]
@@ -232,6 +221,7 @@ class Net:
     is_ordinary: bool
     _key: tuple[object, ...]
     _hash: int
+    _matrices: dict[str, npt.NDArray[np.int64]]
 
     def __init__(
         self,
@@ -259,13 +249,6 @@ class Net:
             raise AssertionError("arc tables must have one entry per transition")
         check_counts(name, places, initial)
 
-        def matrix(table: ArcTable) -> npt.NDArray[np.int64]:
-            m = np.zeros((n_t, n_p), dtype=np.int64)
-            for t, arcs in enumerate(table):
-                for p, w in arcs:
-                    m[t, p] = w
-            return _frozen(m)
-
         def bits(table: ArcTable) -> tuple[int, ...]:
             return tuple(sum(1 << p for p, _ in arcs) for arcs in table)
 
@@ -286,11 +269,7 @@ class Net:
         set_(self, "initial", Marking(int(n) for n in initial))
         set_(self, "place_index", place_index)
         set_(self, "transition_index", transition_index)
-        set_(self, "pre_matrix", matrix(pre))
-        set_(self, "post_matrix", matrix(post))
-        set_(self, "read_matrix", matrix(read))
-        set_(self, "need_matrix", _frozen(np.maximum(self.pre_matrix, self.read_matrix)))
-        set_(self, "incidence", _frozen((self.post_matrix - self.pre_matrix).T.copy()))
+        set_(self, "_matrices", {})
         set_(self, "pre_bits", bits(pre))
         set_(self, "post_bits", bits(post))
         set_(self, "read_bits", bits(read))
@@ -303,6 +282,52 @@ class Net:
                                       for arcs in table for _, w in arcs))
         set_(self, "_key", (name, places, transitions, pre, post, read, self.initial))
         set_(self, "_hash", hash(self._key))
+
+    # -- dense matrices: made on first use, since a large compiled net would need
+    # gigabytes for them and the bitset algorithms never look at them --------------------
+
+    def _matrix(self, key: str) -> npt.NDArray[np.int64]:
+        cached = self._matrices.get(key)
+        if cached is not None:
+            return cached
+        shape = (len(self.transitions), len(self.places))
+        if key == "need":
+            m = np.maximum(self.pre_matrix, self.read_matrix)
+        elif key == "incidence":
+            m = (self.post_matrix - self.pre_matrix).T.copy()
+        else:
+            m = np.zeros(shape, dtype=np.int64)
+            table = {"pre": self.pre, "post": self.post, "read": self.read}[key]
+            for t, arcs in enumerate(table):
+                for p, w in arcs:
+                    m[t, p] = w
+        self._matrices[key] = _frozen(m)
+        return m
+
+    @property
+    def pre_matrix(self) -> npt.NDArray[np.int64]:
+        """``(T, P)`` weights of the consuming arcs (read-only)."""
+        return self._matrix("pre")
+
+    @property
+    def post_matrix(self) -> npt.NDArray[np.int64]:
+        """``(T, P)`` weights of the producing arcs (read-only)."""
+        return self._matrix("post")
+
+    @property
+    def read_matrix(self) -> npt.NDArray[np.int64]:
+        """``(T, P)`` weights of the read arcs (read-only)."""
+        return self._matrix("read")
+
+    @property
+    def need_matrix(self) -> npt.NDArray[np.int64]:
+        """``(T, P)`` tokens each transition needs to be enabled: ``max(pre, read)``."""
+        return self._matrix("need")
+
+    @property
+    def incidence(self) -> npt.NDArray[np.int64]:
+        """``(P, T)`` incidence matrix ``post - pre`` (read arcs leave no trace in it)."""
+        return self._matrix("incidence")
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError(f"Net is frozen; cannot set {key!r}")

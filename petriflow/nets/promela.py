@@ -206,10 +206,13 @@ def _run(command: list[str], workdir: Path, timeout: float | None, what: str) ->
 
 
 def _count(output: str, label: str) -> int:
-    found = re.search(rf"^\s*(\d+) {label}", output, re.MULTILINE)
+    # pan prints large counts in exponent notation with 8 significant digits
+    # ("1.4348907e+08 transitions"); those are rounded, not exact.
+    found = re.search(rf"^\s*(\d+(?:\.\d+)?(?:e[+-]?\d+)?) {label}", output, re.MULTILINE)
     if found is None:
         raise ExportError(f"pan's report has no {label!r} line:\n{output}")
-    return int(found.group(1))
+    text = found.group(1)
+    return int(text) if text.isdigit() else round(float(text))
 
 
 def run_spin(

@@ -228,3 +228,11 @@ def test_missing_tools_are_named(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("PATH", "")
     with pytest.raises(ExportError, match="'spin' is not on PATH"):
         run_spin(Net.from_arcs(pre={"t": ["p"]}))
+
+
+def test_pan_counts_in_exponent_notation_are_read() -> None:
+    from petriflow.nets.promela import _count
+
+    report = "   14348908 states, stored\n1.4348907e+08 transitions (= stored+matched)\n"
+    assert _count(report, "states, stored") == 14_348_908
+    assert _count(report, "transitions") == 143_489_070
