@@ -4,6 +4,84 @@ Every answer is a :class:`Result` with a three-valued :class:`Verdict`; a violat
 carries the shortest witness :class:`Trace`.
 """
 
+from petriflow.check._explore import ReachabilityGraph, StateSpace, explore, reachability_graph
 from petriflow.check._result import Result, Stats, Trace, Verdict
+from petriflow.check._stubborn import find_deadlock_por
+from petriflow.check._traces import explain_marking, explain_trace
+from petriflow.check.equivalence import (
+    Diamond,
+    Formula,
+    Negation,
+    branching_bisimilar,
+    trace_equivalent,
+    weakly_bisimilar,
+)
+from petriflow.check.lts import LTS, TAU, lts_from_net, tau_reduce
+from petriflow.check.properties import (
+    PlaceInvariant,
+    at_most_one,
+    check_bounded,
+    check_deadlock,
+    check_home_marking,
+    check_invariant,
+    check_reversible,
+    check_safe,
+    exactly_one,
+    find_dead_transitions,
+    never_both,
+)
+from petriflow.check.structural import (
+    check_unreachable,
+    find_siphon_without_marked_trap,
+    has_siphon_trap_property,
+    is_unreachable_by_state_equation,
+    place_invariants,
+    prove_deadlock_free,
+    prove_live,
+    prove_safe,
+    transition_invariants,
+)
 
-__all__ = ["Result", "Stats", "Trace", "Verdict"]
+__all__ = [
+    "LTS",
+    "TAU",
+    "Diamond",
+    "Formula",
+    "Negation",
+    "PlaceInvariant",
+    "ReachabilityGraph",
+    "Result",
+    "StateSpace",
+    "Stats",
+    "Trace",
+    "Verdict",
+    "at_most_one",
+    "branching_bisimilar",
+    "check_bounded",
+    "check_deadlock",
+    "check_home_marking",
+    "check_invariant",
+    "check_reversible",
+    "check_safe",
+    "check_unreachable",
+    "exactly_one",
+    "explain_marking",
+    "explain_trace",
+    "explore",
+    "find_dead_transitions",
+    "find_deadlock_por",
+    "find_siphon_without_marked_trap",
+    "has_siphon_trap_property",
+    "is_unreachable_by_state_equation",
+    "lts_from_net",
+    "never_both",
+    "place_invariants",
+    "prove_deadlock_free",
+    "prove_live",
+    "prove_safe",
+    "reachability_graph",
+    "tau_reduce",
+    "trace_equivalent",
+    "transition_invariants",
+    "weakly_bisimilar",
+]

@@ -1,0 +1,565 @@
+"""Properties of the reachable markings of a net, decided by breadth-first exploration.
+
+Each check answers a :class:`~petriflow.check.Result`: ``holds`` after a complete
+exploration (or, for dead transitions, once every transition has fired), ``violated`` with a
+shortest witness :class:`~petriflow.check.Trace` (states are discovered in BFS order, so the
+first witness found is at the smallest depth), or ``inconclusive`` with the budget that ran
+out and the numbers reached.  A net whose exploration proves it unbounded is inconclusive for
+every property but boundedness, which it violates.
+
+The properties are those SEMANTICS.md section 8 asks of compiled nets: deadlock freedom
+(with terminal markings allowed, e.g. an FSM in a final state), 1-safety and k-boundedness,
+dead transitions, home markings and reversibility, and invariants over places such as
+"exactly one active node" (:func:`exactly_one`, :func:`at_most_one`, :func:`never_both`).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from petriflow.check._explore import Budget, Search, lookup, search, sorted_unique
+from petriflow.check._result import Result, Stats, Trace, Verdict
+from petriflow.errors import CheckError
+from petriflow.nets import Marking, Net, fire, fire_sequence
+
+__all__ = [
+    "PlaceInvariant",
+    "at_most_one",
+    "check_bounded",
+    "check_deadlock",
+    "check_home_marking",
+    "check_invariant",
+    "check_reversible",
+    "check_safe",
+    "exactly_one",
+    "find_dead_transitions",
+    "never_both",
+]
+
+IntArray = npt.NDArray[np.int64]
+BoolArray = npt.NDArray[np.bool_]
+#: Markings allowed to be dead: a predicate, or place names any of which marked suffices.
+TerminalSpec = Callable[[Marking], bool] | Iterable[str] | str | None
+
+
+# -- invariants over places ------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True, repr=False)
+class PlaceInvariant:
+    """A condition on the token counts of named places, evaluated on many markings at once.
+
+    Build one with :func:`exactly_one`, :func:`at_most_one` or :func:`never_both`.
+    """
+
+    kind: str
+    places: tuple[str, ...]
+
+    def __repr__(self) -> str:
+        if self.kind == "never_both":
+            return f"never_both({self.places[0]!r}, {self.places[1]!r})"
+        return f"{self.kind}({list(self.places)!r})"
+
+    def evaluate(self, net: Net, counts: IntArray) -> BoolArray:
+        """Whether each row of ``counts`` (markings of ``net``) satisfies the condition."""
+        cols = [net.place_id(p) for p in self.places]
+        chosen = counts[:, cols]
+        if self.kind == "exactly_one":
+            ok: BoolArray = chosen.sum(axis=1) == 1
+        elif self.kind == "at_most_one":
+            ok = chosen.sum(axis=1) <= 1
+        elif self.kind == "never_both":
+            ok = np.logical_not((chosen > 0).all(axis=1))
+        else:
+            raise AssertionError(f"unknown place invariant kind {self.kind!r}")
+        return ok
+
+    def holds_in(self, net: Net, marking: Sequence[int]) -> bool:
+        """Whether one marking of ``net`` satisfies the condition.
+
+        >>> net = Net.from_arcs(pre={"t": ["a"]}, post={"t": ["b"]}, initial={"a": 1})
+        >>> exactly_one(["a", "b"]).holds_in(net, net.initial)
+        True
+        """
+        row = np.asarray([list(marking)], dtype=np.int64)
+        return bool(self.evaluate(net, row)[0])
+
+
+def _names(places: Iterable[str] | str, what: str, at_least: int) -> tuple[str, ...]:
+    names = (places,) if isinstance(places, str) else tuple(places)
+    if len(names) < at_least or not all(isinstance(p, str) for p in names):
+        raise CheckError(f"{what} needs at least {at_least} place name(s), not {places!r}")
+    return names
+
+
+def exactly_one(places: Iterable[str]) -> PlaceInvariant:
+    """Exactly one token in total on ``places`` (e.g. "exactly one active node").
+
+    >>> exactly_one(["idle", "busy"])
+    exactly_one(['idle', 'busy'])
+    """
+    return PlaceInvariant("exactly_one", _names(places, "exactly_one", 1))
+
+
+def at_most_one(places: Iterable[str]) -> PlaceInvariant:
+    """At most one token in total on ``places`` (mutual exclusion).
+
+    >>> at_most_one(["cs1", "cs2"])
+    at_most_one(['cs1', 'cs2'])
+    """
+    return PlaceInvariant("at_most_one", _names(places, "at_most_one", 1))
+
+
+def never_both(a: str, b: str) -> PlaceInvariant:
+    """Places ``a`` and ``b`` are never marked at the same time.
+
+    >>> never_both("open", "closed")
+    never_both('open', 'closed')
+    """
+    return PlaceInvariant("never_both", _names((a, b), "never_both", 2))
+
+
+# -- shared plumbing -------------------------------------------------------------------
+
+
+def _stats(s: Search) -> Stats:
+    return Stats(states=s.states, edges=s.edges, seconds=s.seconds, peak_bytes=s.peak_bytes,
+                 method="explicit")
+
+
+def _trace(s: Search, level: int, index: int, extra: Sequence[int] = ()) -> Trace:
+    steps = (*s.trace(level, index), *extra)
+    final = s.marking(level, index)
+    for t in extra:
+        final = fire(s.net, final, t)
+    return Trace(s.net, tuple(steps), final)
+
+
+def _inconclusive(name: str, s: Search, **details: object) -> Result:
+    reason = s.reason or "the exploration stopped before it was complete"
+    return Result(name, Verdict.INCONCLUSIVE, _stats(s), reason=reason, details=dict(details))
+
+
+def _terminal_mask(net: Net, terminal: TerminalSpec) -> Callable[[IntArray], BoolArray]:
+    if terminal is None:
+        return lambda counts: np.zeros(len(counts), dtype=np.bool_)
+    if callable(terminal):
+        predicate = terminal
+
+        def by_call(counts: IntArray) -> BoolArray:
+            return np.fromiter((bool(predicate(Marking(int(n) for n in row)))
+                                for row in counts), dtype=np.bool_, count=len(counts))
+
+        return by_call
+    names = (terminal,) if isinstance(terminal, str) else tuple(terminal)
+    if not all(isinstance(p, str) for p in names):
+        raise CheckError(f"terminal must be a predicate over markings or place names, "
+                         f"not {terminal!r}")
+    cols = [net.place_id(p) for p in names]
+
+    def by_place(counts: IntArray) -> BoolArray:
+        return np.asarray((counts[:, cols] > 0).any(axis=1), dtype=np.bool_)
+
+    return by_place
+
+
+def _less_time(budget: Budget, spent: float) -> Budget:
+    """The budget left for a second search after a first one took ``spent`` seconds."""
+    if budget.timeout is None:
+        return budget
+    # A spent budget still lets the second search start; it stops after its first chunk.
+    left = max(budget.timeout - spent, 1e-6)
+    return Budget(budget.max_states, left, budget.max_memory, budget.max_depth)
+
+
+def _find_deadlock_por() -> Callable[..., Result] | None:
+    if importlib.util.find_spec("petriflow.check._stubborn") is None:
+        return None
+    from petriflow.check import _stubborn
+
+    found: Callable[..., Result] = _stubborn.find_deadlock_por
+    return found
+
+
+# -- the properties --------------------------------------------------------------------
+
+
+def check_deadlock(
+    net: Net,
+    *,
+    terminal: TerminalSpec = None,
+    por: bool = True,
+    max_states: int | None = None,
+    timeout: float | None = None,
+    max_memory: int | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Whether no reachable marking is dead (enables nothing) without being terminal.
+
+    Parameters
+    ----------
+    net : Net
+        Any place/transition net.
+    terminal : callable or place names, optional
+        Dead markings that are allowed: ``terminal(marking) -> bool``, or place names (one
+        name or several) any of which marked makes a dead marking terminal.
+    por : bool
+        First search the stubborn-set reduced space (``find_deadlock_por``); a deadlock it
+        finds is searched again breadth-first for a shortest trace.
+    max_states, timeout, max_memory, progress
+        Budgets and progress, as for :func:`~petriflow.check.explore`.
+
+    Returns
+    -------
+    Result
+        Property ``"deadlock"``; ``violated`` with a shortest trace to a deadlock.
+
+    Examples
+    --------
+    >>> net = Net.from_arcs(pre={"a": ["p"]}, post={"a": ["done"]}, initial={"p": 1})
+    >>> r = check_deadlock(net)
+    >>> r.verdict, r.trace.names
+    (Verdict.VIOLATED, ('a',))
+    >>> check_deadlock(net, terminal=["done"]).verdict
+    Verdict.HOLDS
+    """
+    budget = Budget.of(max_states, timeout, max_memory)
+    mask = _terminal_mask(net, terminal)
+    por_answer: Result | None = None
+    por_search = _find_deadlock_por() if por else None
+    if por_search is not None:
+
+        def is_terminal(marking: Marking) -> bool:
+            row = np.asarray([list(marking)], dtype=np.int64)
+            return bool(mask(row)[0])
+
+        por_answer = por_search(net, terminal=None if terminal is None else is_terminal,
+                                max_states=max_states, timeout=timeout,
+                                max_memory=budget.max_memory)
+        if por_answer.holds:
+            return Result("deadlock", Verdict.HOLDS, por_answer.stats,
+                          details=dict(por_answer.details))
+        budget = _less_time(budget, por_answer.stats.seconds)
+    s = search(net, budget, progress=progress, deadlock=mask, cover=True)
+    if s.hit is not None and s.hit.kind == "deadlock":
+        return Result("deadlock", Verdict.VIOLATED, _stats(s),
+                      trace=_trace(s, s.hit.level, s.hit.index))
+    if s.complete:
+        if por_answer is not None and por_answer.violated:
+            raise AssertionError("the reduced search found a deadlock the full one did not")
+        return Result("deadlock", Verdict.HOLDS, _stats(s))
+    if por_answer is not None and por_answer.violated:
+        # A real deadlock, but the breadth-first search ran out before confirming that no
+        # shorter one exists.
+        return Result("deadlock", Verdict.VIOLATED, por_answer.stats,
+                      trace=por_answer.trace, reason=s.reason, details={"shortest": False})
+    return _inconclusive("deadlock", s)
+
+
+def check_bounded(
+    net: Net,
+    k: int,
+    *,
+    max_states: int | None = None,
+    timeout: float | None = None,
+    max_memory: int | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Whether no reachable marking puts more than ``k`` tokens on one place.
+
+    An unbounded net is detected as such (a marking strictly covering one of its
+    ancestors; ``details["unbounded"]`` is then true); the search then goes on only as deep
+    as the pumped witness, so the trace is still a shortest one unless a budget runs out
+    first (``details["shortest"]`` is then false).
+
+    Returns
+    -------
+    Result
+        Property ``"bounded"`` with ``details["k"]``; ``violated`` with a shortest trace to
+        a marking with more than ``k`` tokens on a place (``details["place"]`` names it).
+
+    Examples
+    --------
+    >>> grow = Net.from_arcs(pre={"t": ["p"]}, post={"t": {"p": 2}}, initial={"p": 1})
+    >>> r = check_bounded(grow, 3)
+    >>> r.verdict, r.trace.names, r.details["unbounded"]
+    (Verdict.VIOLATED, ('t', 't', 't'), True)
+    """
+    if not isinstance(k, int) or isinstance(k, bool) or k < 0:
+        raise CheckError(f"k={k!r} is not a bound; give an int >= 0")
+    return _bounded(net, k, "bounded", Budget.of(max_states, timeout, max_memory), progress)
+
+
+def check_safe(
+    net: Net,
+    *,
+    max_states: int | None = None,
+    timeout: float | None = None,
+    max_memory: int | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Whether the net is 1-safe: no reachable marking puts two tokens on one place.
+
+    Returns
+    -------
+    Result
+        Property ``"safe"``; ``violated`` with a shortest trace to an unsafe marking.
+
+    Examples
+    --------
+    >>> net = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q", "r"]}, initial={"p": 1, "q": 1})
+    >>> r = check_safe(net)
+    >>> r.verdict, r.trace.names, r.details["place"]
+    (Verdict.VIOLATED, ('t',), 'q')
+    """
+    return _bounded(net, 1, "safe", Budget.of(max_states, timeout, max_memory), progress)
+
+
+def _bounded(net: Net, k: int, name: str, budget: Budget, progress: bool | None) -> Result:
+    def over(level: int, counts: IntArray) -> int | None:
+        bad = np.flatnonzero(counts.max(axis=1, initial=0) > k)
+        return int(bad[0]) if len(bad) else None
+
+    def violated(s: Search, trace: Trace, **details: object) -> Result:
+        place = net.places[int(np.argmax(trace.final))].name
+        return Result(name, Verdict.VIOLATED, _stats(s), trace=trace,
+                      details={"k": k, "place": place, **details})
+
+    s = search(net, budget, progress=progress, check=over, cover=True, stop_unsafe=k >= 1,
+               counts=k == 0)
+    if s.hit is not None and s.hit.kind == "unsafe" and s.hit.transition is not None:
+        if k == 1:
+            return violated(s, _trace(s, s.hit.level, s.hit.index, (s.hit.transition,)))
+        s = search(net, budget, progress=progress, check=over, cover=True, counts=True)
+    if s.hit is not None and s.hit.kind == "state":
+        return violated(s, _trace(s, s.hit.level, s.hit.index))
+    if s.hit is not None and s.hit.kind == "cover" and s.hit.ancestor is not None:
+        pumped = _pumped(s, k)
+        left = _less_time(budget, s.seconds)
+        deeper = Budget(left.max_states, left.timeout, left.max_memory, len(pumped))
+        again = search(net, deeper, progress=progress, check=over, counts=True)
+        if again.hit is not None and again.hit.kind == "state":
+            return violated(again, _trace(again, again.hit.level, again.hit.index),
+                            unbounded=True)
+        return Result(name, Verdict.VIOLATED, _stats(again), trace=pumped,
+                      reason=again.reason, details={"k": k, "unbounded": True,
+                                                    "shortest": False,
+                                                    "place": net.places[
+                                                        int(np.argmax(pumped.final))].name})
+    if s.complete:
+        return Result(name, Verdict.HOLDS, _stats(s), details={"k": k})
+    return _inconclusive(name, s, k=k)
+
+
+def _pumped(s: Search, k: int) -> Trace:
+    """Repeat the covering cycle of an unbounded net until a place holds more than ``k``."""
+    if s.hit is None or s.hit.ancestor is None:
+        raise AssertionError("no covering pair to pump")
+    depth, a_index = s.hit.ancestor
+    big = s.marking(s.hit.level, s.hit.index)
+    small = s.marking(depth, a_index)
+    steps = s.trace(s.hit.level, s.hit.index)
+    cycle = steps[depth:]
+    growth = [b - a for a, b in zip(small, big, strict=True)]
+    rounds = min(max(0, -(-(k + 1 - b) // g)) for b, g in zip(big, growth, strict=True) if g > 0)
+    steps = steps + cycle * rounds
+    return Trace(s.net, tuple(steps), fire_sequence(s.net, steps))
+
+
+def find_dead_transitions(
+    net: Net,
+    *,
+    max_states: int | None = None,
+    timeout: float | None = None,
+    max_memory: int | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Which transitions no reachable marking enables.
+
+    The search stops as soon as every transition has been seen enabled.
+
+    Returns
+    -------
+    Result
+        Property ``"no-dead-transitions"``; ``violated`` lists the dead transitions' names
+        in ``details["dead"]`` (there is no trace: nothing witnesses that a transition never
+        fires but the whole state space).  When inconclusive, ``details["not_seen"]`` lists
+        the transitions not yet seen enabled.
+
+    Examples
+    --------
+    >>> net = Net.from_arcs(pre={"a": ["p"], "b": ["q"]}, initial={"p": 1})
+    >>> r = find_dead_transitions(net)
+    >>> r.verdict, r.details["dead"]
+    (Verdict.VIOLATED, ['b'])
+    """
+    budget = Budget.of(max_states, timeout, max_memory)
+    s = search(net, budget, progress=progress, until_all_fired=True, cover=True)
+    unseen = [net.transitions[t].name for t in np.flatnonzero(~s.fired)]
+    if not unseen:
+        return Result("no-dead-transitions", Verdict.HOLDS, _stats(s), details={"dead": []})
+    if s.complete:
+        return Result("no-dead-transitions", Verdict.VIOLATED, _stats(s),
+                      details={"dead": unseen})
+    return _inconclusive("no-dead-transitions", s, not_seen=unseen)
+
+
+def check_invariant(
+    net: Net,
+    predicate: PlaceInvariant | Callable[[Marking], bool],
+    *,
+    name: str | None = None,
+    max_states: int | None = None,
+    timeout: float | None = None,
+    max_memory: int | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Whether every reachable marking satisfies ``predicate``.
+
+    Parameters
+    ----------
+    predicate : PlaceInvariant or callable
+        :func:`exactly_one`, :func:`at_most_one`, :func:`never_both` (evaluated on whole
+        BFS levels at once), or any ``predicate(marking) -> bool`` (called per marking).
+    name : str, optional
+        The property's name in the result (default: the invariant's repr, or
+        ``"invariant"``).
+
+    Examples
+    --------
+    >>> net = Net.from_arcs(pre={"go": ["a"], "back": ["b"]}, post={"go": ["b"], "back": ["a"]},
+    ...                     initial={"a": 1})
+    >>> check_invariant(net, exactly_one(["a", "b"])).verdict
+    Verdict.HOLDS
+    >>> r = check_invariant(net, lambda m: m[1] == 0, name="b stays empty")
+    >>> r.property, r.verdict, r.trace.names
+    ('b stays empty', Verdict.VIOLATED, ('go',))
+    """
+    if isinstance(predicate, PlaceInvariant):
+        for p in predicate.places:
+            net.place_id(p)
+        invariant = predicate
+
+        def vector(level: int, counts: IntArray) -> int | None:
+            bad = np.flatnonzero(~invariant.evaluate(net, counts))
+            return int(bad[0]) if len(bad) else None
+
+        check = vector
+        label = name or repr(predicate)
+    elif callable(predicate):
+        call = predicate
+
+        def each(level: int, counts: IntArray) -> int | None:
+            for i, row in enumerate(counts):
+                if not call(Marking(int(n) for n in row)):
+                    return i
+            return None
+
+        check = each
+        label = name or "invariant"
+    else:
+        raise CheckError(f"predicate must be a PlaceInvariant or a callable on markings, "
+                         f"not {predicate!r}")
+    budget = Budget.of(max_states, timeout, max_memory)
+    s = search(net, budget, progress=progress, check=check, cover=True)
+    if s.hit is not None and s.hit.kind == "state":
+        return Result(label, Verdict.VIOLATED, _stats(s),
+                      trace=_trace(s, s.hit.level, s.hit.index))
+    if s.complete:
+        return Result(label, Verdict.HOLDS, _stats(s))
+    return _inconclusive(label, s)
+
+
+def check_home_marking(
+    net: Net,
+    marking: Sequence[int],
+    *,
+    max_states: int | None = None,
+    timeout: float | None = None,
+    max_memory: int | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Whether ``marking`` is a home marking: every reachable marking can reach it.
+
+    The whole state space is explored, then searched backwards from ``marking``.
+
+    Returns
+    -------
+    Result
+        Property ``"home-marking"``; ``violated`` with a shortest trace to a reachable
+        marking from which ``marking`` cannot be reached (the empty trace when ``marking``
+        is not reachable at all; ``details["reachable"]`` says which).
+
+    Examples
+    --------
+    >>> net = Net.from_arcs(pre={"a": ["p"], "b": ["q"]}, post={"a": ["q"], "b": ["r"]},
+    ...                     initial={"p": 1})
+    >>> r = check_home_marking(net, net.marking({"q": 1}))
+    >>> r.verdict, r.trace.names
+    (Verdict.VIOLATED, ('a', 'b'))
+    >>> check_home_marking(net, net.marking({"r": 1})).verdict
+    Verdict.HOLDS
+    """
+    return _home(net, marking, "home-marking", Budget.of(max_states, timeout, max_memory),
+                 progress)
+
+
+def check_reversible(
+    net: Net,
+    *,
+    max_states: int | None = None,
+    timeout: float | None = None,
+    max_memory: int | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Whether the net is reversible: its initial marking is a home marking.
+
+    Examples
+    --------
+    >>> net = Net.from_arcs(pre={"go": ["a"], "back": ["b"]}, post={"go": ["b"], "back": ["a"]},
+    ...                     initial={"a": 1})
+    >>> check_reversible(net).verdict
+    Verdict.HOLDS
+    """
+    return _home(net, net.initial, "reversible", Budget.of(max_states, timeout, max_memory),
+                 progress)
+
+
+def _home(net: Net, marking: Sequence[int], name: str, budget: Budget,
+          progress: bool | None) -> Result:
+    target = Marking(marking)
+    s = search(net, budget, progress=progress, cover=True)
+    if not s.complete:
+        return _inconclusive(name, s)
+    key = s.key_of(target)
+    sorted_keys, numbers = s.global_index()
+    home = -1 if key is None else int(lookup(s, sorted_keys, numbers, key)[0])
+    if home < 0:
+        return Result(name, Verdict.VIOLATED, _stats(s), trace=Trace(net, (), net.initial),
+                      details={"reachable": False})
+    in_order = np.concatenate(s.levels)
+    reaches = np.zeros(s.states, dtype=np.bool_)
+    reaches[home] = True
+    frontier = np.asarray([home], dtype=np.int64)
+    step = max(1, (1 << 18) // max(1, len(net.transitions)))
+    while len(frontier):
+        found: list[IntArray] = []
+        for lo in range(0, len(frontier), step):
+            rows = s.rep.rows(in_order[frontier[lo: lo + step]])
+            _, _, cand = s.rep.predecessors(rows)
+            ids = lookup(s, sorted_keys, numbers, s.rep.keys(cand))
+            ids = ids[ids >= 0]
+            found.append(np.asarray(sorted_unique(ids[~reaches[ids]]), dtype=np.int64))
+        frontier = np.asarray(sorted_unique(np.concatenate(found)), dtype=np.int64)
+        reaches[frontier] = True
+    stuck = np.flatnonzero(~reaches)
+    if len(stuck) == 0:
+        return Result(name, Verdict.HOLDS, _stats(s))
+    level, index = s.level_of(int(stuck[0]))
+    return Result(name, Verdict.VIOLATED, _stats(s), trace=_trace(s, level, index),
+                  details={"reachable": True, "stuck": len(stuck)})

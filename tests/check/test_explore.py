@@ -1,0 +1,257 @@
+"""Tests of the breadth-first explorer (petriflow/check/_explore.py) on nets with known spaces."""
+
+from __future__ import annotations
+
+import itertools
+
+import networkx as nx
+import pytest
+
+from petriflow.check import _explore, explore, reachability_graph
+from petriflow.check._explore import Budget, default_max_memory, fast_path_applies
+from petriflow.errors import CheckError
+from petriflow.nets import Net, NetBuilder, enabled, fire
+
+
+def toggles(n: int, prefix: str = "") -> Net:
+    """``n`` independent two-state cycles: ``2**n`` states, ``n * 2**n`` edges."""
+    pre = {}
+    post = {}
+    for i in range(n):
+        pre[f"{prefix}on{i}"] = [f"{prefix}a{i}"]
+        post[f"{prefix}on{i}"] = [f"{prefix}b{i}"]
+        pre[f"{prefix}off{i}"] = [f"{prefix}b{i}"]
+        post[f"{prefix}off{i}"] = [f"{prefix}a{i}"]
+    return Net.from_arcs(pre=pre, post=post, initial={f"{prefix}a{i}": 1 for i in range(n)})
+
+
+def ring(n: int, tokens: int) -> Net:
+    """A ring of ``n`` cells, ``tokens`` of them full; a token moves on into a free cell.
+
+    Each cell is a place and its complement (``2 n`` places), so the net is 1-safe.
+    """
+    b = NetBuilder(f"ring{n}")
+    for i in range(n):
+        b.place(f"p{i}", tokens=int(i < tokens))
+        b.place(f"free{i}", tokens=int(i >= tokens))
+    for i in range(n):
+        j = (i + 1) % n
+        b.transition(f"t{i}")
+        b.arc(f"p{i}", f"t{i}")
+        b.arc(f"free{j}", f"t{i}")
+        b.arc(f"t{i}", f"p{j}")
+        b.arc(f"t{i}", f"free{i}")
+    return b.build()
+
+
+def naive(net: Net, limit: int = 100_000) -> tuple[int, int, int, int]:
+    """States, edges, deadlocks and max tokens by a plain set-based search."""
+    seen = {net.initial}
+    todo = [net.initial]
+    edges = deadlocks = 0
+    while todo:
+        m = todo.pop()
+        ts = enabled(net, m)
+        edges += len(ts)
+        deadlocks += not ts
+        for t in ts:
+            m2 = fire(net, m, t)
+            if m2 not in seen:
+                seen.add(m2)
+                todo.append(m2)
+        if len(seen) > limit:
+            raise AssertionError("naive search over its limit")
+    return len(seen), edges, deadlocks, max(max(m, default=0) for m in seen)
+
+
+def test_two_state_cycle() -> None:
+    net = Net.from_arcs(pre={"go": ["a"], "back": ["b"]}, post={"go": ["b"], "back": ["a"]},
+                        initial={"a": 1})
+    space = explore(net)
+    assert (space.states, space.edges, space.deadlocks, space.levels) == (2, 2, 0, 2)
+    assert space.complete and space.safe and space.bounded and space.reason is None
+    assert space.max_tokens == 1 and space.method == "bits"
+    assert space.peak_bytes > 0 and space.seconds >= 0
+
+
+def test_independent_toggles_counts() -> None:
+    space = explore(toggles(8))
+    assert (space.states, space.edges, space.deadlocks, space.levels) == (256, 8 * 256, 0, 9)
+
+
+def test_net_without_transitions_or_places() -> None:
+    lonely = Net.from_arcs(initial={"p": 1})
+    space = explore(lonely)
+    assert (space.states, space.edges, space.deadlocks, space.max_tokens) == (1, 0, 1, 1)
+    empty = NetBuilder("empty").build()
+    space = explore(empty)
+    assert (space.states, space.edges, space.deadlocks, space.max_tokens) == (1, 0, 1, 0)
+
+
+def test_weights_take_the_count_path() -> None:
+    net = Net.from_arcs(pre={"split": {"p": 2}, "join": ["q", "q"]}, post={"split": {"q": 2}},
+                        initial={"p": 4})
+    space = explore(net)
+    assert space.method == "counts" and space.complete
+    assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
+    assert space.safe is False and space.bounded is True
+
+
+def test_read_arcs_need_but_keep_tokens() -> None:
+    net = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, read={"t": ["r"]},
+                        initial={"p": 1, "r": 1})
+    space = explore(net)
+    assert (space.states, space.edges, space.deadlocks) == (2, 1, 1)
+    weighted = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, read={"t": {"r": 2}},
+                             initial={"p": 1, "r": 1})
+    assert explore(weighted).states == 1
+
+
+def test_unsafe_ordinary_net_falls_back_to_counts() -> None:
+    net = Net.from_arcs(pre={"t": ["p"], "u": ["q"]}, post={"t": ["q"], "u": ["r"]},
+                        initial={"p": 1, "q": 1})
+    assert fast_path_applies(net)
+    space = explore(net)
+    assert space.method == "counts" and space.safe is False and space.max_tokens == 2
+    assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
+
+
+def test_unbounded_net_is_detected_not_looped_on() -> None:
+    grow = Net.from_arcs(pre={"t": ["p"], "u": ["q"]}, post={"t": ["p", "q"], "u": ["r"]},
+                         initial={"p": 1})
+    space = explore(grow)
+    assert not space.complete and space.bounded is False and space.safe is False
+    assert space.reason is not None and space.reason.startswith("unbounded")
+
+
+def test_source_transition_is_unbounded() -> None:
+    space = explore(Net.from_arcs(post={"make": ["p"]}))
+    assert space.bounded is False and space.states == 2
+
+
+def test_max_states_is_inconclusive_with_the_numbers_reached() -> None:
+    space = explore(toggles(6), max_states=20)
+    assert not space.complete and space.states == 20
+    assert space.reason is not None and "max_states=20" in space.reason
+    assert space.safe is None and space.bounded is None
+    assert explore(toggles(3), max_states=8).complete
+
+
+def test_timeout_is_inconclusive() -> None:
+    space = explore(toggles(22), timeout=0.05)
+    assert not space.complete and 0 < space.states < 2**22
+    assert space.reason is not None and "timeout" in space.reason
+
+
+def test_memory_ceiling_is_inconclusive() -> None:
+    space = explore(toggles(16), max_memory=20_000)
+    assert not space.complete and space.states < 2**16
+    assert space.reason is not None and "max_memory" in space.reason
+    assert space.peak_bytes > 20_000
+
+
+def test_bad_budgets_are_refused() -> None:
+    net = toggles(1)
+    with pytest.raises(CheckError, match="max_states=0"):
+        explore(net, max_states=0)
+    with pytest.raises(CheckError, match="timeout=-1"):
+        explore(net, timeout=-1)
+    with pytest.raises(CheckError, match="max_memory='a lot'"):
+        explore(net, max_memory="a lot")  # type: ignore[arg-type]
+    assert Budget.of().max_memory == pytest.approx(default_max_memory(), rel=0.5)
+
+
+@pytest.mark.parametrize("n, tokens", [(40, 1), (40, 2), (70, 2)])
+def test_more_than_64_places_uses_several_words(n: int, tokens: int) -> None:
+    net = ring(n, tokens)
+    space = explore(net)
+    assert space.method == "bits" and space.complete and space.safe
+    assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
+
+
+def test_progress_goes_to_stderr_when_asked(capsys: pytest.CaptureFixture[str]) -> None:
+    explore(toggles(4), progress=True)
+    err = capsys.readouterr().err
+    assert "states/s" in err and "frontier" in err and "(done)" in err
+    explore(toggles(4))
+    assert capsys.readouterr().err == ""
+
+
+def test_reachability_graph_edges_are_firings() -> None:
+    net = Net.from_arcs(pre={"t": ["p"], "u": ["q"], "v": ["q"]},
+                        post={"t": ["q"], "u": ["r"], "v": ["s"]}, initial={"p": 1})
+    g = reachability_graph(net)
+    assert len(g) == 4 and g.complete and g.initial == 0
+    assert g.marking(0) == net.initial
+    assert len(g.sources) == g.space.edges == 3
+    assert g.edges.shape == (3, 3) and g.edges[:, 0].tolist() == g.sources.tolist()
+    for s, t, d in zip(g.sources, g.transitions, g.targets, strict=True):
+        assert fire(net, g.marking(int(s)), int(t)) == g.marking(int(d))
+    assert list(g.depth) == [0, 1, 2, 2]
+    assert sorted(g.deadlocks().tolist()) == [2, 3]
+    assert g.index(net.marking({"r": 1})) in (2, 3)
+    assert g.index(net.marking({"p": 2})) is None
+    assert g.successors(1) == [(1, g.index(net.marking({"r": 1}))),
+                               (2, g.index(net.marking({"s": 1})))]
+    nxg = g.to_networkx()
+    assert isinstance(nxg, nx.MultiDiGraph)
+    assert nxg.number_of_nodes() == 4 and nxg.number_of_edges() == 3
+    assert {d["label"] for _, _, d in nxg.edges(data=True)} == {"t", "u", "v"}
+
+
+def test_reachability_graph_of_a_count_net() -> None:
+    net = Net.from_arcs(pre={"a": {"p": 2}, "b": ["q"]}, post={"a": ["q"], "b": ["p"]},
+                        initial={"p": 3})
+    g = reachability_graph(net)
+    assert g.space.method == "counts"
+    assert len(g) == naive(net)[0]
+    for s, t, d in zip(g.sources, g.transitions, g.targets, strict=True):
+        assert fire(net, g.marking(int(s)), int(t)) == g.marking(int(d))
+
+
+def test_partial_reachability_graph_keeps_only_stored_states() -> None:
+    g = reachability_graph(toggles(5), max_states=10)
+    assert not g.complete and len(g) == 10
+    assert int(g.targets.max()) < 10
+
+
+def test_reachability_graph_too_big_for_the_ceiling_is_refused() -> None:
+    with pytest.raises(CheckError, match="max_memory"):
+        reachability_graph(toggles(14), max_memory=4_000_000)
+
+
+def test_depths_are_shortest_distances() -> None:
+    net = ring(6, 2)
+    g = reachability_graph(net)
+    dist = nx.single_source_shortest_path_length(nx.DiGraph(
+        list(zip(g.sources.tolist(), g.targets.tolist(), strict=True))), 0)
+    assert all(dist[i] == g.depth[i] for i in range(len(g)))
+
+
+def test_every_marking_of_a_small_product_is_found() -> None:
+    net = toggles(3)
+    g = reachability_graph(net)
+    found = {tuple(g.marking(i)) for i in range(len(g))}
+    expected = {tuple(x for bit in bits for x in ((1, 0) if bit == 0 else (0, 1)))
+                for bits in itertools.product((0, 1), repeat=3)}
+    assert found == expected
+
+
+def test_hash_collisions_restart_on_byte_keys(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Every row hashes to 0: the first duplicate-looking pair of different rows is a
+    # collision, and the search must still count exactly (on byte keys).
+    original = _explore._Hashed.keys
+
+    def constant_hash(self: _explore._Hashed, rows: object) -> object:
+        keys = original(self, rows)  # type: ignore[arg-type]
+        keys[:, 0] = 0
+        return keys
+
+    monkeypatch.setattr(_explore._Hashed, "keys", constant_hash)
+    net = ring(40, 2)
+    space = explore(net)
+    assert space.complete and (space.states, space.edges) == naive(net)[:2]
+    assert isinstance(_explore.search(net, Budget.of()).rep.keying, _explore._Bytes)
+    weighted = Net.from_arcs(pre={"a": {"p": 2}, "b": ["q"]}, post={"a": ["q"], "b": ["p"]},
+                             initial={"p": 3})
+    assert explore(weighted).states == naive(weighted)[0]

@@ -1,0 +1,275 @@
+"""Tests of the properties (petriflow/check/properties.py) on tiny nets with known answers."""
+
+from __future__ import annotations
+
+import pytest
+
+from petriflow.check import (
+    Verdict,
+    at_most_one,
+    check_bounded,
+    check_deadlock,
+    check_home_marking,
+    check_invariant,
+    check_reversible,
+    check_safe,
+    exactly_one,
+    find_dead_transitions,
+    never_both,
+)
+from petriflow.errors import CheckError, NetError
+from petriflow.nets import Marking, Net, fire_sequence
+from tests.check.test_explore import toggles
+
+
+def replays(net: Net, trace: object) -> None:
+    """The trace fires from the initial marking and ends where it says."""
+    assert trace is not None
+    assert fire_sequence(net, trace.transitions) == trace.final  # type: ignore[attr-defined]
+
+
+def two_roads() -> Net:
+    """A long road (4 steps) and a short one (2 steps) to two different dead ends."""
+    return Net.from_arcs(
+        pre={"l1": ["s"], "l2": ["a"], "l3": ["b"], "l4": ["c"], "s1": ["s"], "s2": ["x"]},
+        post={"l1": ["a"], "l2": ["b"], "l3": ["c"], "l4": ["long_end"], "s1": ["x"],
+              "s2": ["short_end"]},
+        initial={"s": 1},
+    )
+
+
+def cycle() -> Net:
+    return Net.from_arcs(pre={"go": ["a"], "back": ["b"]}, post={"go": ["b"], "back": ["a"]},
+                         initial={"a": 1})
+
+
+# -- deadlock ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("por", [True, False])
+def test_deadlock_trace_is_shortest(por: bool) -> None:
+    net = two_roads()
+    r = check_deadlock(net, por=por)
+    assert r.verdict is Verdict.VIOLATED and r.property == "deadlock"
+    assert r.trace is not None and r.trace.names == ("s1", "s2")
+    replays(net, r.trace)
+    assert r.stats.states >= 3 and r.stats.method == "explicit"
+
+
+@pytest.mark.parametrize("por", [True, False])
+def test_terminal_markings_are_not_deadlocks(por: bool) -> None:
+    net = two_roads()
+    r = check_deadlock(net, terminal=["short_end"], por=por)
+    assert r.verdict is Verdict.VIOLATED and r.trace is not None
+    assert r.trace.names == ("l1", "l2", "l3", "l4")
+    assert check_deadlock(net, terminal=["short_end", "long_end"], por=por).holds
+    assert check_deadlock(net, terminal="short_end", por=por).violated
+    ends = net.place_id("short_end"), net.place_id("long_end")
+    assert check_deadlock(net, terminal=lambda m: any(m[i] for i in ends), por=por).holds
+
+
+@pytest.mark.parametrize("por", [True, False])
+def test_deadlock_free_cycle_holds(por: bool) -> None:
+    r = check_deadlock(cycle(), por=por)
+    assert r.verdict is Verdict.HOLDS and r.trace is None
+
+
+def test_initial_deadlock_has_an_empty_trace() -> None:
+    r = check_deadlock(Net.from_arcs(pre={"t": ["p"]}), por=False)
+    assert r.violated and r.trace is not None and len(r.trace) == 0
+
+
+def test_deadlock_budget_is_inconclusive() -> None:
+    r = check_deadlock(toggles(10), por=False, max_states=50)
+    assert r.verdict is Verdict.INCONCLUSIVE
+    assert r.reason is not None and "max_states=50" in r.reason and r.stats.states == 50
+
+
+def test_por_deadlock_kept_when_the_full_search_runs_out() -> None:
+    # Six independent three-step chains: 4**6 markings in full, a short path when reduced.
+    pre = {f"t{i}_{j}": [f"c{i}_{j}"] for i in range(6) for j in range(3)}
+    post = {f"t{i}_{j}": [f"c{i}_{j + 1}"] for i in range(6) for j in range(3)}
+    net = Net.from_arcs(pre=pre, post=post, initial={f"c{i}_0": 1 for i in range(6)})
+    r = check_deadlock(net, max_states=100)
+    assert r.violated and r.details["shortest"] is False and r.trace is not None
+    replays(net, r.trace)
+    assert check_deadlock(net, max_states=100, por=False).inconclusive
+
+
+def test_deadlock_of_an_unbounded_net_is_inconclusive() -> None:
+    grow = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["p", "q"]}, initial={"p": 1})
+    r = check_deadlock(grow, por=False)
+    assert r.inconclusive and r.reason is not None and "unbounded" in r.reason
+
+
+def test_deadlock_bad_terminal_is_refused() -> None:
+    with pytest.raises(CheckError, match="terminal"):
+        check_deadlock(cycle(), terminal=[3], por=False)  # type: ignore[list-item]
+    with pytest.raises(NetError, match="no place 'nowhere'"):
+        check_deadlock(cycle(), terminal=["nowhere"], por=False)
+
+
+# -- safety and boundedness --------------------------------------------------------------
+
+
+def test_unsafe_trace_is_shortest_and_replays() -> None:
+    net = Net.from_arcs(pre={"a": ["p"], "b": ["q"], "c": ["p"]},
+                        post={"a": ["q"], "b": ["r"], "c": ["r2"]},
+                        initial={"p": 1, "q": 1})
+    r = check_safe(net)
+    assert r.verdict is Verdict.VIOLATED and r.trace is not None
+    assert r.trace.names == ("a",) and r.details["place"] == "q"
+    assert r.trace.final == net.marking({"q": 2})
+    replays(net, r.trace)
+
+
+def test_safe_holds_on_a_safe_net_and_unsafe_initial_marking_is_violated() -> None:
+    assert check_safe(toggles(3)).holds
+    r = check_safe(Net.from_arcs(pre={"t": ["p"]}, initial={"p": 2}))
+    assert r.violated and r.trace is not None and len(r.trace) == 0
+
+
+def test_safety_on_weighted_nets() -> None:
+    net = Net.from_arcs(pre={"t": {"p": 2}}, post={"t": ["q"]}, initial={"p": 2})
+    r = check_safe(net)
+    assert r.violated and r.trace is not None and len(r.trace) == 0
+    assert check_bounded(net, 2).holds
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_bounded_k_on_a_token_pile(k: int) -> None:
+    # Three tokens move one by one from p to q: q holds up to 3.
+    net = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, initial={"p": 3})
+    r = check_bounded(net, k)
+    if k == 3:
+        assert r.holds and r.details["k"] == 3
+    else:
+        assert r.violated and r.trace is not None and len(r.trace) == 0  # p holds 3 already
+    assert check_bounded(net.with_initial({"q": 1, "p": 1}), 1).violated
+
+
+def test_bounded_trace_is_shortest_on_a_growing_net() -> None:
+    grow = Net.from_arcs(pre={"t": ["p"], "slow": ["p"]}, post={"t": {"p": 2}, "slow": ["p"]},
+                         initial={"p": 1})
+    for k in (1, 2, 5):
+        r = check_bounded(grow, k)
+        assert r.violated and r.trace is not None
+        assert r.details.get("unbounded") is (True if k > 1 else None)
+        assert r.trace.names == ("t",) * k
+        replays(grow, r.trace)
+
+
+def test_unbounded_witness_survives_a_tight_budget() -> None:
+    grow = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["p", "q"]}, initial={"p": 1})
+    r = check_bounded(grow, 3)
+    assert r.violated and r.trace is not None and r.trace.names == ("t",) * 4
+    replays(grow, r.trace)
+
+
+def test_bounded_refuses_bad_k_and_is_inconclusive_on_budget() -> None:
+    with pytest.raises(CheckError, match="k=-1"):
+        check_bounded(cycle(), -1)
+    r = check_bounded(toggles(8), 1, max_states=10)
+    assert r.inconclusive and r.stats.states == 10
+    assert check_bounded(Net.from_arcs(initial={"p": 0}), 0).holds
+    assert check_bounded(cycle(), 0).violated
+
+
+# -- dead transitions ------------------------------------------------------------------
+
+
+def test_dead_transitions_are_named() -> None:
+    net = Net.from_arcs(pre={"a": ["p"], "b": ["q"], "c": ["r"]}, post={"a": ["r"]},
+                        initial={"p": 1})
+    r = find_dead_transitions(net)
+    assert r.verdict is Verdict.VIOLATED and r.details["dead"] == ["b"] and r.trace is None
+
+
+def test_no_dead_transitions_stops_once_all_fired() -> None:
+    r = find_dead_transitions(toggles(10))
+    assert r.holds and r.details["dead"] == []
+    assert r.stats.states < 2**10
+
+
+def test_dead_transitions_inconclusive_names_the_unseen() -> None:
+    net = Net.from_arcs(pre={"a": ["p"], "b": ["r"], "c": ["q"]}, post={"a": ["q"], "c": ["p"]},
+                        initial={"p": 1})
+    r = find_dead_transitions(net, max_states=1)
+    assert r.inconclusive and r.details["not_seen"] == ["b", "c"]
+    assert find_dead_transitions(net).details["dead"] == ["b"]
+
+
+# -- home markings and reversibility ---------------------------------------------------
+
+
+def test_reversible_cycle_and_irreversible_chain() -> None:
+    assert check_reversible(cycle()).holds
+    chain = Net.from_arcs(pre={"a": ["p"], "b": ["q"], "back": ["q"]},
+                          post={"a": ["q"], "b": ["r"], "back": ["p"]}, initial={"p": 1})
+    r = check_reversible(chain)
+    assert r.violated and r.trace is not None and r.trace.names == ("a", "b")
+    replays(chain, r.trace)
+
+
+def test_home_marking() -> None:
+    net = Net.from_arcs(pre={"a": ["p"], "b": ["p"], "c": ["q"]},
+                        post={"a": ["q"], "b": ["r"], "c": ["r"]}, initial={"p": 1})
+    home = net.marking({"r": 1})
+    assert check_home_marking(net, home).holds
+    r = check_home_marking(net, net.marking({"q": 1}))
+    assert r.violated and r.trace is not None and r.trace.names == ("b",)
+    unreachable = check_home_marking(net, net.marking({"p": 1, "q": 1}))
+    assert unreachable.violated and unreachable.details["reachable"] is False
+    assert check_home_marking(net, Marking((0, 0, 2))).details["reachable"] is False
+
+
+def test_home_marking_on_a_count_net() -> None:
+    net = Net.from_arcs(pre={"split": {"p": 2}, "join": ["q", "r"]},
+                        post={"split": ["q", "r"], "join": {"p": 2}}, initial={"p": 4})
+    assert check_reversible(net).holds
+    assert check_home_marking(net, net.marking({"q": 2, "r": 2})).holds
+
+
+def test_reversibility_needs_the_whole_space() -> None:
+    r = check_reversible(toggles(6), max_states=10)
+    assert r.inconclusive and r.reason is not None and "max_states" in r.reason
+
+
+# -- invariants ------------------------------------------------------------------------
+
+
+def test_place_invariants() -> None:
+    net = toggles(2)
+    assert check_invariant(net, exactly_one(["a0", "b0"])).holds
+    assert check_invariant(net, at_most_one(["b0", "b1"])).violated
+    r = check_invariant(net, never_both("b0", "b1"))
+    assert r.violated and r.property == "never_both('b0', 'b1')"
+    assert r.trace is not None and len(r.trace) == 2
+    replays(net, r.trace)
+    assert r.trace.final[net.place_id("b0")] == r.trace.final[net.place_id("b1")] == 1
+
+
+def test_callable_invariant_and_name() -> None:
+    net = toggles(3)
+    r = check_invariant(net, lambda m: sum(m) == 3, name="three tokens")
+    assert r.holds and r.property == "three tokens"
+    r = check_invariant(net, lambda m: m[0] == 1)
+    assert r.violated and r.property == "invariant" and r.trace is not None
+    assert r.trace.names == ("on0",)
+
+
+def test_invariant_on_counts() -> None:
+    net = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, initial={"p": 2})
+    assert check_invariant(net, exactly_one(["p", "q"])).violated
+    r = check_invariant(net, never_both("p", "q"))
+    assert r.violated and r.trace is not None and r.trace.names == ("t",)
+
+
+def test_invariant_errors() -> None:
+    with pytest.raises(NetError, match="no place 'zz'"):
+        check_invariant(cycle(), exactly_one(["zz"]))
+    with pytest.raises(CheckError, match="predicate"):
+        check_invariant(cycle(), "a == 1")  # type: ignore[arg-type]
+    with pytest.raises(CheckError, match="at least 1"):
+        exactly_one([])
+    assert exactly_one(["a"]).holds_in(cycle(), cycle().initial)

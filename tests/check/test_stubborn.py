@@ -1,0 +1,197 @@
+"""Stubborn-set reduction: same deadlock answers as a full search, on far fewer states."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from petriflow.check import Verdict
+from petriflow.check._stubborn import find_deadlock_por
+from petriflow.errors import CheckError
+from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
+
+CAP = 400
+
+
+def full_graph(net: Net) -> tuple[set[Marking], set[Marking], set[str]] | None:
+    """Reachable markings, dead ones and transitions ever enabled; ``None`` past ``CAP``."""
+    seen = {net.initial}
+    queue = deque([net.initial])
+    dead: set[Marking] = set()
+    fireable: set[str] = set()
+    while queue:
+        m = queue.popleft()
+        ts = enabled(net, m)
+        if not ts:
+            dead.add(m)
+        for t in ts:
+            fireable.add(t.name)
+            n = fire(net, m, t)
+            if n not in seen:
+                if len(seen) >= CAP:
+                    return None
+                seen.add(n)
+                queue.append(n)
+    return seen, dead, fireable
+
+
+@st.composite
+def nets(draw: st.DrawFn) -> Net:
+    n_p = draw(st.integers(1, 6))
+    n_t = draw(st.integers(1, 6))
+    places = [f"p{i}" for i in range(n_p)]
+    subsets = st.lists(st.sampled_from(places), max_size=3, unique=True)
+    weighted = draw(st.booleans())
+    weights = st.integers(1, 2) if weighted else st.just(1)
+    pre, post, read = {}, {}, {}
+    for t in range(n_t):
+        pre[f"t{t}"] = {p: draw(weights) for p in draw(subsets)}
+        post[f"t{t}"] = {p: draw(weights) for p in draw(subsets)}
+        read[f"t{t}"] = {p: draw(weights) for p in draw(subsets)}
+    initial = {p: draw(st.integers(0, 2 if weighted else 1)) for p in places}
+    return Net.from_arcs(pre=pre, post=post, read=read, initial=initial, places=places)
+
+
+def dead_markings_por(net: Net, *, proviso: bool = False) -> tuple[set[Marking], object]:
+    """Every dead marking of the reduced graph, gathered through ``terminal``."""
+    found: set[Marking] = set()
+
+    def terminal(m: Marking) -> bool:
+        found.add(m)
+        return True
+
+    result = find_deadlock_por(net, terminal=terminal, proviso=proviso)
+    assert result.verdict is Verdict.HOLDS
+    return found, result
+
+
+@settings(max_examples=120, deadline=None)
+@given(nets(), st.booleans())
+def test_reduction_keeps_every_dead_marking_and_shrinks(net: Net, proviso: bool) -> None:
+    full = full_graph(net)
+    assume(full is not None)
+    assert full is not None
+    reachable, dead, _ = full
+    found, result = dead_markings_por(net, proviso=proviso)
+    assert found == dead
+    assert result.stats.states <= len(reachable)
+
+
+@settings(max_examples=120, deadline=None)
+@given(nets())
+def test_deadlock_verdict_and_trace_agree_with_full_search(net: Net) -> None:
+    full = full_graph(net)
+    assume(full is not None)
+    assert full is not None
+    _, dead, _ = full
+    result = find_deadlock_por(net)
+    assert result.property == "deadlock"
+    assert result.stats.method == "explicit+por"
+    if not dead:
+        assert result.verdict is Verdict.HOLDS and result.trace is None
+        return
+    assert result.verdict is Verdict.VIOLATED and result.trace is not None
+    final = fire_sequence(net, result.trace.transitions)
+    assert final == result.trace.final
+    assert final in dead
+
+
+@settings(max_examples=120, deadline=None)
+@given(nets())
+def test_proviso_keeps_every_fireable_transition(net: Net) -> None:
+    full = full_graph(net)
+    assume(full is not None)
+    assert full is not None
+    _, _, fireable = full
+    result = find_deadlock_por(net, terminal=lambda m: True, proviso=True)
+    assert set(result.details["enabled"]) == fireable  # type: ignore[arg-type]
+
+
+def components(n: int, *, cyclic: bool) -> Net:
+    """``n`` independent two-state components ``a_i -> b_i`` (and back when cyclic)."""
+    pre = {f"go{i}": [f"a{i}"] for i in range(n)}
+    post = {f"go{i}": [f"b{i}"] for i in range(n)}
+    if cyclic:
+        pre |= {f"back{i}": [f"b{i}"] for i in range(n)}
+        post |= {f"back{i}": [f"a{i}"] for i in range(n)}
+    return Net.from_arcs(pre=pre, post=post, initial={f"a{i}": 1 for i in range(n)})
+
+
+@pytest.mark.parametrize("n", [4, 10, 16])
+def test_independent_components_take_linearly_many_states(n: int) -> None:
+    result = find_deadlock_por(components(n, cyclic=False))
+    assert result.verdict is Verdict.VIOLATED
+    assert result.trace is not None and len(result.trace) == n
+    assert result.stats.states == n + 1  # full: 2 ** n
+
+
+@pytest.mark.parametrize("n", [4, 8])
+def test_cyclic_components_stay_small_with_and_without_proviso(n: int) -> None:
+    net = components(n, cyclic=True)
+    plain = find_deadlock_por(net)
+    assert plain.verdict is Verdict.HOLDS
+    assert plain.stats.states <= n + 2  # full: 2 ** n
+    with_proviso = find_deadlock_por(net, proviso=True)
+    assert with_proviso.verdict is Verdict.HOLDS
+    assert with_proviso.stats.states <= 2**n
+    assert with_proviso.details["fully_expanded"] >= 1
+    assert len(with_proviso.details["enabled"]) == 2 * n  # type: ignore[arg-type]
+
+
+def test_a_reader_and_a_consumer_of_one_place_are_dependent() -> None:
+    # t reads p, u consumes p: firing u first disables t, and leads to the dead marking
+    # {q, s}; treating them as independent would only find {r, s}.
+    net = Net.from_arcs(pre={"t": ["q"], "u": ["p"]}, read={"t": ["p"]},
+                        post={"t": ["r"], "u": ["s"]}, initial={"p": 1, "q": 1})
+    found, _ = dead_markings_por(net)
+    assert found == {net.marking(["r", "s"]), net.marking(["q", "s"])}
+    result = find_deadlock_por(net, terminal=lambda m: m[net.place_id("r")] == 1)
+    assert result.verdict is Verdict.VIOLATED and result.trace is not None
+    assert result.trace.names == ("u",)
+
+
+def test_two_readers_are_independent() -> None:
+    net = Net.from_arcs(pre={"t": ["a"], "u": ["b"]}, read={"t": ["p"], "u": ["p"]},
+                        post={"t": ["c"], "u": ["d"]}, initial={"p": 1, "a": 1, "b": 1})
+    result = find_deadlock_por(net)
+    assert result.verdict is Verdict.VIOLATED
+    assert result.stats.states == 3  # full: 4
+
+
+def test_unsafe_and_weighted_nets_use_token_counts() -> None:
+    unsafe = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, initial={"p": 2})
+    result = find_deadlock_por(unsafe)
+    assert result.trace is not None and result.trace.final == unsafe.marking({"q": 2})
+    # Ordinary and safe at first; b puts a second token on q.
+    grows = Net.from_arcs(pre={"a": ["p"], "b": ["r"]}, post={"a": ["q", "r"], "b": ["q"]},
+                          initial={"p": 1})
+    result = find_deadlock_por(grows)
+    assert result.trace is not None and result.trace.final == grows.marking({"q": 2})
+    weighted = Net.from_arcs(pre={"t": {"p": 2}}, post={"t": ["q"]}, initial={"p": 3})
+    result = find_deadlock_por(weighted)
+    assert result.trace is not None and result.trace.final == weighted.marking({"p": 1, "q": 1})
+
+
+def test_budgets_give_inconclusive_answers_with_the_reason() -> None:
+    counter = Net.from_arcs(pre={"t": ["p"]}, post={"t": {"p": 1, "q": 1}},
+                            initial={"p": 1, "q": 2})
+    result = find_deadlock_por(counter, max_states=50)
+    assert result.verdict is Verdict.INCONCLUSIVE
+    assert result.stats.states == 50
+    assert result.reason is not None and "max_states=50 reached" in result.reason
+    result = find_deadlock_por(counter, max_memory=2000)
+    assert result.verdict is Verdict.INCONCLUSIVE
+    assert result.reason is not None and "max_memory=2000 bytes reached" in result.reason
+    result = find_deadlock_por(counter, timeout=0.01)
+    assert result.verdict is Verdict.INCONCLUSIVE
+    assert result.reason is not None and "timeout=0.01 s reached" in result.reason
+
+
+@pytest.mark.parametrize("bad", [{"max_states": 0}, {"timeout": -1}, {"max_memory": 1.5},
+                                 {"max_states": True}, {"terminal": 3}])
+def test_bad_arguments_are_refused(bad: dict[str, object]) -> None:
+    with pytest.raises(CheckError, match=next(iter(bad))):
+        find_deadlock_por(components(2, cyclic=False), **bad)  # type: ignore[arg-type]

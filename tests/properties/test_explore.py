@@ -1,0 +1,115 @@
+"""Hypothesis: the explorer agrees with a naive set-based search on random nets, and every
+trace a property returns replays to the marking it reports."""
+
+from __future__ import annotations
+
+from collections import deque
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from petriflow.check import (
+    check_bounded,
+    check_deadlock,
+    check_invariant,
+    check_safe,
+    explore,
+    find_dead_transitions,
+    reachability_graph,
+)
+from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
+from tests.properties.strategies import nets, safe_nets
+
+LIMIT = 400
+
+
+def naive(net: Net, limit: int = LIMIT) -> dict[Marking, int] | None:
+    """Breadth-first depths of every reachable marking, or ``None`` past ``limit`` states."""
+    depth = {net.initial: 0}
+    todo = deque([net.initial])
+    while todo:
+        m = todo.popleft()
+        for t in enabled(net, m):
+            m2 = fire(net, m, t)
+            if m2 not in depth:
+                depth[m2] = depth[m] + 1
+                if len(depth) > limit:
+                    return None
+                todo.append(m2)
+    return depth
+
+
+def _agree(net: Net) -> None:
+    truth = naive(net)
+    space = explore(net, max_states=4 * LIMIT, progress=False)
+    if truth is None:
+        assert not space.complete or space.states > LIMIT
+        return
+    assert space.complete, space.reason
+    assert space.states == len(truth)
+    assert space.edges == sum(len(enabled(net, m)) for m in truth)
+    assert space.deadlocks == sum(not enabled(net, m) for m in truth)
+    assert space.max_tokens == max(max(m, default=0) for m in truth)
+    assert space.safe is all(m.is_safe() for m in truth)
+    assert space.levels == max(truth.values()) + 1
+    graph = reachability_graph(net, progress=False)
+    assert {graph.marking(i) for i in range(len(graph))} == set(truth)
+    assert all(truth[graph.marking(i)] == graph.depth[i] for i in range(len(graph)))
+
+
+@settings(max_examples=150, deadline=None)
+@given(nets())
+def test_explorer_agrees_with_naive_search_on_pt_nets(net: Net) -> None:
+    _agree(net)
+
+
+@settings(max_examples=100, deadline=None)
+@given(safe_nets())
+def test_explorer_agrees_with_naive_search_on_safe_nets(net: Net) -> None:
+    _agree(net)
+
+
+@settings(max_examples=100, deadline=None)
+@given(nets(max_weight=1, max_tokens=1))
+def test_unsafe_ordinary_nets_fall_back_and_agree(net: Net) -> None:
+    _agree(net)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.one_of(nets(), safe_nets()), st.integers(0, 3))
+def test_property_traces_replay_and_are_shortest(net: Net, k: int) -> None:
+    truth = naive(net)
+    budget = {"max_states": 4 * LIMIT}
+    results = [
+        check_deadlock(net, por=False, **budget),
+        check_safe(net, **budget),
+        check_bounded(net, k, **budget),
+        check_invariant(net, lambda m: sum(m) <= 3, **budget),
+    ]
+    for r in results:
+        if r.trace is not None:
+            assert fire_sequence(net, r.trace.transitions) == r.trace.final
+    if truth is None:
+        return
+    dead = [m for m in truth if not enabled(net, m)]
+    deadlock, safe, bounded, small = results
+    assert deadlock.violated is bool(dead) and deadlock.holds is not bool(dead)
+    if dead and deadlock.trace is not None:
+        assert len(deadlock.trace) == min(truth[m] for m in dead)
+    unsafe = [m for m in truth if not m.is_safe()]
+    assert safe.violated is bool(unsafe)
+    if safe.trace is not None:
+        assert len(safe.trace) == min(truth[m] for m in unsafe)
+    over = [m for m in truth if max(m, default=0) > k]
+    assert bounded.violated is bool(over)
+    if bounded.trace is not None:
+        assert len(bounded.trace) == min(truth[m] for m in over)
+    big = [m for m in truth if sum(m) > 3]
+    assert small.violated is bool(big)
+    if small.trace is not None:
+        assert len(small.trace) == min(truth[m] for m in big)
+    fired = {t.name for m in truth for t in enabled(net, m)}
+    r = find_dead_transitions(net, **budget)
+    assert r.holds is (len(fired) == len(net.transitions))
+    if r.violated:
+        assert set(r.details["dead"]) == {t.name for t in net.transitions} - fired
