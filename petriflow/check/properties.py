@@ -207,7 +207,9 @@ def check_deadlock(
         Any place/transition net.
     terminal : callable or place names, optional
         Dead markings that are allowed: ``terminal(marking) -> bool``, or place names (one
-        name or several) any of which marked makes a dead marking terminal.
+        name or several) any of which marked makes a dead marking terminal.  By default
+        the places whose role is ``"final"`` (the final states of a compiled FSM,
+        SEMANTICS.md section 9) are terminal; pass ``()`` to allow no dead marking at all.
     por : bool
         First search the stubborn-set reduced space (``find_deadlock_por``); a deadlock it
         finds is searched again breadth-first for a shortest trace.
@@ -229,6 +231,10 @@ def check_deadlock(
     Verdict.HOLDS
     """
     budget = Budget.of(max_states, timeout, max_memory)
+    if terminal is None:
+        terminal = [p.name for p in net.places if p.role == "final"] or None
+    elif not callable(terminal) and not isinstance(terminal, str):
+        terminal = tuple(terminal) or None
     mask = _terminal_mask(net, terminal)
     por_answer: Result | None = None
     por_search = _find_deadlock_por() if por else None

@@ -26,9 +26,19 @@ def _load_pnml(path: Path) -> list[tuple[str, Net]]:
     return [(net.name or path.stem, net)]
 
 
+def _load_graph_file(path: Path) -> list[tuple[str, Net]]:
+    # The colour level is what the runtime executes (⊥, pruning, activity), so it is the
+    # net every command proves, renders and exports for a graph file.
+    from petriflow.compile import compile_graph
+    from petriflow.graph import load_graphs
+
+    return [(name, compile_graph(graph, colours=True)) for name, graph in load_graphs(path)]
+
+
 #: Input suffix (lower case, with the dot) -> loader; the one place new formats plug in.
 _LOADERS: dict[str, Callable[[Path], list[tuple[str, Net]]]] = {
     ".pnml": _load_pnml,
+    ".py": _load_graph_file,
 }
 
 
@@ -43,7 +53,7 @@ def load_nets(path: str | Path) -> list[tuple[str, Net]]:
     Traceback (most recent call last):
     ...
     petriflow.errors.PetriflowError: cannot read 'model.txt': unknown suffix '.txt'; \
-petriflow reads .pnml files
+petriflow reads .pnml, .py files
     """
     path = Path(path)
     loader = _LOADERS.get(path.suffix.lower())

@@ -1,4 +1,8 @@
-"""``petriflow render FILE -o OUT``: draw each net of a file as SVG, PDF, PNG or DOT."""
+"""``petriflow render FILE -o OUT``: draw each graph or net of a file as SVG, PDF, PNG or DOT.
+
+A graph file (``.py``) is drawn in the dissertation's simplified graph notation; ``--net``
+draws its compiled net instead.  A ``.pnml`` file is always a net.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,7 @@ from pathlib import Path
 
 from petriflow.cli._load import load_nets
 from petriflow.errors import ExportError
-from petriflow.nets.render import render_to_file
+from petriflow.nets.render import render_to_file, write_drawing
 
 __all__ = ["register"]
 
@@ -22,7 +26,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "picks the format (.svg, .pdf, .png need Graphviz's dot; .dot/.gv do not). A file "
         "with several nets writes OUT's stem, a dash and the net's name for each.",
     )
-    parser.add_argument("file", metavar="FILE", help="a .pnml file")
+    parser.add_argument("file", metavar="FILE", help="a graph file (.py) or a .pnml file")
+    parser.add_argument("--net", action="store_true",
+                        help="for a graph file, draw the compiled Petri net, not the graph")
     parser.add_argument("-o", "--output", metavar="OUT", required=True,
                         help="where to write: out.svg, out.pdf, out.png or out.dot")
     parser.add_argument("--enabled", action="store_true",
@@ -43,7 +49,16 @@ def _outputs(out: Path, names: list[str]) -> list[Path]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Write the drawing of every net in ``args.file``; exit status 0."""
+    """Write the drawing of every graph or net in ``args.file``; exit status 0."""
+    if Path(args.file).suffix.lower() == ".py" and not args.net:
+        from petriflow.graph import load_graphs
+        from petriflow.graph.render import render
+
+        graphs = load_graphs(args.file)
+        for (_, graph), path in zip(graphs, _outputs(Path(args.output), [n for n, _ in graphs]),
+                                    strict=True):
+            print(f"wrote {write_drawing(render(graph), path)}")
+        return 0
     nets = load_nets(args.file)
     for (_, net), path in zip(nets, _outputs(Path(args.output), [n for n, _ in nets]),
                               strict=True):

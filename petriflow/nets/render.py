@@ -36,7 +36,14 @@ from petriflow.errors import ExportError, NetError
 from petriflow.nets._firing import enabled
 from petriflow.nets._net import Marking, Net, Place, Transition
 
-__all__ = ["CATEGORY_STYLES", "ROLE_CATEGORIES", "place_category", "render", "render_to_file"]
+__all__ = [
+    "CATEGORY_STYLES",
+    "ROLE_CATEGORIES",
+    "place_category",
+    "render",
+    "render_to_file",
+    "write_drawing",
+]
 
 #: What a place is for, by its ``role`` (SEMANTICS.md section 1): ``"enabling"`` places say
 #: a node, connection or event may go on (``enabled``, ``lock``), ``"data"`` places carry
@@ -348,6 +355,18 @@ def render_to_file(
     ...     out.read_text(encoding="utf-8").startswith("digraph net")
     True
     """
+    graph = render(net, marking=marking, highlight_enabled=highlight_enabled, group=group,
+                   fold_colours=fold_colours, names=names)
+    return write_drawing(graph, path)
+
+
+def write_drawing(drawing: graphviz.Digraph, path: str | Path) -> Path:
+    """Write any Graphviz drawing (a net's or a graph's) to ``path``, format by suffix.
+
+    ``.dot``/``.gv`` write the DOT source and need nothing else; ``.svg``, ``.pdf`` and
+    ``.png`` need Graphviz's ``dot``.  Raises :class:`~petriflow.errors.ExportError` for
+    an unknown suffix, a missing ``dot`` or a failing one.  Returns the path written.
+    """
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in _DOT_FORMATS + _BINARY_FORMATS:
@@ -356,13 +375,11 @@ def render_to_file(
             f"cannot render to {str(path)!r}: unknown suffix {path.suffix or '(none)'!r}; "
             f"use one of {accepted}"
         )
-    graph = render(net, marking=marking, highlight_enabled=highlight_enabled, group=group,
-                   fold_colours=fold_colours, names=names)
     if suffix in _DOT_FORMATS:
-        path.write_text(graph.source, encoding="utf-8")
+        path.write_text(drawing.source, encoding="utf-8")
         return path
     try:
-        data = graph.pipe(format=suffix[1:])
+        data = drawing.pipe(format=suffix[1:])
     except graphviz.ExecutableNotFound:
         raise ExportError(
             f"cannot render to {str(path)!r}: {suffix[1:].upper()} needs Graphviz's 'dot' "

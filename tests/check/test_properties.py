@@ -18,7 +18,7 @@ from petriflow.check import (
     never_both,
 )
 from petriflow.errors import CheckError, NetError
-from petriflow.nets import Marking, Net, fire_sequence
+from petriflow.nets import Marking, Net, NetBuilder, fire_sequence
 from tests.check.test_explore import toggles
 
 
@@ -273,3 +273,25 @@ def test_invariant_errors() -> None:
     with pytest.raises(CheckError, match="at least 1"):
         exactly_one([])
     assert exactly_one(["a"]).holds_in(cycle(), cycle().initial)
+
+
+def _fsm_to_final() -> Net:
+    b = NetBuilder("fsm")
+    b.place("m/state[a]", tokens=1, role="state", element="m")
+    b.place("m/state[end]", role="final", element="m")
+    b.transition("m/delta[go]", role="delta", element="m")
+    b.arc("m/state[a]", "m/delta[go]")
+    b.arc("m/delta[go]", "m/state[end]")
+    return b.build()
+
+
+def test_a_dead_marking_in_a_final_state_is_terminal_by_default() -> None:
+    net = _fsm_to_final()
+    for por in (True, False):
+        assert check_deadlock(net, por=por).verdict is Verdict.HOLDS
+
+
+def test_an_empty_terminal_set_allows_no_dead_marking() -> None:
+    r = check_deadlock(_fsm_to_final(), terminal=())
+    assert r.verdict is Verdict.VIOLATED and r.trace is not None
+    assert r.trace.names == ("m/delta[go]",)

@@ -65,7 +65,7 @@ def test_a_subprocess_run(pnml: Path, tmp_path: Path) -> None:
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr.splitlines() == [
         f"petriflow info: error: cannot read {str(tmp_path / 'toggle.txt')!r}: unknown suffix "
-        f"'.txt'; petriflow reads .pnml files"
+        f"'.txt'; petriflow reads .pnml, .py files"
     ]
     assert "Traceback" not in bad.stderr
 
@@ -86,8 +86,9 @@ def test_load_nets_takes_the_suffix_in_any_case(pnml: Path) -> None:
 
 
 @pytest.mark.parametrize(("name", "message"), [
-    ("model.txt", "cannot read 'model.txt': unknown suffix '.txt'; petriflow reads .pnml files"),
-    ("model", "cannot read 'model': unknown suffix (none); petriflow reads .pnml files"),
+    ("model.txt",
+     "cannot read 'model.txt': unknown suffix '.txt'; petriflow reads .pnml, .py files"),
+    ("model", "cannot read 'model': unknown suffix (none); petriflow reads .pnml, .py files"),
 ])
 def test_load_nets_refuses_unknown_suffixes(name: str, message: str) -> None:
     with pytest.raises(PetriflowError) as info:

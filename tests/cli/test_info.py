@@ -75,7 +75,7 @@ def test_kanban_counts_its_large_initial_marking(mcc_models: dict[str, MccModel]
 @pytest.mark.parametrize(
     ("name", "text", "message"),
     [
-        ("net.txt", "", "unknown suffix '.txt'; petriflow reads .pnml files"),
+        ("net.txt", "", "unknown suffix '.txt'; petriflow reads .pnml, .py files"),
         ("missing.pnml", None, "no such file"),
         ("broken.pnml", "<pnml><net", "broken.pnml"),
     ],

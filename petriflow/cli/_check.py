@@ -1,0 +1,241 @@
+"""``petriflow check FILE``: prove or refute properties of each net, saying how.
+
+Per net and property the cheapest sound method goes first: a structural proof (siphons
+and traps for deadlocks, and for liveness of free-choice nets; place invariants for
+1-safety), then the stubborn-set reduced
+search (deadlocks; dead transitions with the cycle proviso), then the full breadth-first
+search, which also gives the shortest trace of a violation.  Each answer says which one
+decided it.  Exit status: 0 every property holds, 1 one is violated, 3 one is
+inconclusive and none violated, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from petriflow.check import (
+    Result,
+    Stats,
+    Verdict,
+    check_deadlock,
+    check_reversible,
+    check_safe,
+    find_dead_transitions,
+)
+from petriflow.check._explore import default_max_memory
+from petriflow.check._stubborn import find_deadlock_por
+from petriflow.check._traces import explain_marking, explain_trace
+from petriflow.check.structural import prove_deadlock_free, prove_live, prove_safe
+from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
+from petriflow.cli._load import load_nets
+from petriflow.errors import CheckError
+from petriflow.nets import Net
+
+__all__ = ["register"]
+
+PROPERTIES = ("deadlock", "safe", "live", "reversible")
+DEFAULT_PROPERTIES = "deadlock,safe"
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``check`` sub-command."""
+    parser = subparsers.add_parser(
+        "check",
+        help="prove deadlock freedom, 1-safety, liveness, reversibility of the nets in a file",
+        description="Check properties of each net in FILE: structural proofs first, then the "
+        "stubborn-set reduced search, then the full search. Exit status 0: all hold, "
+        "1: one is violated, 3: one is inconclusive (a budget ran out), 2: bad input.",
+    )
+    parser.add_argument("file", metavar="FILE", help="a .pnml file")
+    parser.add_argument(
+        "--property", default=DEFAULT_PROPERTIES, metavar="LIST",
+        help=f"comma-separated properties among {', '.join(PROPERTIES)} (live: no dead "
+        f"transitions); default: {DEFAULT_PROPERTIES}",
+    )
+    parser.add_argument("--max-states", type=int, default=None, metavar="N",
+                        help="stop a search after N states (answer: inconclusive)")
+    parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
+                        help="stop each property's search after SECONDS (answer: inconclusive)")
+    parser.add_argument("--no-por", action="store_true",
+                        help="skip the stubborn-set reduced search")
+    parser.add_argument("--no-structural", action="store_true",
+                        help="skip the structural proofs (siphons and traps, invariants)")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON object per net and property instead of text")
+    parser.add_argument("--render-trace", metavar="OUT", default=None,
+                        help="draw the marking a violation ends in (e.g. the dead marking) "
+                        "into OUT (.svg, .pdf, .png, .dot)")
+    parser.set_defaults(func=run)
+
+
+def _properties(spec: str) -> list[str]:
+    chosen = [p.strip() for p in spec.split(",") if p.strip()]
+    unknown = [p for p in chosen if p not in PROPERTIES]
+    if unknown or not chosen:
+        raise CheckError(f"--property {spec!r}: unknown property {', '.join(unknown) or '(none)'}"
+                         f"; choose from: {', '.join(PROPERTIES)}")
+    return list(dict.fromkeys(chosen))
+
+
+def _check_budget(args: argparse.Namespace) -> None:
+    if args.max_states is not None and args.max_states < 1:
+        raise CheckError(f"--max-states {args.max_states}: give a number of states >= 1")
+    if args.timeout is not None and not args.timeout > 0:
+        raise CheckError(f"--timeout {args.timeout}: give seconds > 0")
+
+
+def _deadlock(net: Net, args: argparse.Namespace) -> Result:
+    if not args.no_structural:
+        proof = prove_deadlock_free(net)
+        if proof is not None:
+            return proof
+    return check_deadlock(net, por=not args.no_por, progress=False,
+                          max_states=args.max_states, timeout=args.timeout)
+
+
+def _safe(net: Net, args: argparse.Namespace) -> Result:
+    if not args.no_structural:
+        proof = prove_safe(net)
+        if proof is not None:
+            return proof
+    return check_safe(net, progress=False, max_states=args.max_states, timeout=args.timeout)
+
+
+def _live(net: Net, args: argparse.Namespace) -> Result:
+    if not args.no_structural:
+        proof = prove_live(net)
+        if proof is not None:
+            return proof
+    timeout: float | None = args.timeout
+    if not args.no_por:
+        started = time.monotonic()
+        # With the cycle proviso, the reduced graph sees every transition the full one sees
+        # enabled; accepting every dead marking makes the search cover the whole graph.
+        reduced = find_deadlock_por(net, terminal=lambda m: True, proviso=True,
+                                    max_states=args.max_states, timeout=args.timeout,
+                                    max_memory=default_max_memory())
+        if reduced.holds:
+            seen = set(reduced.details["enabled"])  # type: ignore[call-overload]
+            dead = [t.name for t in net.transitions if t.name not in seen]
+            verdict = Verdict.VIOLATED if dead else Verdict.HOLDS
+            return Result("no-dead-transitions", verdict, reduced.stats, details={"dead": dead})
+        if timeout is not None:
+            timeout = max(timeout - (time.monotonic() - started), 1e-3)
+    return find_dead_transitions(net, progress=False, max_states=args.max_states,
+                                 timeout=timeout)
+
+
+def _reversible(net: Net, args: argparse.Namespace) -> Result:
+    return check_reversible(net, progress=False, max_states=args.max_states,
+                            timeout=args.timeout)
+
+
+_CHECKS: dict[str, Callable[[Net, argparse.Namespace], Result]] = {
+    "deadlock": _deadlock,
+    "safe": _safe,
+    "live": _live,
+    "reversible": _reversible,
+}
+
+
+def _how(stats: Stats) -> str:
+    if stats.method.startswith("structural:"):
+        return f"structural: {stats.method.split(':', 1)[1]}"
+    search = "reduced search" if stats.method == "explicit+por" else "full search"
+    return f"{search}, {stats.states} states"
+
+
+def _human(name: str, prop: str, result: Result) -> list[str]:
+    head = f"{name}: {prop:<10}"
+    if result.verdict is Verdict.HOLDS:
+        return [f"{head} holds  ({_how(result.stats)})"]
+    if result.verdict is Verdict.INCONCLUSIVE:
+        return [f"{head} inconclusive: {result.stats.states} states, {result.reason}"]
+    dead = result.details.get("dead")
+    if result.trace is None:
+        what = f"dead transitions {', '.join(map(str, dead))}" if isinstance(dead, list) else ""
+        return [f"{head} violated{': ' + what if what else ''}  ({_how(result.stats)})"]
+    trace = result.trace
+    place = result.details.get("place")
+    extra = f": place {place} gets two tokens" if prop == "safe" and place else ""
+    steps = f"{len(trace)} step" + ("" if len(trace) == 1 else "s")
+    shorter = "; a shorter trace may exist" if result.details.get("shortest") is False else ""
+    lines = [f"{head} violated after {steps}{extra}  ({_how(result.stats)}{shorter})"]
+    lines += [f"    {line}" for line in explain_trace(trace)]
+    ending = "dead marking" if prop == "deadlock" else "final marking"
+    lines.append(f"  {ending}:")
+    lines += [f"    {line}" for line in explain_marking(trace.net, trace.final)]
+    return lines
+
+
+def _json(name: str, file: str, prop: str, result: Result) -> str:
+    trace = result.trace
+    record = {
+        "net": name,
+        "file": file,
+        "property": prop,
+        "verdict": result.verdict.value,
+        "method": result.stats.method,
+        "how": _how(result.stats),
+        "reason": result.reason,
+        "stats": {"states": result.stats.states, "edges": result.stats.edges,
+                  "seconds": round(result.stats.seconds, 6),
+                  "peak_bytes": result.stats.peak_bytes},
+        "trace": None if trace is None else list(trace.names),
+        "explained": None if trace is None else explain_trace(trace),
+        "final": None if trace is None else explain_marking(trace.net, trace.final),
+        "details": result.details,
+    }
+    return json.dumps(record, ensure_ascii=False, default=_jsonable)
+
+
+def _jsonable(value: object) -> object:
+    if isinstance(value, tuple | set | frozenset):
+        return list(value)
+    return str(value)
+
+
+def _render(net: Net, name: str, result: Result, out: str, several: bool) -> None:
+    from petriflow.nets.render import render_to_file
+
+    if result.trace is None:
+        raise AssertionError("only violations with a trace are rendered")
+    path = Path(out)
+    if several:
+        path = path.with_name(f"{path.stem}-{name}{path.suffix}")
+    written = render_to_file(net, path, marking=result.trace.final)
+    print(f"petriflow check: drew the final marking of net {name!r} into {written}",
+          file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check every chosen property of every net in ``args.file``; the exit status."""
+    properties = _properties(args.property)
+    _check_budget(args)
+    nets = load_nets(args.file)
+    verdicts: set[Verdict] = set()
+    for name, net in nets:
+        drawn = False
+        for prop in properties:
+            result = _CHECKS[prop](net, args)
+            verdicts.add(result.verdict)
+            if args.json:
+                print(_json(name, args.file, prop, result))
+            else:
+                print("\n".join(_human(name, prop, result)))
+            if args.render_trace and not drawn and result.violated and result.trace is not None:
+                _render(net, name, result, args.render_trace, len(nets) > 1)
+                drawn = True
+        if args.render_trace and not drawn:
+            print(f"petriflow check: net {name!r} has no violation with a trace to draw",
+                  file=sys.stderr)
+    if Verdict.VIOLATED in verdicts:
+        return EXIT_VIOLATED
+    if Verdict.INCONCLUSIVE in verdicts:
+        return EXIT_INCONCLUSIVE
+    return EXIT_HOLDS

@@ -1,0 +1,208 @@
+"""Tests of ``petriflow check`` (petriflow/cli/_check.py), through ``petriflow.cli.main``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import pytest
+
+from petriflow.cli import main
+from petriflow.nets import Net
+from petriflow.nets.pnml import write_pnml
+
+if TYPE_CHECKING:
+    from tests.conftest import MccModel
+
+
+def pnml(tmp_path: Path, net: Net) -> str:
+    path = tmp_path / f"{net.name}.pnml"
+    write_pnml(net, path)
+    return str(path)
+
+
+@pytest.fixture
+def cycle(tmp_path: Path) -> str:
+    return pnml(tmp_path, Net.from_arcs(pre={"go": ["a"], "back": ["b"]},
+                                        post={"go": ["b"], "back": ["a"]},
+                                        initial={"a": 1}, name="cycle"))
+
+
+@pytest.fixture
+def stuck(tmp_path: Path) -> str:
+    # a then b: dead after two steps; c can never fire.
+    return pnml(tmp_path, Net.from_arcs(pre={"a": ["p"], "b": ["q"], "c": ["r"]},
+                                        post={"a": ["q"], "b": ["s"]},
+                                        initial={"p": 1}, name="stuck"))
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, list[str], str]:
+    code = main(["check", *argv])
+    out, err = capsys.readouterr()
+    return code, out.splitlines(), err
+
+
+def test_a_cycle_holds_structurally(cycle: str, capsys: pytest.CaptureFixture[str]) -> None:
+    code, lines, err = run(capsys, cycle)
+    assert code == 0 and err == ""
+    assert lines == ["cycle: deadlock   holds  (structural: siphon-trap)",
+                     "cycle: safe       holds  (structural: invariant)"]
+    code, lines, err = run(capsys, cycle, "--property", "live")
+    assert code == 0 and lines == ["cycle: live       holds  (structural: siphon-trap)"]
+
+
+def test_without_structural_proofs_the_searches_decide(
+    cycle: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, lines, _ = run(capsys, cycle, "--no-structural", "--property",
+                         "deadlock,safe,live,reversible")
+    assert code == 0
+    assert lines == ["cycle: deadlock   holds  (reduced search, 2 states)",
+                     "cycle: safe       holds  (full search, 2 states)",
+                     "cycle: live       holds  (reduced search, 2 states)",
+                     "cycle: reversible holds  (full search, 2 states)"]
+    code, lines, _ = run(capsys, cycle, "--no-structural", "--no-por", "--property", "deadlock")
+    assert lines == ["cycle: deadlock   holds  (full search, 2 states)"]
+
+
+def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFixture[str]) -> None:
+    code, lines, _ = run(capsys, stuck, "--property", "deadlock,live")
+    assert code == 1
+    assert lines == [
+        "stuck: deadlock   violated after 2 steps  (full search, 3 states)",
+        "    1. a fired",
+        "    2. b fired",
+        "  dead marking:",
+        "    place s holds 1 token",
+        "stuck: live       violated: dead transitions c  (reduced search, 3 states)",
+    ]
+
+
+def test_json_gives_one_object_per_property(stuck: str, capsys: pytest.CaptureFixture[str]) -> None:
+    code, lines, _ = run(capsys, stuck, "--json", "--property", "deadlock,safe,live")
+    assert code == 1
+    records = [json.loads(line) for line in lines]
+    assert [(r["net"], r["property"], r["verdict"]) for r in records] == [
+        ("stuck", "deadlock", "violated"), ("stuck", "safe", "holds"),
+        ("stuck", "live", "violated")]
+    deadlock, safe, live = records
+    assert deadlock["trace"] == ["a", "b"] and deadlock["method"] == "explicit"
+    assert deadlock["final"] == ["place s holds 1 token"]
+    assert deadlock["stats"]["states"] == 3
+    assert safe["method"] == "explicit"  # r lies on no place invariant
+    assert live["details"]["dead"] == ["c"] and live["trace"] is None
+
+
+def test_a_budget_gives_inconclusive(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    counter = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["p", "q"]}, initial={"p": 1},
+                            name="counter")
+    path = pnml(tmp_path, counter)
+    code, lines, _ = run(capsys, path, "--property", "deadlock", "--max-states", "50")
+    assert code == 0  # p is a marked trap and the only siphon: t is never disabled
+    code, lines, _ = run(capsys, path, "--property", "deadlock", "--max-states", "50",
+                         "--no-structural")
+    assert code == 3 and "unbounded" in lines[0]
+    n = 10
+    pre = {f"go{i}": [f"a{i}"] for i in range(n)} | {f"back{i}": [f"b{i}"] for i in range(n)}
+    post = {f"go{i}": [f"b{i}"] for i in range(n)} | {f"back{i}": [f"a{i}"] for i in range(n)}
+    toggles = Net.from_arcs(pre=pre, post=post, initial={f"a{i}": 1 for i in range(n)},
+                            name="toggles")
+    argv = [pnml(tmp_path, toggles), "--property", "deadlock", "--max-states", "50",
+            "--no-structural"]
+    code, lines, _ = run(capsys, *argv)
+    assert code == 0 and lines == ["toggles: deadlock   holds  (reduced search, 12 states)"]
+    code, lines, _ = run(capsys, *argv, "--no-por")
+    assert code == 3
+    assert lines[0].startswith("toggles: deadlock   inconclusive: ")
+    assert "max_states=50 reached" in lines[0]
+
+
+def test_violated_wins_over_inconclusive(tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    net = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["p", "q"]}, initial={"p": 1, "q": 1},
+                        name="grows")
+    code, lines, _ = run(capsys, pnml(tmp_path, net), "--max-states", "50", "--no-structural")
+    assert code == 1
+    assert "inconclusive" in lines[0] and "safe       violated after 1 step:" in lines[1]
+
+
+def test_render_trace_draws_the_dead_marking(
+    stuck: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "dead.dot"
+    code, _, err = run(capsys, stuck, "--property", "deadlock", "--render-trace", str(out))
+    assert code == 1 and "dead.dot" in err
+    assert "s" in out.read_text()
+
+
+def test_render_trace_without_a_violation_says_so(
+    cycle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "none.svg"
+    code, _, err = run(capsys, cycle, "--render-trace", str(out))
+    assert code == 0 and "no violation" in err and not out.exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--property", "deadlock,fast"], "unknown property fast; choose from: deadlock"),
+    (["--max-states", "0"], "--max-states 0"),
+    (["--timeout", "-1"], "--timeout -1"),
+])
+def test_bad_input_exits_2(cycle: str, argv: list[str], message: str,
+                           capsys: pytest.CaptureFixture[str]) -> None:
+    code, lines, err = run(capsys, cycle, *argv)
+    assert code == 2 and lines == []
+    assert message in err and err.count("\n") == 1
+
+
+def test_a_missing_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, str(tmp_path / "nothing.pnml"))
+    assert code == 2 and "no such file" in err
+
+
+def test_mcc_models_agree_with_the_known_answers(
+    mcc_models: dict[str, MccModel], capsys: pytest.CaptureFixture[str]
+) -> None:
+    for name in ("ERK-PT-000001", "Angiogenesis-PT-01", "ShieldRVt-PT-001A", "Sudoku-PT-AN01",
+                 "Raft-PT-02"):
+        model = mcc_models[name]
+        code, lines, _ = run(capsys, str(model.path), "--json", "--property", "deadlock,safe")
+        deadlock, safe = (json.loads(line) for line in lines)
+        assert deadlock["verdict"] == ("violated" if model.deadlock else "holds"), name
+        assert safe["verdict"] == ("holds" if model.max_tokens_in_place == 1 else "violated")
+        assert code == (1 if model.deadlock else 0)
+    erk = mcc_models["ERK-PT-000001"]
+    _, lines, _ = run(capsys, str(erk.path))
+    assert lines[0] == "ERK-PT-000001: deadlock   holds  (structural: siphon-trap)"
+
+
+def test_live_with_and_without_reduction_agree(
+    mcc_models: dict[str, MccModel], capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = str(mcc_models["Angiogenesis-PT-01"].path)
+    _, reduced, _ = run(capsys, path, "--json", "--property", "live")
+    _, full, _ = run(capsys, path, "--json", "--property", "live", "--no-por")
+    a, b = json.loads(reduced[0]), json.loads(full[0])
+    assert a["method"] == "explicit+por" and b["method"] == "explicit"
+    assert a["verdict"] == b["verdict"] == "violated"
+    assert sorted(a["details"]["dead"]) == sorted(b["details"]["dead"])
+
+
+def test_kanban_is_proved_deadlock_free_without_exploring(
+    mcc_models: dict[str, MccModel], capsys: pytest.CaptureFixture[str]
+) -> None:
+    model = mcc_models["Kanban-PT-02000"]
+    code, lines, _ = run(capsys, str(model.path), "--property", "deadlock")
+    assert code == 0 and lines == ["Kanban-PT-02000: deadlock   holds  (structural: siphon-trap)"]
+
+
+def test_a_reduced_trace_says_when_it_may_not_be_shortest(
+    mcc_models: dict[str, MccModel], capsys: pytest.CaptureFixture[str]
+) -> None:
+    # The reduced search finds a deadlock in 65536 states; the full one runs out first.
+    path = str(mcc_models["Referendum-PT-0015"].path)
+    code, lines, _ = run(capsys, path, "--property", "deadlock", "--max-states", "70000")
+    assert code == 1
+    assert lines[0].endswith("violated after 16 steps  (reduced search, 65536 states; "
+                             "a shorter trace may exist)")
