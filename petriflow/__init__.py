@@ -13,6 +13,7 @@ except PackageNotFoundError:  # running from a source tree that was never instal
 
 from petriflow.compile import compile_graph
 from petriflow.graph import Event, Graph, Input, Node, Output, Slot, graph_factory, node
+from petriflow.runtime import Runtime, replay
 
 __all__ = [
     "Event",
@@ -20,9 +21,11 @@ __all__ = [
     "Input",
     "Node",
     "Output",
+    "Runtime",
     "Slot",
     "__version__",
     "compile_graph",
     "graph_factory",
     "node",
+    "replay",
 ]

@@ -1,0 +1,141 @@
+"""What a run reports: incidents, per-node profiles, taps, snapshots and the run summary."""
+
+from __future__ import annotations
+
+import threading
+from collections import deque
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any, Literal
+
+__all__ = ["ConnectionState", "Incident", "NodeProfile", "NodeState", "RunReport", "Snapshot",
+           "Tap", "TapMessage"]
+
+
+@dataclass(frozen=True, slots=True)
+class Incident:
+    """A node failure the runtime caught: at firing ``step``, ``node`` (and ``port`` for a
+    contract breach) failed with ``error``; ``action`` is what the policy did
+    (``"stopped"`` the run or ``"disabled"`` the node)."""
+
+    step: int
+    node: str
+    port: str | None
+    kind: Literal["node-error", "contract"]
+    message: str
+    action: Literal["stopped", "disabled"]
+
+    def __str__(self) -> str:
+        return f"step {self.step}: {self.kind} in node {self.node!r}: {self.message} " \
+               f"({self.action})"
+
+
+@dataclass(frozen=True, slots=True)
+class NodeProfile:
+    """Execution counts and durations (seconds, measured around the node's own code) of one
+    node, like the profiling panel of CS::APEX."""
+
+    node: str
+    count: int
+    total: float
+    max: float
+    errors: int
+
+    @property
+    def mean(self) -> float:
+        """The mean duration of one execution (0 when the node never ran)."""
+        return self.total / self.count if self.count else 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class TapMessage:
+    """One token seen on a tapped connection: its firing ``step``, clock ``time``,
+    ``colour`` (``B``, ``B+``, ``E``, ``⊥`` ...) and ``message`` (``None`` for ``⊥``)."""
+
+    step: int
+    time: float
+    colour: str
+    message: Any
+
+
+class Tap:
+    """The tokens entering one connection (its ``c/i`` firings), newest last.
+
+    Keeps the last ``maxlen`` messages (all when ``None``) and calls ``callback`` with each
+    :class:`TapMessage` on the token-game thread.
+    """
+
+    def __init__(self, connection: str, maxlen: int | None = None,
+                 callback: Callable[[TapMessage], None] | None = None) -> None:
+        self.connection = connection
+        self.callback = callback
+        self._messages: deque[TapMessage] = deque(maxlen=maxlen)
+        self._lock = threading.Lock()
+        self.count = 0
+
+    def _see(self, message: TapMessage) -> None:
+        with self._lock:
+            self._messages.append(message)
+            self.count += 1
+        if self.callback is not None:
+            self.callback(message)
+
+    @property
+    def messages(self) -> tuple[TapMessage, ...]:
+        """The kept messages, oldest first."""
+        with self._lock:
+            return tuple(self._messages)
+
+    def __repr__(self) -> str:
+        return f"Tap({self.connection!r}, count={self.count})"
+
+
+@dataclass(frozen=True, slots=True)
+class NodeState:
+    """A node in a snapshot: ``state`` is ``idle`` (may run when its inputs arrive),
+    ``running`` (a handler runs or finishes), ``waiting`` (sent, waiting for the
+    notifications), ``disabled``; ``handler`` names the running handler; ``active`` is its
+    activity (``None`` outside an AFG)."""
+
+    state: Literal["idle", "running", "waiting", "disabled"]
+    handler: str | None
+    active: bool | None
+
+
+@dataclass(frozen=True, slots=True)
+class ConnectionState:
+    """A connection in a snapshot: where its token is (``empty``, ``in``, ``buf``, ``out``,
+    or ``notifying`` while the notification travels back), its ``colour`` and
+    ``message``."""
+
+    stage: Literal["empty", "in", "buf", "out", "notifying"]
+    colour: str | None
+    message: Any
+
+
+@dataclass(frozen=True, slots=True)
+class Snapshot:
+    """The marking in graph terms at one firing ``step`` (``marking``: marked places)."""
+
+    step: int
+    time: float
+    nodes: Mapping[str, NodeState]
+    connections: Mapping[str, ConnectionState]
+    marking: Mapping[str, int]
+
+    def __post_init__(self) -> None:
+        for name in ("nodes", "connections", "marking"):
+            object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+
+
+@dataclass(frozen=True, slots=True)
+class RunReport:
+    """What one call of :meth:`Runtime.run` did: ``steps`` firings, why it ended
+    (``reason``: ``steps``, ``duration``, ``dead``, ``stopped``, ``error``), how long it
+    took on the runtime's clock (``duration``) and on the wall clock (``wall``)."""
+
+    steps: int
+    reason: Literal["steps", "duration", "dead", "stopped", "error"]
+    duration: float
+    wall: float

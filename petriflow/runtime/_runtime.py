@@ -1,0 +1,1124 @@
+"""The reference runtime: plays the token game of a compiled graph and calls node code.
+
+The runtime compiles the graph at the colour level (``⊥`` and activity unfolded, SEMANTICS.md
+section 6) and fires only what that net enables.  Node code runs exactly where the net says:
+``process`` between ``k/ti`` and ``k/to``, a slot handler between ``k.s/fire[c]`` and
+``k.s/done[c]``; an event a handler triggers fires ``k.e/fire[h]`` once the net enables it,
+before the handler's ``to``/``done``.  Which ``to`` variant fires is the node's choice of
+messages (``B`` or ``⊥`` per output), checked against its declared contract.
+
+The hot path keeps, per transition, the count of input places (consumed or read) that lack
+a token and an index list of the transitions that are enabled *and* armed (a transition that
+waits for node code, a clock or the environment is armed when that happened), updated from
+the places each firing touched; markings are one mutable list, never copied per step.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import random
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Any, Literal
+
+from petriflow.compile import compile_graph
+from petriflow.errors import ContractError, GraphError, NodeError, PetriflowError, RunError
+from petriflow.graph import Graph, Output
+from petriflow.nets import Marking, Net
+from petriflow.runtime._clock import Clock, RealClock
+from petriflow.runtime._plan import BOTTOM, CTRL, PlanNode, make_plan, split_connection
+from petriflow.runtime._record import Record, Segment
+from petriflow.runtime._report import (
+    ConnectionState,
+    Incident,
+    NodeProfile,
+    NodeState,
+    RunReport,
+    Snapshot,
+    Tap,
+    TapMessage,
+)
+
+__all__ = ["Runtime"]
+
+Scheduler = Literal["sequential", "threaded"]
+Policy = Literal["stop", "disable"]
+
+
+@dataclass(slots=True)
+class _Job:
+    """One execution of one handler, and what it produced."""
+
+    node: _Live
+    handler: str  # "process" or the slot name
+    key: str  # "process" or "s[c]": the handler key of the event transitions
+    args: tuple[Any, ...]
+    result: Any = None
+    error: BaseException | None = None
+    published: dict[str, Any] = field(default_factory=dict)
+    events: list[tuple[str, Any]] = field(default_factory=list)
+    duration: float = 0.0
+    running: bool = False
+
+
+@dataclass(slots=True)
+class _Live:
+    """A node's run-time state beside its static :class:`PlanNode`."""
+
+    plan: PlanNode
+    obj: Any = None
+    call: Callable[..., Any] | None = None
+    group: str = ""
+    rate: float | None = None
+    job: _Job | None = None
+    pending: deque[tuple[str, Any]] = field(default_factory=deque)
+    armed: int = -1
+    armed_value: Any = None
+    #: the pending item ``armed`` came from (re-armed in the new net after a change)
+    armed_item: tuple[str, Any] | None = None
+    disabled: bool = False
+    count: int = 0
+    total: float = 0.0
+    longest: float = 0.0
+    errors: int = 0
+    queue: deque[Any] = field(default_factory=deque)
+    #: ti variant -> places of the positional arguments of process (the none-slot for
+    #: an unconnected input or a ⊥), and (place, parameter) of parameter inputs
+    args: dict[int, tuple[tuple[int, ...], tuple[tuple[int, str], ...]]] = \
+        field(default_factory=dict)
+    data_outputs: tuple[Output, ...] = ()
+    param_outputs: tuple[tuple[str, str], ...] = ()
+
+
+class _Worker(threading.Thread):
+    """One thread group: runs the handlers of its nodes one at a time, in order."""
+
+    def __init__(self, name: str, runtime: Runtime) -> None:
+        super().__init__(name=f"petriflow-{name}", daemon=True)
+        self.jobs: deque[_Job | None] = deque()
+        self.ready = threading.Semaphore(0)
+        self.runtime = runtime
+
+    def submit(self, job: _Job | None) -> None:
+        self.jobs.append(job)
+        self.ready.release()
+
+    def run(self) -> None:
+        while True:
+            self.ready.acquire()
+            job = self.jobs.popleft()
+            if job is None:
+                return
+            self.runtime._execute(job)
+            self.runtime._finished(job)
+
+
+class Runtime:
+    """Run a graph: the token game of its colour-level net, with node code in between.
+
+    Parameters
+    ----------
+    graph
+        A valid graph; it is compiled with ``compile_graph(graph, colours=True)``.
+    scheduler
+        ``"sequential"``: everything on the calling thread, the choice among enabled
+        transitions made by a ``random.Random(seed)``, so a run is reproducible.
+        ``"threaded"``: node code runs on worker threads, one per thread group, while the
+        token game stays on the calling thread; nodes of one group share a thread.
+    seed
+        The seed of the choice policy.
+    clock
+        The clock rated sources run by (default :class:`RealClock`).
+    rates
+        ``{node id: Hz}``: sources that run at a rate (a node type may also declare a
+        class attribute ``rate``); other sources run as fast as they are notified.
+    groups
+        ``{group: node ids}`` (threaded); a node in no group gets a thread of its own.
+    on_error
+        What a failing node (an exception, a broken contract) does to the run: ``"stop"``
+        stops it and :meth:`run` raises the error; ``"disable"`` disables the node (it
+        keeps its tokens and never runs again) and the run goes on.  Both are recorded.
+    record
+        Whether to record the firing sequence (:attr:`record`).
+
+    Examples
+    --------
+    >>> from petriflow.graph import Graph, node
+    >>> @node
+    ... def count() -> int:
+    ...     return 1
+    >>> @node
+    ... def show(n: int) -> None: ...
+    >>> g = Graph("demo")
+    >>> c, s = g.add(count, "count"), g.add(show, "show")
+    >>> _ = g.connect(c.out, s.n)
+    >>> rt = Runtime(g, seed=1)
+    >>> rt.run(steps=100).reason
+    'steps'
+    >>> rt.profile()["show"].count > 5
+    True
+    """
+
+    def __init__(self, graph: Graph, *, scheduler: Scheduler = "sequential", seed: int = 0,
+                 clock: Clock | None = None, rates: Mapping[str, float] | None = None,
+                 groups: Mapping[str, Iterable[str]] | None = None, on_error: Policy = "stop",
+                 record: bool = True) -> None:
+        if scheduler not in ("sequential", "threaded"):
+            raise RunError(f"scheduler {scheduler!r} is unknown; use 'sequential' or "
+                           f"'threaded'")
+        if on_error not in ("stop", "disable"):
+            raise RunError(f"on_error={on_error!r} is no policy; use 'stop' or 'disable'")
+        if not isinstance(graph, Graph):
+            raise RunError(f"Runtime needs a Graph, got {type(graph).__name__}")
+        self.graph = graph
+        self.scheduler = scheduler
+        self.seed = seed
+        self.clock: Clock = clock if clock is not None else RealClock()
+        self.on_error: Policy = on_error
+        self.recording = record
+        self._rng = random.Random(seed)
+        self._param_lock = threading.Lock()
+        self._stop = False
+        self._error: PetriflowError | None = None
+        self._incidents: list[Incident] = []
+        self._segments: list[Segment] = []
+        self._taps: dict[str, list[Tap]] = {}
+        self._timers: list[tuple[float, int, str]] = []
+        self._timer_seq = 0
+        self._workers: dict[str, _Worker] = {}
+        self._done: deque[_Job] = deque()
+        self._inbox: deque[tuple[str, str, Any]] = deque()
+        self._wake = threading.Condition()
+        self._inflight = 0
+        self._running = False
+        self._steps = 0
+        self._received: dict[str, list[Any]] = {}
+        self._rates = dict(rates or {})
+        self._groups = {g: tuple(ks) for g, ks in (groups or {}).items()}
+        self._nets: list[Net] = []
+        net = compile_graph(graph, colours=True)
+        self._install(net, None, None, {})
+
+    # -- set-up ------------------------------------------------------------------------
+
+    def _install(self, net: Net, marking: list[int] | None, vals: list[Any] | None,
+                 carried: Mapping[str, _Live]) -> None:
+        rates, groups = self._rates, self._groups
+        plan = make_plan(self.graph, net)
+        self.net = net
+        self._plan = plan
+        self._live: dict[str, _Live] = {}
+        group_of = {k: g for g, ks in groups.items() for k in ks}
+        unknown = [k for k in (*group_of, *rates) if k not in plan.nodes]
+        if unknown and not carried:  # after a change, settings of removed nodes lapse
+            raise RunError(f"graph {self.graph.name!r} has no node {unknown[0]!r}; its nodes "
+                           f"are: {', '.join(k for k in plan.nodes if not k.startswith('*'))}",
+                           node=unknown[0])
+        for k, pn in plan.nodes.items():
+            if pn.kind not in ("node", "env"):
+                continue
+            old = carried.get(k)
+            if old is not None and old.plan.type is pn.type and old.plan.kind == pn.kind:
+                # the same node: keep its object, its profile and its unfinished handler
+                live = old
+                live.plan, live.args, live.rate = pn, {}, None
+                if live.armed_item is not None:
+                    live.pending.appendleft(live.armed_item)
+                live.armed, live.armed_item = -1, None
+            else:
+                live = _Live(pn, group=group_of.get(k, k))
+            if pn.kind == "node" and pn.type is not None:
+                if live.obj is None:
+                    live.obj = self._instantiate(pn)
+                rate = rates.get(k, getattr(pn.type, "rate", None))
+                if rate is not None:
+                    if not (isinstance(rate, int | float) and rate > 0 and math.isfinite(rate)):
+                        raise RunError(f"node {k!r}: rate {rate!r} is not a positive number "
+                                       f"of Hz", node=k)
+                    if any(plan.nodes[k].ti_inputs.get(t) for t in pn.starts):
+                        raise RunError(f"node {k!r} has connected inputs; only sources run at "
+                                       f"a rate", node=k)
+                    live.rate = float(rate)
+            self._live[k] = live
+            self._prepare(live, len(net.places))
+        n_t, n_p = len(net.transitions), len(net.places)
+        self._marks = list(net.initial if marking is None else marking)
+        self._vals: list[Any] = [None] * (n_p + 1) if vals is None else vals
+        self._pre = [tuple(p for p, _ in net.pre[t]) for t in range(n_t)]
+        self._post = [tuple(p for p, _ in net.post[t]) for t in range(n_t)]
+        self._needers = [tuple(sorted(set(net.consumers[p]) | set(net.readers[p])))
+                         for p in range(n_p)]
+        self._moves = plan.moves
+        self._hooks: list[Callable[[int], None] | None] = [None] * n_t
+        self._armed = [k != CTRL for k in plan.kinds]
+        for k, live in self._live.items():
+            pn = live.plan
+            for t in pn.starts:
+                self._hooks[t] = partial(self._start, live)
+                if live.rate is not None:
+                    self._armed[t] = False
+            for t in (*pn.to_places, *pn.slot_done.values()):
+                self._hooks[t] = partial(self._finish_step, live)
+            for t in pn.event_places:
+                self._hooks[t] = partial(self._event_fired, live)
+            if live.rate is not None:
+                self._schedule(k, self.clock.now())
+        for conn, taps in self._taps.items():
+            for t, _ in plan.conn_inputs.get(conn, ()):
+                self._hooks[t] = partial(self._tapped, taps)
+        self._missing = [0] * n_t
+        self._pos = [-1] * n_t
+        self._sched: list[int] = []
+        for t in range(n_t):
+            self._missing[t] = sum(1 for p in set(self._pre[t]) | {p for p, _ in net.read[t]}
+                                   if not self._marks[p])
+            if not self._missing[t] and self._armed[t]:
+                self._add(t)
+        start = None if marking is None else net.describe_marking(marking)
+        reason = "start" if not self._segments else "change"
+        self._begin_segment(start, reason)
+        for live in self._live.values():
+            if live.disabled:
+                for t in live.plan.starts:
+                    self._disarm(t)
+            elif live.pending:
+                self._advance(live)
+
+    def _prepare(self, live: _Live, none_slot: int) -> None:
+        """Precompute where a node's arguments come from and what its outputs are."""
+        pn, spec = live.plan, live.plan.spec
+        params = {f"in_{p.name}": p.name for p in spec.params} if spec else {}
+        for t, inputs in pn.ti_inputs.items():
+            where = {port: none_slot if bottom else p for port, p, bottom in inputs}
+            names = [i.name for i in spec.inputs if i.name not in params] if spec else \
+                list(where)
+            live.args[t] = (tuple(where.get(n, none_slot) for n in names),
+                            tuple((where[port], name) for port, name in params.items()
+                                  if where.get(port, none_slot) != none_slot))
+        if spec is not None:
+            outs = {f"out_{p.name}": p.name for p in spec.params}
+            live.data_outputs = tuple(o for o in spec.outputs if o.name not in outs)
+            live.param_outputs = tuple(outs.items())
+
+    def _instantiate(self, pn: PlanNode) -> Any:
+        cls = pn.type
+        if cls is None:
+            raise AssertionError(f"node {pn.id!r} has no type")
+        try:
+            obj: Any = cls(**pn.params)
+        except PetriflowError:
+            raise
+        except Exception as error:
+            raise NodeError(f"node {pn.id!r}: creating {cls.__name__}(**{pn.params!r}) "
+                            f"raised {type(error).__name__}: {error}", node=pn.id) from error
+        if not isinstance(getattr(obj, "params", None), dict):
+            obj.params = {p.name: p.default for p in cls.spec.params} | pn.params
+        obj.trigger = partial(self._trigger, pn.id)
+        obj.publish = partial(self._publish, pn.id)
+        obj.clock = self.clock
+        obj.node_id = pn.id
+        obj.is_active = partial(self._is_active, pn.id)
+        return obj
+
+    def _begin_segment(self, start: Mapping[str, int] | None, reason: str) -> None:
+        self._firings: list[int] = []
+        self._segment_start = start
+        self._segment_reason = reason
+        self._segment_net = self.net
+
+    # -- the enabled list --------------------------------------------------------------
+
+    def _add(self, t: int) -> None:
+        self._pos[t] = len(self._sched)
+        self._sched.append(t)
+
+    def _remove(self, t: int) -> None:
+        i = self._pos[t]
+        last = self._sched.pop()
+        if last != t:
+            self._sched[i] = last
+            self._pos[last] = i
+        self._pos[t] = -1
+
+    def _arm(self, t: int) -> None:
+        self._armed[t] = True
+        if not self._missing[t] and self._pos[t] < 0:
+            self._add(t)
+
+    def _disarm(self, t: int) -> None:
+        self._armed[t] = False
+        if self._pos[t] >= 0:
+            self._remove(t)
+
+    def _set_tokens(self, p: int, count: int) -> None:
+        """Change a place outside the token game (a reset), keeping the tables right."""
+        before, self._marks[p] = self._marks[p], count
+        if bool(before) == bool(count):
+            return
+        for u in self._needers[p]:
+            self._missing[u] += -1 if count else 1
+            if self._missing[u] == 0 and self._armed[u] and self._pos[u] < 0:
+                self._add(u)
+            elif self._missing[u] and self._pos[u] >= 0:
+                self._remove(u)
+
+    # -- running -----------------------------------------------------------------------
+
+    def run(self, steps: int | None = None, duration: float | None = None) -> RunReport:
+        """Fire transitions until ``steps`` firings, ``duration`` seconds of the clock,
+        :meth:`stop`, a stopping failure, or a marking where nothing can happen any more.
+
+        With the threaded scheduler it returns once the handlers still running have
+        finished, so that between runs no node code runs.  Raises the
+        :class:`~petriflow.errors.NodeError` or :class:`~petriflow.errors.ContractError` of
+        a failing node under ``on_error="stop"`` (after recording it).
+        """
+        if steps is not None and (not isinstance(steps, int) or steps < 0):
+            raise RunError(f"steps={steps!r}: give a count >= 0")
+        if duration is not None and not duration >= 0:
+            raise RunError(f"duration={duration!r}: give seconds >= 0")
+        if self._error is not None:
+            raise RunError(f"the run of {self.graph.name!r} stopped after an error: "
+                           f"{self._error}")
+        if self._running:
+            raise RunError(f"the graph {self.graph.name!r} is running already")
+        self._running, self._stop = True, False
+        if self.scheduler == "threaded":
+            self._start_workers()
+        clock = self.clock
+        began, wall = clock.now(), time.perf_counter()
+        until = None if duration is None else began + duration
+        limit = -1 if steps is None else steps
+        base = self._steps
+        try:
+            fired, reason = self._loop(limit, until)
+            self._steps = base + fired
+            self._settle()
+        finally:
+            self._running = False
+        if self._error is not None:
+            raise self._error
+        return RunReport(fired, reason, clock.now() - began, time.perf_counter() - wall)
+
+    def _loop(self, limit: int, until: float | None,
+              ) -> tuple[int, Literal["steps", "duration", "dead", "stopped", "error"]]:
+        marks, missing, armed, pos, sched = (self._marks, self._missing, self._armed,
+                                             self._pos, self._sched)
+        pre, post, needers, moves, hooks, vals = (self._pre, self._post, self._needers,
+                                                  self._moves, self._hooks, self._vals)
+        rnd = self._rng.random
+        record = self._firings.append if self.recording else None
+        done, inbox, timers, clock = self._done, self._inbox, self._timers, self.clock
+        fired, base = 0, self._steps
+        while True:
+            if self._stop:
+                return fired, "error" if self._error is not None else "stopped"
+            if fired == limit:
+                return fired, "steps"
+            if done or inbox:
+                self._steps = base + fired
+                self._drain()
+                continue
+            if timers and timers[0][0] <= clock.now():
+                self._due()
+            n = len(sched)
+            if not n:
+                reason = self._idle(until)
+                if reason is not None:
+                    return fired, reason
+                continue
+            if until is not None and not fired & 63 and clock.now() >= until:
+                return fired, "duration"
+            t = sched[int(rnd() * n)] if n > 1 else sched[0]
+            for p in pre[t]:
+                c = marks[p] - 1
+                marks[p] = c
+                if not c:
+                    for u in needers[p]:
+                        missing[u] += 1
+                        if pos[u] >= 0:
+                            i = pos[u]
+                            last = sched.pop()
+                            if last != u:
+                                sched[i] = last
+                                pos[last] = i
+                            pos[u] = -1
+            for s, d in moves[t]:
+                vals[d] = vals[s]
+            for p in post[t]:
+                c = marks[p] + 1
+                marks[p] = c
+                if c == 1:
+                    for u in needers[p]:
+                        m = missing[u] - 1
+                        missing[u] = m
+                        if not m and armed[u]:
+                            pos[u] = len(sched)
+                            sched.append(u)
+                else:
+                    self._steps = base + fired
+                    raise RunError(f"place {self.net.places[p].name!r} holds {c} tokens after "
+                                   f"{self.net.transitions[t].name!r}: the graph's net is "
+                                   f"not 1-safe (run 'petriflow check' on it)")
+            if record is not None:
+                record(t)
+            fired += 1
+            hook = hooks[t]
+            if hook is not None:
+                self._steps = base + fired  # what hooks report as the step
+                hook(t)
+
+    def _idle(self, until: float | None,
+              ) -> Literal["duration", "dead", "stopped"] | None:
+        """Nothing is enabled: wait for node code, a timer or the environment."""
+        clock = self.clock
+        now = clock.now()
+        if until is not None and now >= until:
+            return "duration"
+        if self._inflight:
+            with self._wake:
+                if not (self._done or self._inbox or self._stop):
+                    wait = 0.05 if not self._timers else max(0.0, self._timers[0][0] - now)
+                    self._wake.wait(min(wait, 0.05))
+            return None
+        if self._timers:
+            due = self._timers[0][0]
+            if until is not None and due > until:
+                clock.sleep_until(until)
+                return "duration"
+            clock.sleep_until(due)
+            return None
+        if self._inbox:
+            return None
+        return "dead"
+
+    def _due(self) -> None:
+        now = self.clock.now()
+        while self._timers and self._timers[0][0] <= now:
+            _, _, k = heapq.heappop(self._timers)
+            live = self._live[k]
+            if not live.disabled:
+                for t in live.plan.starts:
+                    self._arm(t)
+
+    def _schedule(self, k: str, when: float) -> None:
+        self._timer_seq += 1
+        heapq.heappush(self._timers, (when, self._timer_seq, k))
+
+    def stop(self) -> None:
+        """Ask a running :meth:`run` to return (thread-safe; it returns ``"stopped"``)."""
+        with self._wake:
+            self._stop = True
+            self._wake.notify_all()
+
+    def close(self) -> None:
+        """Stop the worker threads of the threaded scheduler (a later run starts them)."""
+        for worker in self._workers.values():
+            worker.submit(None)
+        for worker in self._workers.values():
+            worker.join()
+        self._workers.clear()
+
+    def __enter__(self) -> Runtime:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _start_workers(self) -> None:
+        for live in self._live.values():
+            if live.obj is not None and live.group not in self._workers:
+                worker = _Worker(live.group, self)
+                self._workers[live.group] = worker
+                worker.start()
+
+    # -- node code ---------------------------------------------------------------------
+
+    def _start(self, live: _Live, t: int) -> None:
+        """A ``ti`` or slot ``fire`` fired: hand the handler its inputs."""
+        pn = live.plan
+        if live.rate is not None:
+            for u in pn.starts:
+                self._disarm(u)
+            self._schedule(pn.id, self.clock.now() + 1.0 / live.rate)
+        if t in pn.slot_fires:
+            slot, key, place = pn.slot_fires[t]
+            job = _Job(live, slot, key, (self._vals[place],))
+        else:
+            job = _Job(live, "process", "process", self._inputs(live, t))
+        live.job = job
+        if live.obj is None:
+            self._environment(live, job)
+            self._complete(job)
+        elif self.scheduler == "threaded":
+            self._inflight += 1
+            self._workers[live.group].submit(job)
+        else:
+            self._execute(job)
+            self._complete(job)
+
+    def _inputs(self, live: _Live, t: int) -> tuple[Any, ...]:
+        vals = self._vals
+        places, params = live.args[t]
+        for p, name in params:
+            if vals[p] is not None:
+                self._set_param(live, name, vals[p])
+        return tuple([vals[p] for p in places])
+
+    def _environment(self, live: _Live, job: _Job) -> None:
+        """The handlers of top-level graph ports: data in, data out, events out."""
+        pn = live.plan
+        port = pn.port
+        if port is None:
+            raise AssertionError(f"environment node {pn.id!r} without its graph port")
+        if port.kind == "*O":
+            job.result = live.queue.popleft()
+            if live.queue:
+                for u in pn.starts:
+                    self._arm(u)
+            else:
+                for u in pn.starts:
+                    self._disarm(u)
+        else:
+            self._received.setdefault(port.name, []).append(job.args[0] if job.args else None)
+
+    def _execute(self, job: _Job) -> None:
+        """Run one handler (on whatever thread the scheduler chose)."""
+        live = job.node
+        obj = live.obj
+        began = time.perf_counter()
+        job.running = True
+        try:
+            if job.handler == "process":
+                job.result = obj.process(*job.args)
+            else:
+                decl = live.plan.spec.port(job.handler) if live.plan.spec else None
+                name = getattr(decl, "handler", None) or job.handler
+                job.result = getattr(obj, name)(*job.args)
+        except BaseException as error:  # node code may raise anything; reported, not lost
+            job.error = error
+        job.running = False
+        job.duration = time.perf_counter() - began
+
+    def _finished(self, job: _Job) -> None:
+        """A worker finished ``job``: hand it to the token-game thread."""
+        with self._wake:
+            self._done.append(job)
+            self._wake.notify_all()
+
+    def _settle(self) -> None:
+        """Wait for the handlers still running on workers and take in their results
+        (without firing), so that between runs no node code runs."""
+        while self._inflight:
+            with self._wake:
+                if not self._done:
+                    self._wake.wait(0.05)
+            while self._done:
+                self._inflight -= 1
+                self._complete(self._done.popleft())
+
+    def _drain(self) -> None:
+        while self._done:
+            self._inflight -= 1
+            self._complete(self._done.popleft())
+        while self._inbox:
+            what, port, value = self._inbox.popleft()
+            self._deliver(what, port, value)
+
+    def _complete(self, job: _Job) -> None:
+        """The handler returned: check the contract, then queue its events and its end."""
+        live = job.node
+        pn = live.plan
+        if live.obj is not None:
+            live.count += 1
+            live.total += job.duration
+            live.longest = max(live.longest, job.duration)
+        if live.disabled:
+            return
+        if job.error is not None:
+            error = job.error
+            if isinstance(error, ContractError):
+                self._fail(live, error, "contract", error.port)
+                return
+            if not isinstance(error, Exception):
+                raise error
+            where = "process" if job.handler == "process" else f"slot {job.handler!r}"
+            wrapped = NodeError(f"node {pn.id!r} raised in {where}: "
+                                f"{type(error).__name__}: {error}", node=pn.id)
+            wrapped.__cause__ = error
+            self._fail(live, wrapped, "node-error", None)
+            return
+        try:
+            end: tuple[str, Any]
+            if job.handler == "process":
+                end = ("to", self._outputs(live, job))
+            else:
+                if job.result is not None:
+                    raise ContractError(f"node {pn.id!r}: slot {job.handler!r} returned "
+                                        f"{job.result!r}; a slot sends by events, not by "
+                                        f"returning", node=pn.id, port=job.handler)
+                end = ("done", job.key)
+        except ContractError as error:
+            self._fail(live, error, "contract", error.port)
+            return
+        if job.events:
+            live.pending.extend(("event", e) for e in job.events)
+        live.pending.append(end)
+        self._advance(live)
+
+    def _outputs(self, live: _Live, job: _Job) -> dict[str, Any]:
+        """The message (or ``None`` for ``⊥``) of every output, checked against the
+        contract."""
+        pn = live.plan
+        if pn.spec is None:
+            port = pn.port
+            return {port.name: job.result} if port is not None and port.kind == "*O" else {}
+        data = live.data_outputs
+        result = job.result
+        if job.published:
+            if result is not None:
+                raise ContractError(f"node {pn.id!r} both published outputs and returned "
+                                    f"{result!r}; do one or the other", node=pn.id,
+                                    port=next(iter(job.published)))
+            outputs = dict(job.published)
+        elif not data:
+            if result is not None:
+                raise ContractError(f"node {pn.id!r} returned {result!r} but declares no "
+                                    f"outputs", node=pn.id)
+            outputs = {}
+        elif len(data) == 1:
+            outputs = {data[0].name: result}
+        elif isinstance(result, Mapping):
+            outputs = dict(result)
+        elif isinstance(result, tuple) and len(result) == len(data):
+            outputs = {o.name: v for o, v in zip(data, result, strict=True)}
+        elif result is None:
+            outputs = {}
+        else:
+            raise ContractError(f"node {pn.id!r} returned {result!r}; with outputs "
+                                f"{', '.join(o.name for o in data)} return a tuple of "
+                                f"{len(data)} or a dict", node=pn.id, port=data[0].name)
+        known = {o.name for o in data}
+        wrong = [k for k in outputs if k not in known] if len(outputs) > 1 or job.published \
+            else ()
+        if wrong:
+            raise ContractError(f"node {pn.id!r} has no output {wrong[0]!r}; its outputs are: "
+                                f"{', '.join(sorted(known)) or 'none'}", node=pn.id,
+                                port=wrong[0])
+        for o in data:
+            _check_emits(pn.id, o, outputs.get(o.name))
+        for out_port, name in live.param_outputs:
+            outputs[out_port] = live.obj.params.get(name) if live.obj is not None else None
+        return outputs
+
+    def _activity(self, pn: PlanNode) -> int:
+        if pn.activity is None:
+            return -1
+        active, inactive = pn.activity
+        return active if self._marks[active] else inactive
+
+    def _advance(self, live: _Live) -> None:
+        """Arm the next transition the finished handler owes the net."""
+        pn = live.plan
+        while live.pending:
+            item = live.pending.popleft()
+            what, value = item
+            live.armed_item = item
+            act = self._activity(pn)
+            if what == "event":
+                event, message = value
+                variants = pn.events.get((event, live.job.key if live.job else ""))
+                if not variants:
+                    continue  # an event without connections: nothing to fire
+                t = next((u for a, u in variants if a in (act, -1)), -1)
+                if t < 0:
+                    self._fail(live, ContractError(
+                        f"node {pn.id!r} triggered event {event!r} while inactive; its "
+                        f"contract (activity={pn.spec.activity if pn.spec else None!r}) "
+                        f"allows events only while active", node=pn.id, port=event),
+                        "contract", event)
+                    return
+                live.armed, live.armed_value = t, message
+            elif what == "to":
+                t = self._to_variant(live, act, value)
+                if t < 0:
+                    return
+                live.armed, live.armed_value = t, value
+            else:
+                t = pn.slot_done.get(value, -1)
+                if t < 0:
+                    continue  # the slot's connection was removed while its handler ran
+                live.armed, live.armed_value = t, None
+            self._arm(live.armed)
+            return
+        live.armed_item = None
+        live.job = None
+
+    def _to_variant(self, live: _Live, act: int, outputs: dict[str, Any]) -> int:
+        pn = live.plan
+        choice = tuple(["B" if outputs.get(p) is not None else BOTTOM for p in pn.out_ports])
+        t = pn.to_variants.get((act, choice))
+        if t is not None:
+            return t
+        for key in ((act, choice), (-1, choice), (act, (BOTTOM,) * len(choice))):
+            t = pn.to_variants.get(key)
+            if t is not None and (key[1] == choice or _gate_closed(pn, act)):
+                return t
+        port = next((p for p, c in zip(pn.out_ports, choice, strict=True) if c == "B"), None)
+        self._fail(live, ContractError(f"node {pn.id!r}: the net has no 'to' for the choice "
+                                       f"{dict(zip(pn.out_ports, choice, strict=True))} in "
+                                       f"its activity state", node=pn.id, port=port),
+                   "contract", port)
+        return -1
+
+    def _finish_step(self, live: _Live, t: int) -> None:
+        """A ``to`` or ``done`` fired: put the messages on the connections."""
+        self._armed[t] = False
+        places = live.plan.to_places.get(t)
+        if places:
+            outputs = live.armed_value
+            vals = self._vals
+            for p, port in places:
+                vals[p] = outputs[port]
+        live.armed, live.armed_item = -1, None
+        live.job = None
+
+    def _event_fired(self, live: _Live, t: int) -> None:
+        pn, vals = live.plan, self._vals
+        if pn.kind == "env":
+            # a top-level event port: init fires once by itself, the others when fed
+            value = live.queue.popleft() if live.queue else None
+            if not live.queue and not (pn.port is not None and pn.port.init):
+                self._armed[t] = False
+            for p in pn.event_places[t]:
+                vals[p] = value
+            return
+        self._armed[t] = False
+        for p in pn.event_places[t]:
+            vals[p] = live.armed_value
+        live.armed, live.armed_item = -1, None
+        self._advance(live)
+
+    def _tapped(self, taps: list[Tap], t: int) -> None:
+        net = self.net
+        p = self._post[t][0]
+        message = TapMessage(self._steps, self.clock.now(), net.places[p].colour or "",
+                             None if net.places[p].colour == BOTTOM else self._vals[p])
+        for tap in taps:
+            tap._see(message)
+
+    def _fail(self, live: _Live, error: PetriflowError, kind: Literal["node-error", "contract"],
+              port: str | None) -> None:
+        live.errors += 1
+        action: Literal["stopped", "disabled"] = "stopped" if self.on_error == "stop" \
+            else "disabled"
+        self._incidents.append(Incident(self._steps, live.plan.id, port, kind, str(error),
+                                        action))
+        live.disabled = True
+        live.pending.clear()
+        for t in live.plan.starts:
+            self._disarm(t)
+        if live.armed >= 0:
+            self._disarm(live.armed)
+        if action == "stopped":
+            self._error = error
+            self._stop = True
+
+    # -- what node code calls ----------------------------------------------------------
+
+    def _trigger(self, k: str, event: str, value: Any = None) -> None:
+        live = self._live[k]
+        pn, job = live.plan, live.job
+        spec = pn.spec
+        decl = spec.port(event) if spec is not None else None
+        if spec is None or decl is None or decl.kind != "event":
+            events = ", ".join(e.name for e in spec.events) if spec else ""
+            raise ContractError(f"node {k!r} has no event {event!r}; its events are: "
+                                f"{events or 'none'}", node=k, port=event)
+        if job is None or not job.running:
+            raise ContractError(f"node {k!r} triggered event {event!r} outside its handlers; "
+                                f"trigger events from process or a slot", node=k, port=event)
+        allowed = spec.triggers(decl)  # type: ignore[arg-type]
+        if job.handler not in allowed:
+            raise ContractError(f"node {k!r}: {job.handler} triggered event {event!r}, which "
+                                f"its contract lets only {', '.join(allowed) or 'no handler'} "
+                                f"trigger", node=k, port=event)
+        job.events.append((event, value))
+
+    def _publish(self, k: str, port: str, value: Any) -> None:
+        live = self._live[k]
+        job = live.job
+        if job is None or job.handler != "process" or not job.running:
+            raise ContractError(f"node {k!r} published on {port!r} outside process",
+                                node=k, port=port)
+        job.published[port] = value
+
+    # -- parameters --------------------------------------------------------------------
+
+    def _set_param(self, live: _Live, name: str, value: Any) -> None:
+        with self._param_lock:
+            # a new dict, so that a handler reading self.params sees one consistent set
+            live.obj.params = {**live.obj.params, name: value}
+
+    def _param_owner(self, node: str, name: str) -> _Live:
+        live = self._live.get(node)
+        if live is None or live.obj is None:
+            raise GraphError(f"graph {self.graph.name!r} has no node {node!r}", node=node,
+                             rule="unknown-node")
+        known = [p.name for p in live.obj.spec.params]
+        if name not in known:
+            raise GraphError(f"node {node!r} has no parameter {name!r}; its parameters are: "
+                             f"{', '.join(known) or 'none'}", node=node, rule="unknown-param")
+        return live
+
+    def get_param(self, node: str, name: str) -> Any:
+        """The current value of parameter ``name`` of ``node`` (thread-safe)."""
+        live = self._param_owner(node, name)
+        with self._param_lock:
+            return live.obj.params[name]
+
+    def set_param(self, node: str, name: str, value: Any) -> None:
+        """Set parameter ``name`` of ``node``; the node's next handler sees it
+        (thread-safe)."""
+        self._set_param(self._param_owner(node, name), name, value)
+
+    # -- the environment: top-level graph ports ----------------------------------------
+
+    def feed(self, port: str, value: Any) -> None:
+        """Queue ``value`` for the graph's data input ``port`` (``*O``) or event input
+        (``*E``); thread-safe."""
+        live = self._live.get("*" + port)
+        if live is None or live.plan.port is None or live.plan.port.kind not in ("*O", "*E") \
+                or live.plan.port.init:
+            inputs = [p.name for p in self.graph.ports.values()
+                      if p.kind in ("*O", "*E") and not p.init]
+            raise GraphError(f"graph {self.graph.name!r} has no input port {port!r}; its "
+                             f"inputs are: {', '.join(inputs) or 'none'}", port=port,
+                             rule="unknown-port")
+        with self._wake:
+            self._inbox.append(("feed", port, value))
+            self._wake.notify_all()
+
+    def _deliver(self, what: str, port: str, value: Any) -> None:
+        live = self._live["*" + port]
+        live.queue.append(value)
+        pn = live.plan
+        for t in (*pn.starts, *pn.event_places):
+            self._arm(t)
+
+    def received(self, port: str) -> list[Any]:
+        """The messages the graph sent out of its output or event port ``port``."""
+        return list(self._received.get(port, ()))
+
+    # -- observing ---------------------------------------------------------------------
+
+    @property
+    def marking(self) -> Marking:
+        """The current marking of :attr:`net`."""
+        return Marking(self._marks)
+
+    @property
+    def steps(self) -> int:
+        """How many transitions fired so far."""
+        return self._steps
+
+    @property
+    def incidents(self) -> tuple[Incident, ...]:
+        """The node failures so far, in order."""
+        return tuple(self._incidents)
+
+    def node(self, node_id: str) -> Any:
+        """The node object the runtime created for ``node_id``."""
+        live = self._live.get(node_id)
+        if live is None or live.obj is None:
+            raise GraphError(f"graph {self.graph.name!r} has no node {node_id!r}; its nodes "
+                             f"are: {', '.join(k for k, v in self._live.items() if v.obj)}",
+                             node=node_id, rule="unknown-node")
+        return live.obj
+
+    @property
+    def record(self) -> Record:
+        """The run so far as a :class:`Record` (segments of firing names)."""
+        if not self.recording:
+            raise RunError(f"the runtime of {self.graph.name!r} was made with record=False")
+        segments = [*self._segments, self._current_segment()]
+        return Record(tuple(segments), tuple(str(i) for i in self._incidents))
+
+    def _current_segment(self) -> Segment:
+        names = self._segment_net.transitions
+        return Segment(self._segment_net.name, tuple(names[t].name for t in self._firings),
+                       self._segment_start, self._segment_net.describe_marking(self._marks),
+                       self._segment_reason)
+
+    def _is_active(self, k: str) -> bool:
+        activity = self._plan.nodes[k].activity
+        return activity is not None and bool(self._marks[activity[0]])
+
+    def active_nodes(self) -> frozenset[str]:
+        """The nodes whose ``k/active`` place is marked (AFG; empty otherwise)."""
+        return frozenset(k for k, pn in self._plan.nodes.items()
+                         if pn.activity is not None and self._marks[pn.activity[0]])
+
+    @property
+    def nets(self) -> tuple[Net, ...]:
+        """The net of each segment of :attr:`record` (one per graph change), for
+        :func:`~petriflow.runtime.replay`."""
+        return (*self._nets, self._segment_net)
+
+    def change(self, graph: Graph) -> None:
+        """Go on with ``graph`` (the running graph with nodes and connections added or
+        removed, dissertation section 9.2): recompile, and carry the marking over.
+
+        Call it between :meth:`run` calls.  Nodes with the same id and type keep their
+        objects, profiles and unfinished handlers; places with the same name keep their
+        tokens and messages; new elements start as in the new net's initial marking.  A
+        connection added to an output (or event) that has already sent to its siblings and
+        waits for their notifications receives ``⊥``, as CS::APEX does (or, when the
+        connection can carry no ``⊥``, counts as already notified).  The record starts a new
+        segment of the new net from the carried-over marking (:attr:`nets` gives the nets).
+        A change the runtime cannot carry over consistently raises ``RunError`` and changes
+        nothing.
+        """
+        if self._running:
+            raise RunError("change the graph between runs: stop the run first")
+        # no handler runs now: run() waits for the workers before it returns
+        if not isinstance(graph, Graph):
+            raise RunError(f"change needs a Graph, got {type(graph).__name__}")
+        new = compile_graph(graph, colours=True)
+        marks, vals = self._carry(new)
+        self._segments.append(self._current_segment())
+        self._nets.append(self._segment_net)
+        self._timers.clear()
+        self.graph = graph
+        self._install(new, marks, vals, self._live)
+
+    def _carry(self, new: Net) -> tuple[list[int], list[Any]]:
+        """The marking and messages of ``new`` that continue the current ones."""
+        old, marks, old_vals = self.net, self._marks, self._vals
+        carried = list(new.initial)
+        vals: list[Any] = [None] * (len(new.places) + 1)
+        for i, place in enumerate(new.places):
+            j = old.place_index.get(place.name)
+            if j is not None:
+                carried[i], vals[i] = marks[j], old_vals[j]
+        elements = {p.element for p in new.places}
+        for j, place in enumerate(old.places):
+            if not marks[j] or place.name in new.place_index or place.element not in elements:
+                continue
+            if place.role == "notify" and f"{place.element}/enabled" in new.place_index:
+                # the node became a source: being notified is being enabled again
+                carried[new.place_index[f"{place.element}/enabled"]] = 1
+                continue
+            raise RunError(f"place {place.name!r} holds a token but the changed graph's net "
+                           f"has no such place; change the graph when {place.element!r} "
+                           f"is idle", node=place.element)
+        olds = {p.element for p in old.places if p.role == "enabled"}
+        for conn in sorted({p.element for p in new.places if p.role == "enabled"
+                            and p.element and "->" in p.element} - olds):
+            (src, port), (dst, _) = split_connection(conn)
+            owner = f"{src}.{port}" if f"{src}.{port}/sent" in new.place_index else src
+            sent = new.place_index.get(f"{owner}/sent")
+            if sent is not None and carried[sent]:
+                bottom = new.place_index.get(f"{conn}/in[{BOTTOM}]")
+                if bottom is not None:
+                    carried[bottom] = 1
+                else:
+                    carried[new.place_index[f"{conn}/nout"]] = 1
+            into_input = any(new.transitions[t].role == "ti" and new.transitions[t].element == dst
+                             for i, p in enumerate(new.places)
+                             if p.element == conn and p.role == "out" for t in new.consumers[i])
+            mid = [p for p in (f"{dst}/busy[B]", f"{dst}/busy[{BOTTOM}]", f"{dst}/running",
+                               f"{dst}/sent", f"{dst}/notify")
+                   if p in new.place_index and carried[new.place_index[p]]]
+            if into_input and mid:
+                raise RunError(f"connection {conn} goes into node {dst!r}, which is in the "
+                               f"middle of an iteration ({mid[0]} is marked); change the graph "
+                               f"when {dst!r} is idle", node=dst)
+        return carried, vals
+
+    def reset_activity(self) -> None:
+        """Make every node inactive without restarting, as CS::APEX's reset does.
+
+        Tokens already on their way keep their modifiers.  The change is made outside the
+        token game, so the record starts a new segment from the new marking.
+        """
+        if self._running and self.scheduler == "threaded":
+            raise RunError("reset_activity while a threaded run is going: stop it first")
+        self._segments.append(self._current_segment())
+        for pn in self._plan.nodes.values():
+            if pn.activity is not None and self._marks[pn.activity[0]]:
+                self._set_tokens(pn.activity[0], 0)
+                self._set_tokens(pn.activity[1], 1)
+        self._begin_segment(self.net.describe_marking(self._marks), "reset-activity")
+
+    def profile(self) -> dict[str, NodeProfile]:
+        """Per node: how often its code ran and for how long."""
+        return {k: NodeProfile(k, v.count, v.total, v.longest, v.errors)
+                for k, v in self._live.items() if v.obj is not None}
+
+    def tap(self, connection: str, *, maxlen: int | None = 1000,
+            callback: Callable[[TapMessage], None] | None = None) -> Tap:
+        """Watch the tokens entering ``connection`` (its id, ``src.port->dst.port``)."""
+        if connection not in self._plan.connections:
+            raise GraphError(f"graph {self.graph.name!r} has no connection {connection!r}; "
+                             f"its connections are: {', '.join(self._plan.connections)}",
+                             rule="unknown-connection")
+        tap = Tap(connection, maxlen, callback)
+        taps = self._taps.setdefault(connection, [])
+        taps.append(tap)
+        for t, _ in self._plan.conn_inputs.get(connection, ()):
+            self._hooks[t] = partial(self._tapped, taps)
+        return tap
+
+    def snapshot(self) -> Snapshot:
+        """The marking in graph terms: each node's state and each connection's token."""
+        marks, net = self._marks, self.net
+        nodes = {}
+        for k, pn in self._plan.nodes.items():
+            if pn.kind != "node":
+                continue
+            live = self._live[k]
+            active = None if pn.activity is None else bool(marks[pn.activity[0]])
+            if live.disabled:
+                state: Literal["idle", "running", "waiting", "disabled"] = "disabled"
+            elif live.job is not None:
+                state = "running"
+            elif any(marks[net.place_index[n]] for n in (f"{k}/sent", f"{k}/notify")
+                     if n in net.place_index):
+                state = "waiting"
+            else:
+                state = "idle"
+            handler = None if live.job is None else live.job.handler
+            nodes[k] = NodeState(state, handler, active)
+        conns: dict[str, ConnectionState] = {c: ConnectionState("empty", None, None)
+                                             for c in self._plan.connections}
+        for i, p in enumerate(net.places):
+            if not marks[i] or p.element not in conns:
+                continue
+            if p.role in ("in", "buf", "out"):
+                message = None if p.colour == BOTTOM else self._vals[i]
+                conns[p.element] = ConnectionState(p.role, p.colour, message)  # type: ignore[arg-type]
+            elif p.role in ("nin", "nback") and conns[p.element].stage == "empty":
+                conns[p.element] = ConnectionState("notifying", None, None)
+        return Snapshot(self._steps, self.clock.now(), nodes, conns,
+                        net.describe_marking(marks))
+
+
+def _check_emits(k: str, output: Output, value: Any) -> None:
+    if value is None and output.emits == "always":
+        raise ContractError(f"node {k!r} sent no message on output {output.name!r}, which its "
+                            f"contract declares emits='always'", node=k, port=output.name)
+    if value is not None and output.emits == "never":
+        raise ContractError(f"node {k!r} sent {value!r} on output {output.name!r}, which its "
+                            f"contract declares emits='never'", node=k, port=output.name)
+
+
+def _gate_closed(pn: PlanNode, act: int) -> bool:
+    """Whether ``pn`` is an activity gate that is inactive (it forwards only ``⊥``)."""
+    return (pn.spec is not None and pn.spec.activity == "gate" and pn.activity is not None
+            and act == pn.activity[1])
