@@ -26,14 +26,34 @@ Names beyond those SEMANTICS.md lists (all stable):
   ``F/enter[s0]``; it listens on connections ``k.e->F.k_e`` and emits through the event
   parts ``F.k_s`` (connections ``F.k_s->k.s``).
 
+- a node contract (SEMANTICS.md section 7) adds, per handler run ``h`` (``process`` or
+  ``s[c]``): for an ``always`` event ``e`` places ``k.e/due[h]`` (made by the run's start,
+  taken by ``k.e/fire[h]``) and ``k.e/paid[h]`` (made by that fire, taken by the run's
+  ``to``/``done``), so the event fires exactly once per run; for an exclusive group ``g``
+  places ``k.g/open[h]``, ``k.g/closed[h]`` (element ``k.g``) and the transition
+  ``k.g/none[h]`` (role ``none``: the run triggers no member), so a run's end needs exactly
+  one of "a member fired" or "none";
+- an iterating sub-graph node ``v`` at the colour level: ``v/next`` puts a message on the
+  inner connections, ``v/gather[binding]`` takes whatever colours the inner graph answers,
+  and ``v/to`` always sends a message (the gathered list, maybe empty).
+
+:func:`describe` reads any compiled transition back as a :class:`Term` (node, port,
+handler run, connection), and :func:`connection_ends` splits a connection id, so that no
+caller parses names.
+
 Colour level: place variants are ``p[B]``, ``p[⊥]``, ``p[B+]``, ``p[B-]``, ``p[E]``,
 ``p[E+]``, ``p[E-]`` and ``k/busy[B]`` (``fk`` runs) or ``k/busy[⊥]`` (skipped).  A
 transition variant is ``t[binding]``: for ``k/ti`` the colours taken, input by input; for
 ``k/to`` ``busy:emitted`` (one colour per connected output), or ``⊥:pruned`` when the
-``⊥`` is dropped; each followed by ``;active``/``;inactive`` where activity matters.
+``⊥`` is dropped; each followed by ``;active``/``;inactive`` where activity matters.  A
+node that ``forwards_activity`` remembers the modifier its run received in ``k/busy[B+]``,
+``k/busy[B-]`` (or ``k/busy[B]`` for 0) and emits it: ``k/to[B+:B;active]``, and its
+events fired by ``process`` are ``k.e/fire[process][B+;active]``.
 """
 
 from petriflow.compile._compiler import compile_graph
+from petriflow.compile._describe import Term, connection_ends, describe
 from petriflow.compile._pruning import PruningInfo, analyse_pruning
 
-__all__ = ["PruningInfo", "analyse_pruning", "compile_graph"]
+__all__ = ["PruningInfo", "Term", "analyse_pruning", "compile_graph",
+           "connection_ends", "describe"]

@@ -32,6 +32,17 @@ def _name(logical: str, colour: Colour) -> str:
 
 
 @dataclass(slots=True)
+class _Run:
+    """What a node's contract adds to one handler run (section 7): places its start
+    produces, places its end (``to``/``done``) consumes, and per event the extra places
+    its ``fire[h]`` consumes and produces."""
+
+    start: list[str] = field(default_factory=list)
+    end: list[str] = field(default_factory=list)
+    fire: dict[str, tuple[list[str], list[str]]] = field(default_factory=dict)
+
+
+@dataclass(slots=True)
 class _Acc:
     """Places and transitions as they are found; fed to :class:`NetBuilder` at the end."""
 
@@ -86,11 +97,16 @@ class _Compiler:
         self.acc = _Acc()
         self.cols: dict[str, tuple[Colour, ...]] = {}
         self.busy: dict[str, set[Colour]] = {}
+        #: node -> handler key -> what its contract adds to the run (section 7)
+        self.runs: dict[str, dict[str, _Run]] = {}
 
     # -- colours -----------------------------------------------------------------------
 
-    def _message(self, conn: FlatConn, active: Colour | bool) -> Colour:
-        """The colour of a message on ``conn`` sent by a node whose activity is ``active``."""
+    def _message(self, conn: FlatConn, active: Colour | bool, forwarded: str | None = None,
+                 ) -> Colour:
+        """The colour of a message on ``conn`` sent by a node whose activity is ``active``;
+        ``forwarded`` is the modifier (``""``, ``"+"``, ``"-"``) a forwarding node passes
+        on instead."""
         if not self.colours:
             return None
         base = "B" if conn.src_kind == "output" else "E"
@@ -100,7 +116,12 @@ class _Compiler:
         port = src.spec.port(conn.src.port)
         if port is not None and getattr(port, "deactivates", False):
             return base + "-"
+        if forwarded is not None:
+            return base + forwarded
         return base + ("+" if active in ("active", True) else "")
+
+    def _forwards(self, node: FlatNode) -> bool:
+        return self.colours and self.activity and node.spec.forwards_activity
 
     def _may_skip(self, node: FlatNode) -> bool:
         if node.spec.essential:
@@ -134,10 +155,13 @@ class _Compiler:
         out: set[Colour] = set()
         if src.kind == "env" and src.env is not None and src.env.init:
             return {self._message(c, True)}
+        forwards = self._forwards(src) and self.activity and c.active
         if c.src_kind == "event":
             out.add(self._message(c, False))
             if self.activity and c.active:
                 out.add(self._message(c, True))
+            if forwards:
+                out.add(self._message(c, False, "-"))
             return out
         port = src.spec.port(c.src.port)
         emits = getattr(port, "emits", "always")
@@ -145,6 +169,8 @@ class _Compiler:
             out.add(self._message(c, False))
             if self.activity and c.active:
                 out.add(self._message(c, True))
+            if forwards:
+                out.add(self._message(c, False, "-"))
         if emits != "always" or self._may_skip(src) or src.spec.activity == "gate":
             out.add(BOTTOM)
         return out
@@ -204,6 +230,7 @@ class _Compiler:
         for e, _ in events:
             a.place(f"{k}.{e.name}/enabled", "enabled", f"{k}.{e.name}", tokens=1)
             a.place(f"{k}.{e.name}/sent", "sent", f"{k}.{e.name}")
+        self.runs[k] = self._contract(n, [e for e, _ in events])
         if spec.has_process:
             self._process(n, inputs, outputs, out_conns, [e for e, _ in events])
         for s in spec.slots:
@@ -211,6 +238,52 @@ class _Compiler:
                 self._slot(n, s.name, c)
         for e, conns in events:
             self._event(n, e, conns)
+
+    def _handlers(self, n: FlatNode, e: Event) -> list[tuple[str, str | None]]:
+        """``(handler key, slot connection id)`` of every handler run that may trigger
+        ``e``: ``process``, or ``s[c]`` for slot ``s`` serving connection ``c``."""
+        spec, found = n.spec, list[tuple[str, str | None]]()
+        for h in spec.triggers(e):
+            if h == "process" and spec.has_process:
+                found.append(("process", None))
+            elif h != "process":
+                found += [(f"{h}[{c.id}]", c.id) for c in self.flat.into(n.id, h, _side(n))]
+        return found
+
+    def _contract(self, n: FlatNode, events: Sequence[Event]) -> dict[str, _Run]:
+        """What ``always`` events and exclusive groups add to each handler run.
+
+        An ``always`` event ``e`` owes ``k.e/due[h]`` from the start of run ``h`` until
+        ``k.e/fire[h]`` turns it into ``k.e/paid[h]``, which the run's end consumes.  A
+        group ``g`` is ``k.g/open[h]`` from the start; a member's ``fire[h]`` or the choice
+        ``k.g/none[h]`` (trigger no member) closes it, and the end consumes
+        ``k.g/closed[h]``: at most one member per run, decided by the node.
+        """
+        k, a = n.id, self.acc
+        runs: dict[str, _Run] = {}
+        for e in events:
+            for h, _ in self._handlers(n, e):
+                run = runs.setdefault(h, _Run())
+                if e.always:
+                    el = f"{k}.{e.name}"
+                    due = a.place(f"{el}/due[{h}]", "due", el)
+                    paid = a.place(f"{el}/paid[{h}]", "paid", el)
+                    run.start.append(due)
+                    run.end.append(paid)
+                    run.fire[e.name] = ([due], [paid])
+                elif e.group is not None:
+                    el = f"{k}.{e.group}"
+                    opened = a.place(f"{el}/open[{h}]", "open", el)
+                    closed = a.place(f"{el}/closed[{h}]", "closed", el)
+                    if opened not in run.start:
+                        run.start.append(opened)
+                        run.end.append(closed)
+                        a.transition(f"{el}/none[{h}]", "none", el, None, [opened], [closed])
+                    run.fire[e.name] = ([opened], [closed])
+        return runs
+
+    def _run(self, k: str, h: str) -> _Run:
+        return self.runs.get(k, {}).get(h) or _Run()
 
     def _process(self, n: FlatNode, inputs: Sequence[tuple[Input, FlatConn]],
                  outputs: Sequence[tuple[Output, list[FlatConn]]], out_conns: list[FlatConn],
@@ -236,11 +309,16 @@ class _Compiler:
                 elif act == "active" and "-" in mods:
                     after = "inactive"
                 b = None if not self.colours else ("B" if run else BOTTOM)
+                if b == "B" and self._forwards(n):
+                    # the run remembers what it received, to pass it on (section 6.1)
+                    b += "+" if "+" in mods else "-" if "-" in mods else ""
                 busy.add(b)
                 pre = [_name(f"{c.id}/out", col) for (_, c), col in zip(inputs, binding,
                                                                           strict=True)]
                 pre += [f"{k}/enabled", f"{k}/lock"]
                 post = [a.place(f"{k}/busy", "busy", k, b)]
+                if b != BOTTOM:
+                    post += self._run(k, "process").start
                 self._act_arcs(k, act, after, pre, post)
                 label = _label([*binding], act)
                 a.transition(f"{k}/ti", "ti", k, label, pre, post, reads)
@@ -260,15 +338,17 @@ class _Compiler:
                     else:
                         choices.append({"always": ("B",), "maybe": ("B", BOTTOM),
                                         "never": (BOTTOM,)}[p.emits])
+                forwarded = _modifier(b) if self._forwards(n) else None
                 for choice in itertools.product(*choices):
                     post, emitted = [f"{k}/lock", f"{k}/sent"], set()
                     for (_, conns), pick in zip(outputs, choice, strict=True):
                         for c in conns:
-                            col = BOTTOM if pick == BOTTOM else self._message(c, act)
+                            col = BOTTOM if pick == BOTTOM else self._message(c, act,
+                                                                              forwarded)
                             emitted.add(_modifier(col))
                             post.append(_name(f"{c.id}/in", col))
                     after = "inactive" if "+" in emitted else act
-                    pre = [_name(f"{k}/busy", b)]
+                    pre = [_name(f"{k}/busy", b), *self._run(k, "process").end]
                     self._act_arcs(k, act, after, pre, post)
                     shown = f"{b}:{','.join(map(str, choice))}" if choice else b
                     label = None if b is None else _label([shown], act)
@@ -305,37 +385,45 @@ class _Compiler:
                     after = "active"
                 elif act == "active" and _modifier(col) == "-":
                     after = "inactive"
-                pre, post = [out, f"{k}/lock"], [busy]
+                run = self._run(k, f"{s}[{c.id}]")
+                pre, post = [out, f"{k}/lock"], [busy, *run.start]
                 self._act_arcs(k, act, after, pre, post)
                 a.transition(f"{el}/fire[{c.id}]", "fire", el, _label([col], act), pre, post)
-        a.transition(f"{el}/done[{c.id}]", "done", el, None, [busy], [f"{k}/lock", f"{c.id}/nin"])
+        a.transition(f"{el}/done[{c.id}]", "done", el, None,
+                     [busy, *self._run(k, f"{s}[{c.id}]").end], [f"{k}/lock", f"{c.id}/nin"])
 
     def _event(self, n: FlatNode, e: Event, conns: list[FlatConn]) -> None:
         k, spec, a = n.id, n.spec, self.acc
         el = f"{k}.{e.name}"
-        handlers: list[tuple[str, str]] = []
-        for h in spec.triggers(e):
-            if h == "process" and spec.has_process:
-                if self.colours and "B" not in self.busy.get(k, set()):
-                    continue
-                handlers.append(("process", _name(f"{k}/busy", "B" if self.colours else None)))
-            else:
-                handlers += [(f"{h}[{c.id}]", f"{k}.{h}/busy[{c.id}]")
-                             for c in self.flat.into(k, h, _side(n))]
+        # (handler key, its busy place, the modifier a forwarding run passes on, label part)
+        handlers: list[tuple[str, str, str | None, Colour]] = []
+        for h, conn in self._handlers(n, e):
+            if conn is not None:
+                handlers.append((h, f"{k}.{h.partition('[')[0]}/busy[{conn}]", None, None))
+            elif not self.colours:
+                handlers.append((h, f"{k}/busy", None, None))
+            elif self._forwards(n):
+                handlers += [(h, _name(f"{k}/busy", b), _modifier(b), b)
+                             for b in sorted(self.busy.get(k, ()), key=_colour_order)
+                             if b != BOTTOM]
+            elif "B" in self.busy.get(k, set()):
+                handlers.append((h, _name(f"{k}/busy", "B"), None, None))
         relevant = any(c.active for c in conns) or spec.activity == "state"
-        for h, busy in handlers:
+        for h, busy, forwarded, shown in handlers:
+            extra_pre, extra_post = self._run(k, h).fire.get(e.name, ([], []))
             for act in self._acts(n, relevant):
                 if spec.activity == "state" and act == "inactive":
                     continue
-                post, emitted = [f"{el}/sent"], set()
+                post, emitted = [f"{el}/sent", *extra_post], set()
                 for c in conns:
-                    col = self._message(c, act)
+                    col = self._message(c, act, forwarded)
                     emitted.add(_modifier(col))
                     post.append(_name(f"{c.id}/in", col))
                 after = "inactive" if "+" in emitted else act
-                pre = [f"{el}/enabled"]
+                pre = [f"{el}/enabled", *extra_pre]
                 self._act_arcs(k, act, after, pre, post)
-                a.transition(f"{el}/fire[{h}]", "fire", el, _label([], act), pre, post, [busy])
+                label = _label([] if shown is None else [shown], act)
+                a.transition(f"{el}/fire[{h}]", "fire", el, label, pre, post, [busy])
         a.transition(f"{el}/notified", "notified", el, None,
                      [f"{el}/sent"] + [f"{c.id}/nout" for c in conns], [f"{el}/enabled"])
 
@@ -370,6 +458,9 @@ class _Compiler:
         k, port, f = c.src.owner, c.src.port, self.flat
         sources = f.into(k, port, "inner" if c.src.side == "outer" else "outer")
         found = {self._carry(x, c) for d in sources for x in self.cols[d.id]}
+        if self.flat.nodes[k].iterate and c.src_kind == "output":
+            # inside: one element of the list; outside: the gathered list (maybe empty)
+            return {self._carry("B", c)}
         if c.src_kind == "event":
             found.discard(BOTTOM)  # a slot takes ⊥ and notifies; it relays no ⊥ event
         elif not sources:
@@ -393,11 +484,18 @@ class _Compiler:
             if n.iterate:
                 a.place(f"{k}/element", "element", k)
                 a.place(f"{k}/gathered", "gathered", k)
+                # an element of the list is a message; the inner graph may answer it with
+                # any colour its connections carry, one ``gather`` variant per binding
+                element = "B" if self.colours else None
                 a.transition(f"{k}/next", "next", k, None, [f"{k}/running"],
-                             [f"{k}/element"] + [f"{d.id}/in" for d in inner_o])
-                a.transition(f"{k}/gather", "gather", k, None,
-                             [f"{k}/element"] + [f"{d.id}/out" for _, ds in inner_i for d in ds],
-                             [f"{k}/gathered"] + [f"{d.id}/nin" for _, ds in inner_i for d in ds])
+                             [f"{k}/element"] + [_name(f"{d.id}/in", self._carry(element, d))
+                                                 for d in inner_o])
+                gathered = [d for _, ds in inner_i for d in ds]
+                for binding in itertools.product(*(self.cols[d.id] for d in gathered)):
+                    a.transition(f"{k}/gather", "gather", k, _label([*binding], None),
+                                 [f"{k}/element"] + [_name(f"{d.id}/out", col) for d, col
+                                                     in zip(gathered, binding, strict=True)],
+                                 [f"{k}/gathered"] + [f"{d.id}/nin" for d in gathered])
                 a.transition(f"{k}/resume", "resume", k, None,
                              [f"{k}/gathered"] + [f"{d.id}/nout" for d in inner_o],
                              [f"{k}/running"])
@@ -439,7 +537,9 @@ class _Compiler:
             post = [f"{k}/sent"]
             for port, _ in inner_i:
                 for c in self.flat.out_of(k, port, "outer"):
-                    col = got.get(port, BOTTOM if self.colours else None)
+                    # an iterating relay always sends the gathered list (maybe empty)
+                    fallback = None if not self.colours else "B" if n.iterate else BOTTOM
+                    col = got.get(port, fallback)
                     post.append(_name(f"{c.id}/in", self._carry(col, c)))
             pre = [_name(f"{d.id}/out", col) for d, col in zip(inner, binding, strict=True)]
             a.transition(f"{k}/to", "to", k, _label([*binding], None), [f"{k}/running", *pre],
@@ -635,11 +735,6 @@ def compile_graph(graph: Graph, level: Level | None = None, *, colours: bool = F
     graph.validate()
     _check_level(graph, level)
     flat = flatten(graph)
-    if colours:
-        relay = next((n for n in flat.nodes.values() if n.kind == "relay" and n.iterate), None)
-        if relay is not None:
-            raise CompileError(f"node {relay.id!r} iterates; iterating sub-graphs compile at "
-                               f"the flow level only (colours=False)", node=relay.id)
     # pruning only shapes the colour level; the flow level never needs the analysis
     info = pruning_of(flat) if colours or isinstance(pruning, Mapping) else {}
     if isinstance(pruning, Mapping):

@@ -26,7 +26,7 @@ from petriflow.graph._graph import (
     find_sync_cycle,
 )
 from petriflow.graph._load import graph_factory, load_graphs
-from petriflow.graph._node import Node, NodeSpec, node
+from petriflow.graph._node import Node, NodeContext, NodeSpec, node
 from petriflow.graph._ports import Event, Input, Output, Param, Port, Slot, slot
 from petriflow.graph._types import is_compatible, type_name
 
@@ -39,6 +39,7 @@ __all__ = [
     "GraphPort",
     "Input",
     "Node",
+    "NodeContext",
     "NodeHandle",
     "NodeInstance",
     "NodeSpec",

@@ -11,12 +11,12 @@ import inspect
 import typing
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, Protocol
 
-from petriflow.errors import GraphError
+from petriflow.errors import GraphError, RunError
 from petriflow.graph._ports import Emits, Event, Input, Output, Param, Port, Slot
 
-__all__ = ["Node", "NodeSpec", "node"]
+__all__ = ["Node", "NodeContext", "NodeSpec", "node"]
 
 Activity = Literal["agnostic", "gate", "state"]
 _ACTIVITY = ("agnostic", "gate", "state")
@@ -30,7 +30,9 @@ class NodeSpec:
     ``has_process`` says whether the type has a processing function (``process``); a type
     without one has only slots and events.  ``essential`` nodes must see ``⊥`` (they process
     it); ``activity`` is ``"agnostic"``, ``"gate"`` (forwards messages only while active)
-    or ``"state"`` (triggers its events only while active).
+    or ``"state"`` (triggers its events only while active).  ``forwards_activity`` nodes
+    give what ``process`` emits on active connections the modifier the run received
+    (SEMANTICS.md section 6, interpretation 1) instead of +1 when active.
     """
 
     name: str
@@ -42,6 +44,7 @@ class NodeSpec:
     has_process: bool = True
     essential: bool = False
     activity: Activity = "agnostic"
+    forwards_activity: bool = False
 
     def ports(self) -> Iterator[Port]:
         """Every port: inputs, outputs, slots, then events."""
@@ -62,7 +65,17 @@ class NodeSpec:
         """The handlers that may trigger ``event`` (its contract; default: all)."""
         if event.triggered_by is None:
             return self.handlers()
+        if isinstance(event.triggered_by, str):  # Event stores a 1-tuple; a built one may not
+            return (event.triggered_by,)
         return event.triggered_by
+
+    def groups(self) -> dict[str, tuple[Event, ...]]:
+        """The groups of mutually exclusive events, by group name, members in order."""
+        found: dict[str, list[Event]] = {}
+        for event in self.events:
+            if event.group is not None:
+                found.setdefault(event.group, []).append(event)
+        return {g: tuple(members) for g, members in found.items()}
 
     def describe_ports(self) -> str:
         """``its inputs are: a, b; its outputs are: out`` for error messages."""
@@ -127,9 +140,18 @@ def _collect(cls: type[Node]) -> NodeSpec:
     if activity not in _ACTIVITY:
         raise _spec_error(cls.__name__, f"activity={activity!r} is not a contract; use one "
                           f"of: {', '.join(_ACTIVITY)}", None, "contract")
+    forwards = getattr(cls, "forwards_activity", False)
+    if not isinstance(forwards, bool):
+        raise _spec_error(cls.__name__, f"forwards_activity={forwards!r} is not a contract; "
+                          f"use True or False", None, "contract")
+    if forwards and (activity != "agnostic" or not has_process):
+        raise _spec_error(cls.__name__, f"forwards_activity=True needs a process method and "
+                          f"activity='agnostic' (got activity={activity!r}): only what "
+                          f"process emits forwards the modifier it received", None,
+                          "contract")
     spec = NodeSpec(cls.__name__, tuple(found["inputs"]), tuple(found["outputs"]),
                     tuple(found["slots"]), tuple(found["events"]), tuple(params),
-                    has_process, essential, activity)
+                    has_process, essential, activity, forwards)
     if not has_process:
         data = [p.name for p in (*spec.inputs, *spec.outputs)]
         if data:
@@ -144,15 +166,50 @@ def _collect(cls: type[Node]) -> NodeSpec:
                                   f"{h!r}, which is no handler; its handlers are: "
                                   f"{', '.join(handlers) or 'none'}", event.name,
                                   "event-handler")
+        if event.always and activity == "state":
+            raise _spec_error(cls.__name__, f"event {event.name!r} is always=True, but a "
+                              f"state node triggers its events only while active; declare "
+                              f"it maybe (always=False)", event.name, "contract")
+        if event.group is not None and event.group in names:
+            raise _spec_error(cls.__name__, f"event {event.name!r}: group {event.group!r} "
+                              f"has the name of a port; name groups apart from ports, as "
+                              f"the net names its places after both", event.name,
+                              "contract")
     return spec
+
+
+class NodeContext(Protocol):
+    """What a runtime installs on a node object it runs (see :meth:`Node.trigger`)."""
+
+    @property
+    def node_id(self) -> str:
+        """The node's id in the running (flattened) graph."""
+
+    @property
+    def clock(self) -> Any:
+        """The runtime's clock."""
+
+    def trigger(self, event: str, value: Any) -> None:
+        """Trigger ``event`` of the node from the running handler."""
+
+    def publish(self, output: str, value: Any) -> None:
+        """Set the message of ``output`` from the running ``process``."""
+
+    def is_active(self) -> bool:
+        """Whether the node is active (AFG)."""
 
 
 class Node:
     """Base class of node types: declare ports as class attributes.
 
-    The class attributes ``essential`` (the node must see ``⊥``) and ``activity``
-    (``"agnostic"``, ``"gate"``, ``"state"``) complete the contract.  The declarations are
-    read once into :attr:`spec`.
+    The class attributes ``essential`` (the node must see ``⊥``), ``activity``
+    (``"agnostic"``, ``"gate"``, ``"state"``) and ``forwards_activity`` complete the
+    contract.  The declarations are read once into :attr:`spec`.
+
+    While a runtime runs the node, handlers call :meth:`trigger`, :meth:`publish`,
+    :meth:`is_active` and read :attr:`clock` and :attr:`node_id`; the runtime answers them
+    through the :class:`NodeContext` it installs.  Outside a runtime they raise
+    :class:`~petriflow.errors.RunError`.
 
     >>> class Blur(Node):
     ...     image = Input(int)
@@ -160,11 +217,19 @@ class Node:
     ...     def process(self, image): ...
     >>> Blur.spec.describe_ports()
     'its inputs are: image; its outputs are: blurred'
+    >>> Blur().node_id
+    Traceback (most recent call last):
+    ...
+    petriflow.errors.RunError: a Blur node is not running: node_id is there only while a \
+runtime runs the node
     """
 
     spec: ClassVar[NodeSpec] = NodeSpec("Node", has_process=False)
     essential: ClassVar[bool] = False
     activity: ClassVar[str] = "agnostic"
+    forwards_activity: ClassVar[bool] = False
+    #: installed by the runtime that runs this object (None: not running)
+    _petriflow_context: NodeContext | None = None
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -178,6 +243,41 @@ class Node:
                              f"its parameters are: {', '.join(known) or 'none'}",
                              node=self.spec.name, rule="unknown-param")
         self.params = {**known, **params}
+
+    def _context(self, what: str) -> NodeContext:
+        ctx = self._petriflow_context
+        if ctx is None:
+            raise RunError(f"a {type(self).__name__} node is not running: {what} is there "
+                           f"only while a runtime runs the node")
+        return ctx
+
+    def trigger(self, event: str, value: Any = None) -> None:
+        """Trigger ``event`` (with message ``value``) from the running handler.
+
+        The runtime fires the event once the net lets it, before the handler's ``to`` or
+        ``done``; triggering an event the contract does not allow this handler raises
+        :class:`~petriflow.errors.ContractError`.
+        """
+        self._context("trigger").trigger(event, value)
+
+    def publish(self, output: str, value: Any) -> None:
+        """Set the message of ``output`` from the running ``process`` (instead of
+        returning it)."""
+        self._context("publish").publish(output, value)
+
+    def is_active(self) -> bool:
+        """Whether the node is active now (AFG; ``False`` where there is no activity)."""
+        return self._context("is_active").is_active()
+
+    @property
+    def clock(self) -> Any:
+        """The clock of the runtime running the node (``clock.now()`` in seconds)."""
+        return self._context("clock").clock
+
+    @property
+    def node_id(self) -> str:
+        """The node's id in the running graph (``sub:k`` inside a sub-graph node)."""
+        return self._context("node_id").node_id
 
 
 def _function_node(fn: Callable[..., Any], emits: Emits, essential: bool) -> type[Node]:

@@ -5,11 +5,13 @@ A declaration is a frozen value; the node type names it after the attribute it i
 synchronous inputs and outputs, asynchronous slots and events.  A declaration also carries
 its part of the node's contract (SEMANTICS.md section 7): whether an output always emits a
 message, maybe emits one (else ``⊥``) or never does; which handlers may trigger an event;
-whether an input is optional; whether a port deactivates the node it reaches.
+whether an input is optional; whether a port deactivates the node it reaches; whether an
+event is always triggered and which events are mutually exclusive.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, TypeVar
@@ -21,6 +23,7 @@ __all__ = ["Event", "Input", "Output", "Param", "Port", "Slot", "slot"]
 
 Emits = Literal["always", "maybe", "never"]
 _EMITS = ("always", "maybe", "never")
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
 def _args(pairs: list[tuple[str, object, object]]) -> str:
@@ -113,12 +116,22 @@ class Event(Port):
     ``None`` means every handler.  A ``deactivates`` event gives its tokens on active
     connections the modifier -1.
 
+    ``always`` events are triggered exactly once by every run of each handler that may
+    trigger them (a run of ``process`` skipped for ``⊥`` runs no code and triggers
+    nothing); the others *maybe*.  Events sharing a ``group`` are mutually exclusive: a
+    handler run triggers at most one of them, at most once (SEMANTICS.md sections 7, 9).
+
     >>> Event(triggered_by="process")
     Event(Any, triggered_by=('process',))
+    >>> Event(str, group="choice"), Event(always=True)
+    (Event(str, group='choice'), Event(Any, always=True))
     """
 
-    triggered_by: tuple[str, ...] | None = None
+    #: a single handler name may be given as a string; it is stored as a 1-tuple
+    triggered_by: tuple[str, ...] | str | None = None
     deactivates: bool = False
+    always: bool = False
+    group: str | None = None
     kind: ClassVar[str] = "event"
 
     def __post_init__(self) -> None:
@@ -126,10 +139,25 @@ class Event(Port):
             object.__setattr__(self, "triggered_by", (self.triggered_by,))
         elif self.triggered_by is not None:
             object.__setattr__(self, "triggered_by", tuple(self.triggered_by))
+        where = self.name or None
+        if not isinstance(self.always, bool):
+            raise GraphError(f"event always={self.always!r} is not a contract; use True "
+                             f"(triggered on every run) or False (maybe)", port=where,
+                             rule="contract")
+        if self.group is not None and not (isinstance(self.group, str)
+                                           and _IDENT.match(self.group)):
+            raise GraphError(f"event group={self.group!r} must be an identifier naming the "
+                             f"group of mutually exclusive events", port=where,
+                             rule="contract")
+        if self.always and self.group is not None:
+            raise GraphError(f"event always=True in group {self.group!r}: a handler that "
+                             f"must trigger it could never trigger another member; drop "
+                             f"one of the two", port=where, rule="contract")
 
     def _extra(self) -> list[tuple[str, object, object]]:
         return [("triggered_by", self.triggered_by, None),
-                ("deactivates", self.deactivates, False)]
+                ("deactivates", self.deactivates, False), ("always", self.always, False),
+                ("group", self.group, None)]
 
 
 @dataclass(frozen=True, slots=True, repr=False)

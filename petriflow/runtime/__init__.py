@@ -5,10 +5,14 @@ node code runs between ``ti`` and ``to`` (``process``) and between ``fire`` and 
 (slots).  Runs are recorded as firing sequences, and :func:`replay` checks a record against
 the net with :func:`petriflow.nets.fire` alone.
 
-What node code may call on ``self`` while a handler runs: ``self.trigger("event", value)``
-and ``self.publish("output", value)``; ``self.is_active()`` tells the node's activity
-(AFG); ``self.params`` holds the parameters (settable while
-running with :meth:`Runtime.set_param`) and ``self.clock`` the runtime's clock.  A handler
+What node code may call on ``self`` while a handler runs (the typed API of
+:class:`petriflow.graph.Node`, answered through the context the runtime installs):
+``self.trigger("event", value)`` and ``self.publish("output", value)``;
+``self.is_active()`` tells the node's activity (AFG); ``self.params`` holds the parameters
+(settable while running with :meth:`Runtime.set_param`), ``self.clock`` is the runtime's
+clock and ``self.node_id`` the node's id.  The runtime enforces the node's contract: an
+``always`` event not triggered (or triggered twice) in a run, or two members of an
+exclusive group in one run, raise :class:`~petriflow.errors.ContractError`.  A handler
 returns its outputs: the message of its one output, a tuple or dict for several, ``None``
 for ``⊥`` (no message).
 

@@ -1,9 +1,10 @@
 """What the runtime reads off a compiled net, once, before it plays the token game.
 
-Everything comes from the names, roles and elements the compiler attaches (SEMANTICS.md
-section 1) and from the graph's public model: which transition belongs to which node and
-handler, which data places a firing moves a message between, which ``to`` variant matches
-which choice of messages, which ``fire[h]`` variants an event has.  The hot path then only
+Everything comes from the graph terms :func:`petriflow.compile.describe` gives each
+transition (SEMANTICS.md section 1) and from the graph's public model: which transition
+belongs to which node and handler, which data places a firing moves a message between,
+which ``to`` variant matches which choice of messages, which ``fire[h]`` variants an event
+has.  The hot path then only
 indexes tuples.
 """
 
@@ -13,6 +14,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from petriflow.compile import Term, connection_ends, describe
 from petriflow.graph import Graph, GraphPort, Node, NodeSpec
 from petriflow.nets import Net
 
@@ -26,22 +28,14 @@ FREE, TI, SLOT, CTRL = 0, 1, 2, 3
 
 
 def parse_end(label: str) -> tuple[str, str]:
-    """``(owner, port)`` of one side of a connection id.
-
-    ``k.p`` is port ``p`` of node ``k``; ``*p`` a top-level graph port (owner ``*p``);
-    ``v:*p`` the inner side of graph port ``p`` of the sub-graph node ``v``.
-    """
-    if "*" in label:
-        prefix, _, port = label.partition("*")
-        return (prefix[:-1] if prefix else "*" + port), port
-    owner, _, port = label.rpartition(".")
-    return owner, port
+    """``(owner, port)`` of one side of a connection id (see
+    :func:`petriflow.compile.connection_ends`)."""
+    return connection_ends(f"{label}->{label}")[0]
 
 
 def split_connection(conn: str) -> tuple[tuple[str, str], tuple[str, str]]:
     """The two ends of connection id ``src->dst``."""
-    src, _, dst = conn.partition("->")
-    return parse_end(src), parse_end(dst)
+    return connection_ends(conn)
 
 
 @dataclass(slots=True)
@@ -60,8 +54,9 @@ class PlanNode:
     ti_inputs: dict[int, tuple[tuple[str, int, bool], ...]] = field(default_factory=dict)
     #: connected output ports, in the order of the choice tuples below
     out_ports: tuple[str, ...] = ()
-    #: (activity place or -1, choice of "B"/"⊥" per out port) -> to variant
-    to_variants: dict[tuple[int, tuple[str, ...]], int] = field(default_factory=dict)
+    #: (activity place or -1, choice of "B"/"⊥" per out port) -> to variants (several
+    #: when the run's busy place has variants: a node forwarding activity)
+    to_variants: dict[tuple[int, tuple[str, ...]], list[int]] = field(default_factory=dict)
     #: to variant -> ((data place, output port), ...) of the messages it produces
     to_places: dict[int, tuple[tuple[int, str], ...]] = field(default_factory=dict)
     #: (event, handler key) -> ((activity place or -1, fire variant), ...)
@@ -72,8 +67,20 @@ class PlanNode:
     slot_fires: dict[int, tuple[str, str, int]] = field(default_factory=dict)
     #: handler key "s[c]" -> done transition
     slot_done: dict[str, int] = field(default_factory=dict)
+    #: (exclusive group, handler key) -> its "none" transition (no member triggered)
+    group_none: dict[tuple[str, str], int] = field(default_factory=dict)
     #: transitions that start a handler (ti into busy[B], slot fire of a message)
     starts: list[int] = field(default_factory=list)
+    #: an iterating sub-graph node (a relay running its inner graph once per element)
+    iterate: bool = False
+    #: iterating relay: ti variant -> ((input port, place, is ⊥), ...) of the outer lists
+    iter_ti: dict[int, tuple[tuple[str, int, bool], ...]] = field(default_factory=dict)
+    #: iterating relay: next -> ((inner place, input port), ...) it puts an element on
+    iter_next: dict[int, tuple[tuple[int, str], ...]] = field(default_factory=dict)
+    #: iterating relay: gather variant -> ((inner place, output port, is ⊥), ...)
+    iter_gather: dict[int, tuple[tuple[int, str, bool], ...]] = field(default_factory=dict)
+    #: iterating relay: to -> ((outer place, output port), ...) it puts a gathered list on
+    iter_to: dict[int, tuple[tuple[int, str], ...]] = field(default_factory=dict)
 
 
 @dataclass(slots=True)
@@ -94,7 +101,7 @@ def _walk(graph: Graph, prefix: str) -> Iterator[PlanNode]:
     for inst in graph.nodes.values():
         nid = prefix + inst.id
         if isinstance(inst.type, Graph):
-            yield PlanNode(nid, "relay", inst.spec)
+            yield PlanNode(nid, "relay", inst.spec, iterate=inst.iterate)
             yield from _walk(inst.type, nid + ":")
         else:
             yield PlanNode(nid, "node", inst.spec, inst.type, dict(inst.params))
@@ -127,22 +134,18 @@ def make_plan(graph: Graph, net: Net) -> Plan:
         return [(p, places[p].element or "", places[p].role or "") for p, _ in indices
                 if places[p].role in _DATA and "->" in (places[p].element or "")]
 
-    for t, tr in enumerate(net.transitions):
-        element, role = tr.element or "", tr.role or ""
+    for t in range(len(net.transitions)):
+        term = describe(net, t)
         pre, post = data(net.pre[t]), data(net.post[t])
-        kind, who = FREE, None
-        if "->" in element:
-            if role == "i":
-                conn_inputs.setdefault(element, []).append((t, _colour(net, post[0][0])))
-        elif element in nodes:
-            who = element
-        else:
-            base = element.rpartition(".")[0]
-            who = base if base in nodes else None
-        pn = nodes.get(who) if who is not None else None
+        kind = FREE
+        if term.kind == "connection" and term.role == "i" and term.connection is not None:
+            conn_inputs.setdefault(term.connection, []).append((t, _colour(net, post[0][0])))
+        pn = nodes.get(term.node) if term.node is not None else None
         handled = False
         if pn is not None and pn.kind in ("node", "env"):
-            handled, kind = _node_transition(net, pn, t, element, role, pre, post)
+            handled, kind = _node_transition(net, pn, t, term, pre, post)
+        elif pn is not None and pn.iterate and term.kind == "node":
+            handled, kind = _iteration_transition(net, pn, t, term.role, pre, post)
         if handled:
             moves.append(())
         else:
@@ -151,22 +154,22 @@ def make_plan(graph: Graph, net: Net) -> Plan:
     return Plan(net, nodes, kinds, moves, conn_inputs, connections)
 
 
-def _node_transition(net: Net, pn: PlanNode, t: int, element: str, role: str,
+def _node_transition(net: Net, pn: PlanNode, t: int, term: Term,
                      pre: list[tuple[int, str, str]], post: list[tuple[int, str, str]],
                      ) -> tuple[bool, int]:
     """Record transition ``t`` of node ``pn``; ``(handled, kind)``."""
-    places = net.places
+    places, role = net.places, term.role
     act = -1
     if pn.activity is not None:
         act = next((p for p, _ in net.pre[t] if p in pn.activity), -1)
-    if element == pn.id:
+    if term.kind == "node":
         if role == "ti":
             busy = [p for p, _ in net.post[t] if places[p].role == "busy"]
             if pn.kind == "env" and pn.port is not None and pn.port.kind == "*E":
                 return False, FREE
             if not busy or places[busy[0]].colour == BOTTOM:
                 return False, FREE
-            pn.ti_inputs[t] = tuple((split_connection(e)[1][1], p, places[p].colour == BOTTOM)
+            pn.ti_inputs[t] = tuple((connection_ends(e)[1][1], p, places[p].colour == BOTTOM)
                                     for p, e, r in pre if r == "out")
             pn.starts.append(t)
             controlled = pn.kind == "env" and not pn.ti_inputs[t]
@@ -175,7 +178,7 @@ def _node_transition(net: Net, pn: PlanNode, t: int, element: str, role: str,
             busy = [p for p, _ in net.pre[t] if places[p].role == "busy"]
             if not busy or places[busy[0]].colour == BOTTOM:
                 return False, FREE
-            produced = [(p, split_connection(e)[0][1], places[p].colour == BOTTOM)
+            produced = [(p, connection_ends(e)[0][1], places[p].colour == BOTTOM)
                         for p, e, r in post if r == "in"]
             ports = tuple(sorted({port for _, port, _ in produced}))
             if pn.out_ports and pn.out_ports != ports:
@@ -184,7 +187,7 @@ def _node_transition(net: Net, pn: PlanNode, t: int, element: str, role: str,
             pn.out_ports = ports
             choice = tuple(BOTTOM if any(b for _, q, b in produced if q == port) else "B"
                            for port in ports)
-            pn.to_variants[(act, choice)] = t
+            pn.to_variants.setdefault((act, choice), []).append(t)
             pn.to_places[t] = tuple((p, port) for p, port, b in produced if not b)
             return True, CTRL
         if role == "fire" and pn.kind == "env":
@@ -192,26 +195,50 @@ def _node_transition(net: Net, pn: PlanNode, t: int, element: str, role: str,
             pn.event_places[t] = tuple(p for p, _, r in post if r == "in")
             return True, FREE if pn.port is not None and pn.port.init else CTRL
         return False, FREE
-    port = element.rpartition(".")[2]
-    logical = net.transitions[t].logical or net.transitions[t].name
+    port, h = term.port or "", term.handler or ""
+    if term.kind == "group":
+        pn.group_none[(port, h)] = t
+        return True, CTRL
     decl = pn.spec.port(port) if pn.spec is not None else None
     if role == "fire" and decl is not None and decl.kind == "event":
-        h = logical[logical.index("/fire[") + 6:-1]
         pn.events.setdefault((port, h), []).append((act, t))
         pn.event_places[t] = tuple(p for p, _, r in post if r == "in")
         return True, CTRL
     if role == "fire":
-        conn = logical[logical.index("/fire[") + 6:-1]
         msg = next(p for p, _, r in pre if r == "out")
         if places[msg].colour == BOTTOM:
             return False, FREE
-        pn.slot_fires[t] = (port, f"{port}[{conn}]", msg)
+        pn.slot_fires[t] = (port, h, msg)
         pn.starts.append(t)
         return True, SLOT
     if role == "done":
-        name = net.transitions[t].name
-        conn = name[name.index("/done[") + 6:-1]
-        pn.slot_done[f"{port}[{conn}]"] = t
+        pn.slot_done[h] = t
+        return True, CTRL
+    return False, FREE
+
+
+def _iteration_transition(net: Net, pn: PlanNode, t: int, role: str,
+                          pre: list[tuple[int, str, str]], post: list[tuple[int, str, str]],
+                          ) -> tuple[bool, int]:
+    """Record transition ``t`` of the iterating relay ``pn``; ``(handled, kind)``.
+
+    ``next`` and ``to`` wait for the runtime (kind ``CTRL``): it arms ``next`` while the
+    lists have elements left and ``to`` once they are used up."""
+    bottom = [net.places[p].colour == BOTTOM for p, _, _ in pre]
+    if role == "ti":
+        pn.iter_ti[t] = tuple((connection_ends(e)[1][1], p, b)
+                              for (p, e, r), b in zip(pre, bottom, strict=True) if r == "out")
+        return True, FREE
+    if role == "next":
+        pn.iter_next[t] = tuple((p, connection_ends(e)[0][1]) for p, e, r in post if r == "in")
+        return True, CTRL
+    if role == "gather":
+        pn.iter_gather[t] = tuple((p, connection_ends(e)[1][1], b)
+                                  for (p, e, r), b in zip(pre, bottom, strict=True)
+                                  if r == "out")
+        return True, FREE
+    if role == "to":
+        pn.iter_to[t] = tuple((p, connection_ends(e)[0][1]) for p, e, r in post if r == "in")
         return True, CTRL
     return False, FREE
 
@@ -231,8 +258,8 @@ def _free_moves(pre: list[tuple[int, str, str]], post: list[tuple[int, str, str]
             want = "in" if role == "buf" else "buf"
             src = next((p for p, c, r in pre if c == conn and r == want), none_slot)
         else:
-            start = split_connection(conn)[0]
-            src = next((p for p, c, r in pre if r == "out" and split_connection(c)[1] == start),
+            start = connection_ends(conn)[0]
+            src = next((p for p, c, r in pre if r == "out" and connection_ends(c)[1] == start),
                        none_slot)
         moves.append((src, q))
     return tuple(moves)

@@ -5,7 +5,10 @@ section 6) and fires only what that net enables.  Node code runs exactly where t
 ``process`` between ``k/ti`` and ``k/to``, a slot handler between ``k.s/fire[c]`` and
 ``k.s/done[c]``; an event a handler triggers fires ``k.e/fire[h]`` once the net enables it,
 before the handler's ``to``/``done``.  Which ``to`` variant fires is the node's choice of
-messages (``B`` or ``⊥`` per output), checked against its declared contract.
+messages (``B`` or ``⊥`` per output), checked against its declared contract; an exclusive
+group the run triggered no member of closes by its ``k.g/none[h]`` before the end.  An
+iterating sub-graph node runs ``v/next`` while its input lists have elements left and
+``v/to`` (sending the gathered messages as a list) once they are used up.
 
 The hot path keeps, per transition, the count of input places (consumed or read) that lack
 a token and an index list of the transitions that are enabled *and* armed (a transition that
@@ -93,6 +96,39 @@ class _Live:
         field(default_factory=dict)
     data_outputs: tuple[Output, ...] = ()
     param_outputs: tuple[tuple[str, str], ...] = ()
+
+
+@dataclass(slots=True)
+class _Iteration:
+    """One run of an iterating sub-graph node: its lists, the next element, the results."""
+
+    lists: dict[str, list[Any]]
+    length: int
+    index: int = 0
+    gathered: dict[str, list[Any]] = field(default_factory=dict)
+
+
+class _Context:
+    """The :class:`~petriflow.graph.NodeContext` a runtime installs on each node object."""
+
+    __slots__ = ("_runtime", "node_id")
+
+    def __init__(self, runtime: Runtime, node_id: str) -> None:
+        self._runtime = runtime
+        self.node_id = node_id
+
+    @property
+    def clock(self) -> Clock:
+        return self._runtime.clock
+
+    def trigger(self, event: str, value: Any) -> None:
+        self._runtime._trigger(self.node_id, event, value)
+
+    def publish(self, output: str, value: Any) -> None:
+        self._runtime._publish(self.node_id, output, value)
+
+    def is_active(self) -> bool:
+        return self._runtime._is_active(self.node_id)
 
 
 class _Worker(threading.Thread):
@@ -198,6 +234,7 @@ class Runtime:
         self._running = False
         self._steps = 0
         self._received: dict[str, list[Any]] = {}
+        self._iterations: dict[str, _Iteration] = {}
         self._rates = dict(rates or {})
         self._groups = {g: tuple(ks) for g, ks in (groups or {}).items()}
         self._nets: list[Net] = []
@@ -266,8 +303,22 @@ class Runtime:
                 self._hooks[t] = partial(self._finish_step, live)
             for t in pn.event_places:
                 self._hooks[t] = partial(self._event_fired, live)
+            for t in pn.group_none.values():
+                self._hooks[t] = partial(self._none_fired, live)
             if live.rate is not None:
                 self._schedule(k, self.clock.now())
+        for pn in plan.nodes.values():
+            if pn.iterate:
+                for t in pn.iter_ti:
+                    self._hooks[t] = partial(self._iteration_start, pn)
+                for t in pn.iter_next:
+                    self._hooks[t] = partial(self._iteration_next, pn)
+                for t in pn.iter_gather:
+                    self._hooks[t] = partial(self._iteration_gather, pn)
+                for t in pn.iter_to:
+                    self._hooks[t] = partial(self._iteration_end, pn)
+                if pn.id in self._iterations:
+                    self._iteration_arm(pn)
         for conn, taps in self._taps.items():
             for t, _ in plan.conn_inputs.get(conn, ()):
                 self._hooks[t] = partial(self._tapped, taps)
@@ -318,11 +369,7 @@ class Runtime:
                             f"raised {type(error).__name__}: {error}", node=pn.id) from error
         if not isinstance(getattr(obj, "params", None), dict):
             obj.params = {p.name: p.default for p in cls.spec.params} | pn.params
-        obj.trigger = partial(self._trigger, pn.id)
-        obj.publish = partial(self._publish, pn.id)
-        obj.clock = self.clock
-        obj.node_id = pn.id
-        obj.is_active = partial(self._is_active, pn.id)
+        obj._petriflow_context = _Context(self, pn.id)
         return obj
 
     def _begin_segment(self, start: Mapping[str, int] | None, reason: str) -> None:
@@ -663,13 +710,32 @@ class Runtime:
                                         f"{job.result!r}; a slot sends by events, not by "
                                         f"returning", node=pn.id, port=job.handler)
                 end = ("done", job.key)
+            closing = self._closing(live, job)
         except ContractError as error:
             self._fail(live, error, "contract", error.port)
             return
         if job.events:
             live.pending.extend(("event", e) for e in job.events)
+        live.pending.extend(("none", g) for g in closing)
         live.pending.append(end)
         self._advance(live)
+
+    def _closing(self, live: _Live, job: _Job) -> list[str]:
+        """Check the run's ``always`` events; the exclusive groups it triggered no member
+        of (their ``none`` choice is owed to the net before the run ends)."""
+        spec = live.plan.spec
+        if spec is None:
+            return []
+        triggered = {e for e, _ in job.events}
+        may = [e for e in spec.events if job.handler in spec.triggers(e)]
+        missing = next((e.name for e in may if e.always and e.name not in triggered), None)
+        if missing is not None:
+            raise ContractError(f"node {live.plan.id!r}: {job.handler} returned without "
+                                f"triggering event {missing!r}, which its contract declares "
+                                f"always=True", node=live.plan.id, port=missing)
+        used = {e.group for e in may if e.name in triggered}
+        return [g for g in dict.fromkeys(e.group for e in may if e.group is not None)
+                if g not in used]
 
     def _outputs(self, live: _Live, job: _Job) -> dict[str, Any]:
         """The message (or ``None`` for ``⊥``) of every output, checked against the
@@ -735,7 +801,8 @@ class Runtime:
                 variants = pn.events.get((event, live.job.key if live.job else ""))
                 if not variants:
                     continue  # an event without connections: nothing to fire
-                t = next((u for a, u in variants if a in (act, -1)), -1)
+                found = self._of_this_run(u for a, u in variants if a in (act, -1))
+                t = -1 if found is None else found
                 if t < 0:
                     self._fail(live, ContractError(
                         f"node {pn.id!r} triggered event {event!r} while inactive; its "
@@ -744,6 +811,11 @@ class Runtime:
                         "contract", event)
                     return
                 live.armed, live.armed_value = t, message
+            elif what == "none":
+                t = pn.group_none.get((value, live.job.key if live.job else ""), -1)
+                if t < 0:
+                    continue  # no member of the group is connected: nothing to close
+                live.armed, live.armed_value = t, None
             elif what == "to":
                 t = self._to_variant(live, act, value)
                 if t < 0:
@@ -759,14 +831,21 @@ class Runtime:
         live.armed_item = None
         live.job = None
 
+    def _of_this_run(self, variants: Iterable[int]) -> int | None:
+        """The variant whose busy place is the marked one: a run remembers in its busy
+        colour what it received when the node forwards activity."""
+        net, marks = self.net, self._marks
+        for t in variants:
+            if all(marks[p] for p, _ in (*net.pre[t], *net.read[t])
+                   if net.places[p].role == "busy"):
+                return t
+        return None
+
     def _to_variant(self, live: _Live, act: int, outputs: dict[str, Any]) -> int:
         pn = live.plan
         choice = tuple(["B" if outputs.get(p) is not None else BOTTOM for p in pn.out_ports])
-        t = pn.to_variants.get((act, choice))
-        if t is not None:
-            return t
         for key in ((act, choice), (-1, choice), (act, (BOTTOM,) * len(choice))):
-            t = pn.to_variants.get(key)
+            t = self._of_this_run(pn.to_variants.get(key, ()))
             if t is not None and (key[1] == choice or _gate_closed(pn, act)):
                 return t
         port = next((p for p, c in zip(pn.out_ports, choice, strict=True) if c == "B"), None)
@@ -801,6 +880,75 @@ class Runtime:
         self._armed[t] = False
         for p in pn.event_places[t]:
             vals[p] = live.armed_value
+        live.armed, live.armed_item = -1, None
+        self._advance(live)
+
+    # -- iterating sub-graphs ----------------------------------------------------------
+
+    def _iteration_arm(self, pn: PlanNode) -> None:
+        """Let the net go on with the next element while one is left, else with ``to``."""
+        it = self._iterations[pn.id]
+        more = it.index < it.length
+        for t in pn.iter_next:
+            if more:
+                self._arm(t)
+            else:
+                self._disarm(t)
+        for t in pn.iter_to:
+            if more:
+                self._disarm(t)
+            else:
+                self._arm(t)
+
+    def _iteration_start(self, pn: PlanNode, t: int) -> None:
+        lists: dict[str, list[Any]] = {}
+        for port, place, bottom in pn.iter_ti[t]:
+            value = [] if bottom else self._vals[place]
+            if not isinstance(value, list | tuple):
+                self._stop_run(RunError(f"node {pn.id!r} iterates over input {port!r}, which "
+                                        f"received {value!r}; an iterating sub-graph takes "
+                                        f"lists", node=pn.id))
+                return
+            lists[port] = list(value)
+        lengths = {len(v) for v in lists.values()}
+        if len(lengths) > 1:
+            self._stop_run(RunError(f"node {pn.id!r} iterates over lists of different lengths "
+                                    f"({', '.join(f'{p}: {len(v)}' for p, v in lists.items())}"
+                                    f"); its inputs must be lists of one length", node=pn.id))
+            return
+        self._iterations[pn.id] = _Iteration(lists, lengths.pop() if lengths else 0)
+        self._iteration_arm(pn)
+
+    def _stop_run(self, error: RunError) -> None:
+        """Stop the run for a failure outside node code; :meth:`run` raises ``error``."""
+        self._error = error
+        self._stop = True
+
+    def _iteration_next(self, pn: PlanNode, t: int) -> None:
+        it = self._iterations[pn.id]
+        for place, port in pn.iter_next[t]:
+            self._vals[place] = it.lists[port][it.index]
+        it.index += 1
+        for u in pn.iter_next:
+            self._disarm(u)
+
+    def _iteration_gather(self, pn: PlanNode, t: int) -> None:
+        it = self._iterations[pn.id]
+        for place, port, bottom in pn.iter_gather[t]:
+            if not bottom:  # an element the inner graph answered with ⊥ adds nothing
+                it.gathered.setdefault(port, []).append(self._vals[place])
+        self._iteration_arm(pn)
+
+    def _iteration_end(self, pn: PlanNode, t: int) -> None:
+        it = self._iterations.pop(pn.id)
+        for place, port in pn.iter_to[t]:
+            self._vals[place] = list(it.gathered.get(port, ()))
+        for u in pn.iter_to:
+            self._disarm(u)
+
+    def _none_fired(self, live: _Live, t: int) -> None:
+        """The run closed an exclusive group without triggering a member."""
+        self._armed[t] = False
         live.armed, live.armed_item = -1, None
         self._advance(live)
 
@@ -848,6 +996,19 @@ class Runtime:
             raise ContractError(f"node {k!r}: {job.handler} triggered event {event!r}, which "
                                 f"its contract lets only {', '.join(allowed) or 'no handler'} "
                                 f"trigger", node=k, port=event)
+        group = getattr(decl, "group", None)
+        if group is not None:
+            other = next((e for e, _ in job.events
+                          if getattr(spec.port(e), "group", None) == group), None)
+            if other is not None:
+                raise ContractError(f"node {k!r}: {job.handler} triggered event {event!r} "
+                                    f"after {other!r} in the same run; its contract makes "
+                                    f"group {group!r} mutually exclusive (at most one, "
+                                    f"once)", node=k, port=event)
+        if getattr(decl, "always", False) and any(e == event for e, _ in job.events):
+            raise ContractError(f"node {k!r}: {job.handler} triggered event {event!r} twice "
+                                f"in one run; its contract (always=True) says exactly once",
+                                node=k, port=event)
         job.events.append((event, value))
 
     def _publish(self, k: str, port: str, value: Any) -> None:

@@ -6,7 +6,7 @@ import pytest
 
 from petriflow.compile import compile_graph
 from petriflow.errors import CompileError, GraphError
-from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node
+from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node, slot
 from petriflow.nets import Net
 from tests.compile.compile_helpers import arcs, can_fire, explore, marked, run
 
@@ -379,13 +379,6 @@ def test_pruned_and_unpruned_nets_are_deadlock_free() -> None:
         assert not dead and all(m.is_safe() for m in reach)
 
 
-def test_iterating_subgraphs_compile_at_the_flow_level_only() -> None:
-    inner = Graph("inner", level="hfg")
-    inner.add_input("x", int)
-    g = Graph("g", level="hfg")
-    g.add(inner, "v", iterate=True)
-    with pytest.raises(CompileError, match="flow level only"):
-        compile_graph(g, colours=True)
 
 
 # -- activity (chapter 7) ---------------------------------------------------------------
@@ -612,6 +605,46 @@ def test_an_iterating_subgraph_chooses_next_element_or_done() -> None:
     assert {"v/next", "v/to"} <= can_fire(net, m)
 
 
+def test_an_iterating_subgraph_compiles_at_the_colour_level() -> None:
+    class Filter(Node):
+        x = Input(int)
+        out = Output(int, emits="maybe")
+
+        def process(self, x): ...
+
+    inner = Graph("inner", level="hfg")
+    x, y = inner.add_input("x", int), inner.add_output("y", int)
+    n = inner.add(Filter, "n")
+    inner.connect(x, n.x)
+    inner.connect(n.out, y)
+
+    class Lists(Node):
+        out = Output(list[int], emits="maybe")
+
+        def process(self): ...
+
+    @node
+    def take(x: list[int]) -> None: ...
+
+    g = Graph("it", level="hfg")
+    s, v, d = g.add(Lists, "s"), g.add(inner, "v", iterate=True), g.add(take, "d")
+    g.connect(s.out, v.x)
+    g.connect(v.y, d.x)
+    net = compile_graph(g, colours=True)
+    di, do = "v:*x->v:n.x", "v:n.out->v:*y"
+    # a list or ⊥ comes in; each element is a message; the answers may be ⊥
+    assert {t.colour for t in net.transitions if t.logical == "v/ti"} == {"B", "⊥"}
+    assert arcs(net, "v/next") == ({"v/running"}, {"v/element", f"{di}/in[B]"}, set())
+    assert arcs(net, "v/gather[⊥]") == ({"v/element", f"{do}/out[⊥]"},
+                                        {"v/gathered", f"{do}/nin"}, set())
+    assert "v/gather[B]" in net.transition_index
+    # the gathered list is a message, however many elements were ⊥
+    assert arcs(net, "v/to") == ({"v/running"}, {"v.y->d.x/in[B]", "v/sent"}, set())
+    assert {p.colour for p in net.places if p.logical == f"{di}/in"} == {"B"}
+    reach, dead = explore(net)
+    assert not dead and all(m.is_safe() for m in reach)
+
+
 def test_relays_hand_colours_on_unchanged() -> None:
     g = Graph("col", level="hfg")
     inner = Graph("inner", level="hfg")
@@ -715,3 +748,152 @@ def test_initial_entry_events_fire_from_a_start_place() -> None:
 def test_fsm_nets_compile_at_the_colour_level() -> None:
     net = compile_graph(_mission(), colours=True)
     assert "ctl/delta[search->drive][E]" in net.transition_index
+
+
+# -- contracts of section 7: always, exclusive groups, forwarding activity ----------------
+
+
+class Always(Node):
+    e = Event(triggered_by="process", always=True)
+
+    def process(self): ...
+
+
+class Chooser(Node):
+    a = Event(triggered_by="process", group="g")
+    b = Event(triggered_by="process", group="g")
+
+    def process(self): ...
+
+
+def _events(kind: type[Node], *ports: str, level: str = "sdf+") -> Graph:
+    g = Graph("ev", level=level)  # type: ignore[arg-type]
+    k = g.add(kind, "k")
+    for p in ports:
+        g.connect(k[p], g.add(Handler, f"h_{p}").s)
+    return g
+
+
+def test_an_always_event_fires_before_the_run_ends() -> None:
+    net = compile_graph(_events(Always, "e"))
+    c = "k.e->h_e.s"
+    assert arcs(net, "k/ti") == ({"k/enabled", "k/lock"}, {"k/busy", "k.e/due[process]"},
+                                 {"k.e/enabled"})
+    assert arcs(net, "k.e/fire[process]") == ({"k.e/enabled", "k.e/due[process]"},
+                                              {"k.e/sent", "k.e/paid[process]", f"{c}/in"},
+                                              {"k/busy"})
+    assert arcs(net, "k/to") == ({"k/busy", "k.e/paid[process]"}, {"k/lock", "k/sent"}, set())
+    m = run(net, "k/ti")
+    assert "k/to" not in can_fire(net, m)
+    assert "k/to" in can_fire(net, run(net, "k.e/fire[process]", start=m))
+    for colours in (False, True):
+        reach, dead = explore(compile_graph(_events(Always, "e"), colours=colours))
+        assert not dead and all(mk.is_safe() for mk in reach)
+
+
+def test_a_maybe_event_owes_nothing() -> None:
+    net = compile_graph(_events(Ev, "e"))
+    assert arcs(net, "k/to")[0] == {"k/busy"}
+    assert not [p for p in net.places if p.role in ("due", "paid")]
+
+
+def test_an_always_event_of_a_slot_handler_is_owed_per_connection() -> None:
+    class Echo(Node):
+        s = Slot()
+        e = Event(triggered_by="s", always=True)
+
+    g = Graph("echo")
+    k = g.add(Echo, "k")
+    c = g.connect(g.add(Ev, "src").e, k.s).id
+    g.connect(k.e, g.add(Handler, "h").s)
+    net = compile_graph(g)
+    h = f"s[{c}]"
+    assert arcs(net, f"k.s/fire[{c}]")[1] == {f"k.s/busy[{c}]", f"k.e/due[{h}]"}
+    assert arcs(net, f"k.s/done[{c}]")[0] == {f"k.s/busy[{c}]", f"k.e/paid[{h}]"}
+    assert {"k.e/due[" + h + "]"} <= arcs(net, f"k.e/fire[{h}]")[0]
+
+
+def test_an_exclusive_group_lets_a_run_trigger_at_most_one_member() -> None:
+    net = compile_graph(_events(Chooser, "a", "b"))
+    assert arcs(net, "k/ti")[1] == {"k/busy", "k.g/open[process]"}
+    assert arcs(net, "k.a/fire[process]")[0] >= {"k.g/open[process]"}
+    assert arcs(net, "k.a/fire[process]")[1] >= {"k.g/closed[process]"}
+    assert arcs(net, "k.g/none[process]") == ({"k.g/open[process]"},
+                                              {"k.g/closed[process]"}, set())
+    assert arcs(net, "k/to")[0] == {"k/busy", "k.g/closed[process]"}
+    assert net.transition("k.g/none[process]").element == "k.g"
+    # once a fired, b cannot, even after a was notified
+    m = run(net, "k/ti", "k.a/fire[process]", "k.a->h_a.s/i", "k.a->h_a.s/o",
+            "h_a.s/fire[k.a->h_a.s]", "h_a.s/done[k.a->h_a.s]", "k.a->h_a.s/no",
+            "k.a->h_a.s/ni", "k.a/notified")
+    assert not {"k.b/fire[process]", "k.g/none[process]"} & can_fire(net, m)
+    assert "k/to" in can_fire(net, m)
+    reach, dead = explore(net)
+    assert not dead
+    assert not any({"k.a/sent", "k.b/sent"} <= marked(net, mk) for mk in reach)
+
+
+def test_a_state_node_with_a_group_is_an_fsm_state() -> None:
+    class State(Node):
+        activity = "state"
+        a = Event(triggered_by="process", group="g")
+        b = Event(triggered_by="process", group="g")
+
+        def process(self): ...
+
+        @slot
+        def enter(self, value): ...
+
+    g = Graph("fsm", level="afg")
+    g.add_init()
+    x, y = g.add(State, "x"), g.add(State, "y")
+    g.connect("*init", x.enter, active=True)
+    g.connect(x.a, y.enter, active=True)
+    g.connect(x.b, x.enter, active=True)
+    g.connect(y.a, x.enter, active=True)
+    net = compile_graph(g, colours=True)
+    assert "x.a/fire[process][inactive]" not in net.transition_index
+    assert arcs(net, "x.a/fire[process][active]")[0] >= {"x.g/open[process]", "x/active"}
+    reach, dead = explore(net)
+    assert not dead and all(m.is_safe() for m in reach)
+    for m in reach:
+        on = {p for p in marked(net, m) if p.endswith("/active")}
+        assert len(on) <= 1
+
+
+class Fwd(Node):
+    forwards_activity = True
+    x = Input(int)
+    out = Output(int)
+    e = Event(triggered_by="process")
+
+    def process(self, x): ...
+
+
+def test_a_forwarding_node_passes_on_the_modifier_it_received() -> None:
+    net = _afg(Fwd)
+    assert arcs(net, "k/ti[B+;inactive]")[1] == {"k/busy[B+]", "k/active"}
+    assert arcs(net, "k/to[B+:B;active]")[1] == {"k.out->d.x/in[B+]", "k/lock", "k/sent",
+                                                 "k/inactive"}
+    # an active node that received 0 sends 0, where an agnostic one sends +1
+    assert arcs(net, "k/to[B:B;active]")[1] == {"k.out->d.x/in[B]", "k/lock", "k/sent",
+                                                "k/active"}
+    assert arcs(_afg(Pass), "k/to[B:B;active]")[1] >= {"k.out->d.x/in[B+]"}
+    assert {p.colour for p in net.places if p.logical == "k.out->d.x/in"} == {"B", "B+", "B-"}
+    reach, dead = explore(net)
+    assert not dead and all(m.is_safe() for m in reach)
+
+
+def test_a_forwarding_node_passes_minus_one_on_and_so_do_its_events() -> None:
+    g = Graph("fwd", level="afg")
+    s, k, d = g.add(Stop, "s", active=True), g.add(Fwd, "k"), g.add(sink, "d")
+    g.connect(g.add(src, "top").out, s.x)
+    g.connect(s.out, k.x, active=True)
+    g.connect(k.out, d.x, active=True)
+    g.connect(k.e, g.add(Handler, "h").s, active=True)
+    net = compile_graph(g, colours=True)
+    assert arcs(net, "k/ti[B-;inactive]")[1] == {"k/busy[B-]", "k/inactive"}
+    assert arcs(net, "k/to[B-:B;inactive]")[1] >= {"k.out->d.x/in[B-]"}
+    assert arcs(net, "k.e/fire[process][B-;inactive]") == (
+        {"k.e/enabled", "k/inactive"}, {"k.e/sent", "k.e->h.s/in[E-]", "k/inactive"},
+        {"k/busy[B-]"})

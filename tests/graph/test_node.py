@@ -4,7 +4,7 @@ from typing import Any
 
 import pytest
 
-from petriflow.errors import GraphError
+from petriflow.errors import GraphError, RunError
 from petriflow.graph import Event, Input, Node, NodeSpec, Output, Param, Slot, node, slot
 
 
@@ -105,3 +105,59 @@ def test_instances_check_their_parameters() -> None:
     assert PathPlanner(speed=2.0).params == {"speed": 2.0}
     with pytest.raises(GraphError, match="has no parameter 'sped'; its parameters are: speed"):
         PathPlanner(sped=2.0)
+
+
+def test_event_groups_and_forwarding_are_part_of_the_spec() -> None:
+    class State(Node):
+        activity = "state"
+        left = Event(group="turn")
+        right = Event(group="turn")
+        stop = Event()
+
+        def process(self) -> None: ...
+
+    class Relay(Node):
+        forwards_activity = True
+        x = Input(int)
+        out = Output(int)
+
+        def process(self, x: int) -> int: ...
+
+    assert State.spec.groups() == {"turn": (Event(name="left", group="turn"),
+                                            Event(name="right", group="turn"))}
+    assert not State.spec.forwards_activity and Relay.spec.forwards_activity
+
+
+@pytest.mark.parametrize(("attrs", "message", "port"), [
+    ({"activity": "state", "e": Event(always=True)}, "a state node triggers", "e"),
+    ({"e": Event(group="out"), "out": Output(int)}, "group 'out' has the name of a port",
+     "e"),
+    ({"forwards_activity": True, "activity": "gate"}, "forwards_activity=True needs", None),
+    ({"forwards_activity": "yes"}, "forwards_activity='yes' is not a contract", None),
+])
+def test_contract_declarations_are_checked(attrs: dict[str, Any], message: str,
+                                           port: str | None) -> None:
+    with pytest.raises(GraphError, match=message) as info:
+        type("Bad", (Node,), {**attrs, "process": lambda self: None})
+    assert (info.value.rule, info.value.port) == ("contract", port)
+
+
+def test_a_slot_only_type_cannot_forward_activity() -> None:
+    with pytest.raises(GraphError, match="needs a process method"):
+        type("Bad", (Node,), {"forwards_activity": True})
+
+
+def test_the_node_api_outside_a_runtime_says_the_node_is_not_running() -> None:
+    class Talker(Node):
+        e = Event()
+        out = Output(int)
+
+        def process(self) -> None: ...
+
+    talker = Talker()
+    calls = [lambda: talker.trigger("e"), lambda: talker.publish("out", 1),
+             talker.is_active, lambda: talker.clock, lambda: talker.node_id]
+    for name, call in zip(("trigger", "publish", "is_active", "clock", "node_id"), calls,
+                          strict=True):
+        with pytest.raises(RunError, match=f"a Talker node is not running: {name} is there"):
+            call()

@@ -45,3 +45,16 @@ def test_slot_decorator_with_and_without_type() -> None:
     assert slots["reset"] == Slot(int, name="reset", handler="reset")
     assert slots["rename"].type is str
     assert slots["poke"].type is Any
+
+
+def test_event_contract_always_and_group() -> None:
+    assert Event(always=True).always and not Event().always
+    assert Event(group="choice").group == "choice" and Event().group is None
+    assert repr(Event(int, group="g")) == "Event(int, group='g')"
+    with pytest.raises(GraphError, match="always=1 is not a contract") as info:
+        Event(always=1)  # type: ignore[arg-type]
+    assert info.value.rule == "contract"
+    with pytest.raises(GraphError, match="group='a b' must be an identifier"):
+        Event(group="a b")
+    with pytest.raises(GraphError, match="always=True in group 'g'"):
+        Event(always=True, group="g")

@@ -622,3 +622,208 @@ def test_an_fsm_beside_the_graph_follows_the_events_it_waits_for() -> None:
     marked = rt.net.describe_marking(rt.marking)
     assert marked.get("ctl/state[done]") == 1 and "ctl/state[search]" not in marked
     assert replay(rt.net, rt.record) == rt.marking
+
+
+# -- contracts: always events, exclusive groups, forwarded activity ---------------------
+
+
+class Beeper(Node):
+    """Triggers ``beep`` (always) on every run; ``mode`` makes it break the contract."""
+
+    beep = Event(int, triggered_by="process", always=True)
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.runs = 0
+        self.mode = "keep"
+
+    def process(self) -> None:
+        self.runs += 1
+        if self.runs < 4 or self.mode == "keep":
+            self.trigger("beep", self.runs)
+        elif self.mode == "twice":
+            self.trigger("beep", 1)
+            self.trigger("beep", 2)
+
+
+def _beeper(mode: str) -> Runtime:
+    g = Graph("beep")
+    b, ear = g.add(Beeper, "b"), g.add(Ear, "ear")
+    g.connect(b.beep, ear.hear)
+    rt = Runtime(g, seed=2)
+    rt.node("b").mode = mode
+    return rt
+
+
+def test_an_always_event_is_triggered_on_every_run() -> None:
+    rt = _beeper("keep")
+    rt.run(steps=300)
+    assert rt.node("ear").heard == list(range(1, rt.node("ear").heard[-1] + 1))
+    assert replay(rt.net, rt.record) == rt.marking
+
+
+@pytest.mark.parametrize(("mode", "message"), [
+    ("forget", "process returned without triggering event 'beep', which its contract "
+               "declares always=True"),
+    ("twice", "process triggered event 'beep' twice in one run"),
+])
+def test_a_node_that_breaks_an_always_event_is_stopped(mode: str, message: str) -> None:
+    rt = _beeper(mode)
+    with pytest.raises(ContractError, match=message) as info:
+        rt.run(steps=1000)
+    assert (info.value.node, info.value.port) == ("b", "beep")
+    assert rt.node("ear").heard[:3] == [1, 2, 3]
+
+
+class Chooser(Node):
+    """Turns left, right or neither, one choice per run; ``greedy`` turns both ways."""
+
+    left = Event(int, triggered_by="process", group="turn")
+    right = Event(int, triggered_by="process", group="turn")
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.runs = 0
+        self.greedy = False
+
+    def process(self) -> None:
+        self.runs += 1
+        if self.greedy and self.runs == 3:
+            self.trigger("left", self.runs)
+            self.trigger("right", self.runs)
+        elif self.runs % 3 == 1:
+            self.trigger("left", self.runs)
+        elif self.runs % 3 == 2:
+            self.trigger("right", self.runs)
+
+
+def _chooser() -> Runtime:
+    g = Graph("turns")
+    c, left, right = g.add(Chooser, "c"), g.add(Ear, "l"), g.add(Ear, "r")
+    g.connect(c.left, left.hear)
+    g.connect(c.right, right.hear)
+    return Runtime(g, seed=5)
+
+
+def test_an_exclusive_group_lets_a_run_choose_one_member_or_none() -> None:
+    rt = _chooser()
+    rt.run(steps=400)
+    runs = rt.node("c").runs
+    assert runs > 6
+    assert rt.node("l").heard[:3] == [1, 4, 7] and rt.node("r").heard[:3] == [2, 5, 8]
+    fired = [n for n in rt.record.segments[0].firings if n.startswith("c.turn/none")]
+    assert len(fired) >= 2  # the runs that turned neither way closed the group
+    assert replay(rt.net, rt.record) == rt.marking
+
+
+def test_triggering_two_members_of_a_group_breaks_the_contract() -> None:
+    rt = _chooser()
+    rt.node("c").greedy = True
+    with pytest.raises(ContractError, match="triggered event 'right' after 'left' in the same "
+                                            "run; its contract makes group 'turn'") as info:
+        rt.run(steps=1000)
+    assert (info.value.node, info.value.port) == ("c", "right")
+
+
+class Forward(Node):
+    forwards_activity = True
+    x = Input(int)
+    out = Output(int)
+
+    def process(self, x: int) -> int:
+        return x
+
+
+class Pass(Node):
+    x = Input(int)
+    out = Output(int)
+
+    def process(self, x: int) -> int:
+        return x
+
+
+def _chain(mid: type[Node], **active: bool) -> Runtime:
+    g = Graph("fwd", level="afg")
+    s = g.add(Counter, "s", active=active.get("s", False))
+    k, d = g.add(mid, "k", active=active.get("k", False)), g.add(Collect, "d")
+    g.connect(s.out, k.x, active=True)
+    g.connect(k.out, d.x, active=True)
+    return Runtime(g, seed=1)
+
+
+def test_a_forwarding_node_passes_on_what_it_received() -> None:
+    # an active forwarding node that receives 0 sends 0: d never becomes active
+    rt = _chain(Forward, k=True)
+    rt.run(steps=200)
+    assert rt.active_nodes() == {"k"} and len(rt.node("d").seen) > 3
+    assert replay(rt.net, rt.record) == rt.marking
+    # an agnostic node in its place sends +1 and hands activity on
+    rt = _chain(Pass, k=True)
+    rt.run(steps=200)
+    assert rt.active_nodes() == {"d"}
+    # +1 from the source goes through the forwarding node to d
+    rt = _chain(Forward, s=True)
+    rt.run(steps=200)
+    assert rt.active_nodes() == {"d"}
+    assert replay(rt.net, rt.record) == rt.marking
+
+
+def test_the_runtime_installs_the_typed_node_api() -> None:
+    rt = _chooser()
+    chooser = rt.node("c")
+    assert isinstance(chooser, Chooser)
+    assert chooser.node_id == "c" and chooser.clock is rt.clock
+    assert chooser.is_active() is False
+    assert "trigger" not in vars(chooser)  # the methods of Node, not attributes set on it
+
+
+# -- iterating sub-graphs ---------------------------------------------------------------
+
+
+class Lists(Node):
+    out = Output(list[int])
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.lists: list[Any] = [[1, 2, 3], [], [4, 5]]
+
+    def process(self) -> Any:
+        return self.lists.pop(0) if self.lists else [7]
+
+
+class Odd(Node):
+    x = Input(int)
+    out = Output(int, emits="maybe")
+
+    def process(self, x: int) -> int | None:
+        return 10 * x if x % 2 else None
+
+
+def _iterating() -> Runtime:
+    inner = Graph("inner", level="hfg")
+    x, y = inner.add_input("x", int), inner.add_output("y", int)
+    odd = inner.add(Odd, "odd")
+    inner.connect(x, odd.x)
+    inner.connect(odd.out, y)
+    g = Graph("it", level="hfg")
+    s, v, d = g.add(Lists, "s"), g.add(inner, "v", iterate=True), g.add(Collect, "d")
+    g.connect(s.out, v.x)
+    g.connect(v.y, d.x)
+    return Runtime(g, seed=3)
+
+
+def test_an_iterating_subgraph_runs_once_per_element_and_gathers_the_messages() -> None:
+    rt = _iterating()
+    rt.run(steps=300)
+    assert rt.node("d").seen[:4] == [[10, 30], [], [50], [70]]
+    assert rt.profile()["v:odd"].count >= 6
+    assert replay(rt.net, rt.record) == rt.marking
+
+
+def test_an_iterating_subgraph_needs_a_list() -> None:
+    rt = _iterating()
+    rt.node("s").lists = [7]
+    with pytest.raises(RunError, match="iterates over input 'x', which received 7; an "
+                                       "iterating sub-graph takes lists") as info:
+        rt.run(steps=300)
+    assert info.value.node == "v"

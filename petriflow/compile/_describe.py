@@ -1,0 +1,134 @@
+"""Compiled transitions in graph terms: which node, port, handler run and connection.
+
+The compiler names every transition ``element/role[arg]`` (SEMANTICS.md section 1, and the
+additions listed in :mod:`petriflow.compile`); this module is the one place that reads
+those names back, so that the runtime and the trace explainer work with :class:`Term`\\ s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from petriflow.errors import CompileError
+from petriflow.nets import Net, Transition
+
+__all__ = ["Term", "connection_ends", "describe"]
+
+#: roles whose bracketed argument is a connection id (slot and relay parts)
+_CONNECTION_ARG = ("fire", "done")
+
+
+@dataclass(frozen=True, slots=True)
+class Term:
+    """What one compiled transition is, in graph terms.
+
+    ``kind`` says what the transition belongs to: ``"node"`` (a node, relay, environment
+    port or FSM ``node``: ``ti``, ``to``, ``delta``...), ``"port"`` (a slot or event
+    ``port`` of ``node``), ``"group"`` (the exclusive event group ``port`` of ``node``) or
+    ``"connection"`` (``i``, ``o``, ``no``, ``ni`` of ``connection``).  ``handler`` is the
+    handler run the transition belongs to: ``"process"`` for ``ti``/``to`` of a node,
+    ``s[c]`` for the run of slot ``s`` serving connection ``c`` (its ``fire``/``done``, and
+    an event's ``fire[s[c]]``).  ``connection`` is the connection of a connection's part
+    or the one a slot part serves.  ``arg`` is any other bracketed argument (an FSM
+    transition, ``s:c`` of an ``ignore``, a state); ``colour`` the colour binding.
+    """
+
+    name: str
+    kind: Literal["node", "port", "group", "connection"]
+    role: str
+    node: str | None = None
+    port: str | None = None
+    handler: str | None = None
+    connection: str | None = None
+    arg: str | None = None
+    colour: str | None = None
+
+
+def connection_ends(connection: str) -> tuple[tuple[str, str], tuple[str, str]]:
+    """``((src owner, src port), (dst owner, dst port))`` of a connection id.
+
+    ``k.p`` is port ``p`` of node ``k``; ``*p`` a top-level graph port (owner ``*p``);
+    ``v:*p`` the inner side of graph port ``p`` of the sub-graph node ``v`` (owner ``v``).
+
+    >>> connection_ends("cam.image->v:*x")
+    (('cam', 'image'), ('v', 'x'))
+    """
+    src, sep, dst = connection.partition("->")
+    if not sep:
+        raise CompileError(f"{connection!r} is no connection id; connection ids read "
+                           f"'src.port->dst.port'")
+    return _end(src), _end(dst)
+
+
+def _end(label: str) -> tuple[str, str]:
+    if "*" in label:
+        prefix, _, port = label.partition("*")
+        return (prefix[:-1] if prefix else "*" + port), port
+    owner, _, port = label.rpartition(".")
+    return owner, port
+
+
+def describe(net: Net, transition: int | str | Transition) -> Term:
+    """The graph terms of one transition of a net :func:`compile_graph` made.
+
+    Parameters
+    ----------
+    net
+        A compiled net (at either level).
+    transition
+        The transition: its index, its name or the :class:`~petriflow.nets.Transition`.
+
+    Examples
+    --------
+    >>> from petriflow.compile import compile_graph
+    >>> from petriflow.graph import Event, Graph, Node, slot
+    >>> class Button(Node):
+    ...     pressed = Event()
+    ...     def process(self): ...
+    >>> class Lamp(Node):
+    ...     @slot
+    ...     def toggle(self, value): ...
+    >>> g = Graph("room")
+    >>> b, lamp = g.add(Button, "b"), g.add(Lamp, "lamp")
+    >>> _ = g.connect(b.pressed, lamp.toggle)
+    >>> net = compile_graph(g)
+    >>> describe(net, "b.pressed/fire[process]").handler
+    'process'
+    >>> t = describe(net, "lamp.toggle/done[b.pressed->lamp.toggle]")
+    >>> t.node, t.port, t.handler
+    ('lamp', 'toggle', 'toggle[b.pressed->lamp.toggle]')
+    """
+    if type(transition) is int and 0 <= transition < len(net.transitions):
+        tr = net.transitions[transition]  # the runtime asks for every index: no checks
+    else:
+        tr = net.transitions[net.transition_id(transition)]
+    element, role = tr.element, tr.role
+    if element is None or role is None:
+        raise CompileError(f"transition {tr.name!r} has no element and role; describe reads "
+                           f"nets that compile_graph made")
+    logical = tr.logical or tr.name
+    head = f"{element}/{role}"
+    if not logical.startswith(head):
+        raise CompileError(f"transition {tr.name!r} is not named {head!r}: not a net "
+                           f"compile_graph made")
+    rest = logical[len(head):]
+    arg = rest[1:-1] if rest.startswith("[") and rest.endswith("]") else None
+    if "->" in element:
+        return Term(tr.name, "connection", role, connection=element, colour=tr.colour)
+    owner, dot, port = element.rpartition(".")
+    if not dot:
+        handler = "process" if role in ("ti", "to") else None
+        return Term(tr.name, "node", role, node=element, handler=handler, arg=arg,
+                    colour=tr.colour)
+    if role == "none":
+        return Term(tr.name, "group", role, node=owner, port=port, handler=arg,
+                    colour=tr.colour)
+    if arg is not None and role in _CONNECTION_ARG and "->" in arg and "[" not in arg:
+        return Term(tr.name, "port", role, node=owner, port=port, handler=f"{port}[{arg}]",
+                    connection=arg, colour=tr.colour)
+    connection = None
+    if arg is not None and "[" in arg:
+        connection = arg[arg.index("[") + 1:-1]
+    return Term(tr.name, "port", role, node=owner, port=port, handler=arg,
+                connection=connection, colour=tr.colour)
