@@ -19,7 +19,8 @@ from petriflow.nets import Net, Place, Transition
 
 __all__ = ["explain_marking", "explain_trace"]
 
-_NODE_PLACES = frozenset({"enabled", "lock", "busy", "sent", "notify"})
+_NODE_PLACES = frozenset({"enabled", "lock", "busy", "sent", "notify", "running", "active",
+                          "inactive"})
 _CONNECTION_PLACES = frozenset({"in", "enabled", "buf", "out", "nin", "nback", "nout"})
 
 
@@ -48,12 +49,22 @@ def _is_connection(element: str) -> bool:
     return "->" in element
 
 
+def _owner(label: str) -> str:
+    """The node a port label belongs to: ``k`` of ``k.p``; a sub-graph ``v`` for its
+    inner graph port ``v:*p``; a graph port ``*p`` of the top level stands for itself."""
+    head, dot, _ = label.rpartition(".")
+    if dot:
+        return head
+    relay, star, _ = label.rpartition(":*")
+    return relay if star else label
+
+
 def _target_node(connection: str) -> str:
-    return connection.split("->", 1)[1].rpartition(".")[0] or connection
+    return _owner(connection.split("->", 1)[1])
 
 
 def _source_node(connection: str) -> str:
-    return connection.split("->", 1)[0].rpartition(".")[0] or connection
+    return _owner(connection.split("->", 1)[0])
 
 
 def _is_event_handler(detail: str) -> bool:
@@ -62,7 +73,74 @@ def _is_event_handler(detail: str) -> bool:
     return detail == "process" or "[" in detail or not _is_connection(detail)
 
 
-def _step(transition: Transition) -> str | None:
+def _port(connection: str, end: int) -> str:
+    """The port name at end 0 (source) or 1 (target) of a connection id."""
+    return connection.split("->", 1)[end].rpartition(".")[2]
+
+
+def _touched(net: Net, arcs: Sequence[tuple[int, int]], *roles: str) -> list[Place]:
+    return [net.places[p] for p, _ in arcs if _part(net.places[p]).role in roles]
+
+
+def _carried(places: Sequence[Place], end: int) -> str:
+    """``B on a, ⊥ on b``: the colour each port takes or sends, port by port."""
+    return _names([f"{p.colour} on {_port(_part(p).element or '', end)}" for p in places])
+
+
+def _node_step(net: Net, t: int, role: str, node: str) -> str:
+    """``k/ti`` and ``k/to`` at the colour level: what came in, what went out, and why.
+
+    The variant's own places say it: the ``c/out`` colours it takes, whether it fills
+    ``k/busy[⊥]`` (``fk`` is skipped), the ``c/in`` colours it sends, and a change between
+    ``k/active`` and ``k/inactive``.
+    """
+    pre, post = net.pre[t], net.post[t]
+    transition = net.transitions[t]
+    if role == "ti":
+        taken = _carried(_touched(net, pre, "out"), 1)
+        busy = _touched(net, post, "busy")
+        if busy and busy[0].colour == "⊥":
+            phrase = f"{node} took {taken} and skips processing"
+        else:
+            phrase = f"{node} started processing" + (f", taking {taken}" if taken else "")
+    else:
+        sent = _carried(_touched(net, post, "in"), 0)
+        busy = _touched(net, pre, "busy")
+        if (transition.colour or "").partition(";")[0].endswith(":pruned"):
+            phrase = f"{node} dropped the ⊥ (pruning): nothing goes down-stream"
+        elif busy and busy[0].colour == "⊥":
+            phrase = f"{node} passed the ⊥ on" + (f", sending {sent}" if sent else "")
+        else:
+            phrase = f"{node} processed" + (f", sending {sent}" if sent else "")
+    was = {_part(p).role for p in _touched(net, pre, "active", "inactive")}
+    now = {_part(p).role for p in _touched(net, post, "active", "inactive")}
+    if was and now and was != now:
+        phrase += f"; {node} becomes {next(iter(now))}"
+    return phrase
+
+
+def _fsm_step(net: Net, t: int, role: str, fsm: str, detail: str | None) -> str | None:
+    """An FSM's ``delta[...]``, ``ignore[s:c]``, ``start`` and ``enter[s]`` (section 9)."""
+    def states(arcs: Sequence[tuple[int, int]]) -> str:
+        return _names([_part(p).detail or p.name for p in _touched(net, arcs, "state", "final")])
+
+    events = _names([(p.element or "").split("->", 1)[0]
+                     for p in _touched(net, net.pre[t], "out")])
+    on = f" on event {events}" if events else ""
+    if role == "delta":
+        src, dst = states(net.pre[t]), states(net.post[t])
+        named = "" if detail is None or detail == f"{src}->{dst}" else f" ({detail})"
+        return f"FSM {fsm} went from {src} to {dst}{on}{named}"
+    if role == "ignore":
+        state = states(net.read[t]) or (detail or "").partition(":")[0]
+        return f"FSM {fsm} ignored{on or ' an event'} in state {state}"
+    if role == "enter":
+        return f"FSM {fsm} entered its initial state {detail}"
+    return f"FSM {fsm} started" if role == "start" else None
+
+
+def _step(net: Net, t: int) -> str | None:
+    transition = net.transitions[t]
     part = _part(transition)
     role, element, detail = part.role, part.element, part.detail
     if role is None or element is None:
@@ -75,10 +153,17 @@ def _step(transition: Transition) -> str | None:
             "ni": f"connection {element} notified {_source_node(element)}",
         }
         return phrases.get(role)
+    if role == "fire" and detail is None and element.startswith("*"):
+        # an ``*E`` port of the top-level graph: the environment raises the event
+        return f"the environment raised graph event {element}"
     if role == "fire" and detail is not None:
         if _is_event_handler(detail):
             return f"event {element} triggered (by {detail})"
         return f"slot {element} took the message of connection {detail}"
+    if role in ("ti", "to") and transition.colour is not None:
+        return _node_step(net, t, role, element)
+    if role in ("delta", "ignore", "start", "enter"):
+        return _fsm_step(net, t, role, element, detail)
     phrases = {
         "ti": f"{element} started processing",
         "to": f"{element} processed",
@@ -106,8 +191,10 @@ def explain_trace(trace: Trace) -> list[str]:
     lines = []
     for i, t in enumerate(trace.transitions, 1):
         transition = trace.net.transitions[t]
-        phrase = _step(transition)
-        colour = f" [{transition.colour}]" if transition.colour else ""
+        phrase = _step(trace.net, t)
+        # A node's ti/to variant says its colours in words; other steps show the binding.
+        worded = transition.role in ("ti", "to") and not _is_connection(transition.element or "")
+        colour = f" [{transition.colour}]" if transition.colour and not worded else ""
         if phrase is None:
             lines.append(f"{i}. {transition.name} fired")
         else:
@@ -136,8 +223,9 @@ def explain_marking(net: Net, marking: Sequence[int]) -> list[str]:
     for i, part in enumerate(parts):
         if part.role is not None and part.element is not None:
             by_element[part.element][part.role].append(i)
+    # A sub-graph node is a relay: no lock, but ``running`` while its inner graph works.
     nodes = [e for e, roles in by_element.items()
-             if not _is_connection(e) and "lock" in roles]
+             if not _is_connection(e) and ("lock" in roles or "running" in roles)]
     explained: set[int] = set()
 
     def marked(element: str, role: str) -> bool:
@@ -147,14 +235,20 @@ def explain_marking(net: Net, marking: Sequence[int]) -> list[str]:
         for role in roles:
             explained.update(by_element[element].get(role, ()))
 
+    variants: dict[str, list[int]] = defaultdict(list)
+    for t, transition in enumerate(net.transitions):
+        variants[transition.logical or transition.name].append(t)
+
     def missing(transition: str, role: str) -> list[str]:
-        """The elements of the empty input places of ``role`` that ``transition`` needs."""
-        if transition not in net.transition_index:
-            return []
-        t = net.transition_index[transition]
-        places = [p for p, _ in net.pre[t]] + [p for p, _ in net.read[t]]
-        return [e for p in places if not marking[p] and parts[p].role == role
-                for e in [parts[p].element] if e is not None]
+        """The elements whose places of ``role`` ``transition`` needs and finds empty.
+
+        At the colour level ``transition`` is the logical name of several variants: an
+        element is missing when none of its colour variants is marked.
+        """
+        places = [p for t in variants.get(transition, ())
+                  for p, _ in (*net.pre[t], *net.read[t]) if parts[p].role == role]
+        return [e for e in dict.fromkeys(parts[p].element for p in places)
+                if e is not None and not marked(e, role)]
 
     lines: list[str] = []
     for k in nodes:
@@ -162,8 +256,13 @@ def explain_marking(net: Net, marking: Sequence[int]) -> list[str]:
         states = []
         slots = [(e, parts[i].detail) for e in by_element if e.startswith(f"{k}.")
                  for i in by_element[e].get("busy", ()) if marking[i]]
+        relay = "lock" not in by_element[k]
         if marked(k, "busy"):
             states.append("is processing")
+        if marked(k, "running"):
+            inner = missing(f"{k}/to", "out")
+            states.append("runs its sub-graph" + (f", which has not yet delivered on "
+                                                  f"{_names(inner)}" if inner else ""))
         states += [f"runs slot {e.rpartition('.')[2]} for connection {c}" for e, c in slots]
         if marked(k, "sent"):
             waits = missing(f"{k}/no", "nout")
@@ -172,17 +271,20 @@ def explain_marking(net: Net, marking: Sequence[int]) -> list[str]:
                           else "is about to be notified")
         if marked(k, "notify"):
             states.append("is about to notify its inputs")
-        if marked(k, "enabled") and marked(k, "lock") and f"{k}/ti" in net.transition_index:
+        if marked(k, "enabled") and (relay or marked(k, "lock")) and f"{k}/ti" in variants:
             inputs = missing(f"{k}/ti", "out")
             events = missing(f"{k}/ti", "enabled")
             if inputs:
-                states.append(f"holds its lock and waits for input on {_names(inputs)}")
+                holds = "" if relay else "holds its lock and "
+                states.append(f"{holds}waits for input on {_names(inputs)}")
             if events:
                 states.append(f"waits until event {_names(events)} may fire again")
             if not inputs and not events:
                 states.append("is ready to process")
         if not states:
             states.append("holds its lock" if marked(k, "lock") else "is idle")
+        if marked(k, "active"):
+            states.append("is active")
         lines.append(f"node {k} " + "; ".join(states))
     for e, roles in by_element.items():
         if _is_connection(e):
@@ -193,13 +295,21 @@ def explain_marking(net: Net, marking: Sequence[int]) -> list[str]:
             if marked(e, "buf"):
                 states.append("is full")
             if marked(e, "out"):
-                states.append(f"delivered; the message waits at {e.split('->', 1)[1]}")
+                held = _names([net.places[i].colour or "" for i in by_element[e]["out"]
+                               if marking[i]])
+                what = f"delivered {held}; it" if held else "delivered; the message"
+                states.append(f"{what} waits at {e.split('->', 1)[1]}")
             if marked(e, "nin") or marked(e, "nback"):
                 states.append(f"carries a notification back to {_source_node(e)}")
             if marked(e, "nout"):
                 states.append(f"has notified {_source_node(e)}")
             if states:
                 lines.append(f"connection {e} " + "; ".join(states))
+        elif "state" in roles or "final" in roles:
+            own(e, frozenset({"state", "final"}))
+            for role, kind in (("state", "state"), ("final", "final state")):
+                lines += [f"FSM {e} is in {kind} {parts[i].detail}"
+                          for i in roles.get(role, ()) if marking[i]]
         elif e not in nodes and ("sent" in roles or "busy" in roles):
             own(e, frozenset({"enabled", "sent", "busy"}))
             if marked(e, "sent"):
