@@ -23,7 +23,7 @@ EXIT_BAD_INPUT = 2
 EXIT_INCONCLUSIVE = 3
 
 #: Sub-command modules, in the order ``petriflow --help`` lists them.
-_COMMANDS: tuple[str, ...] = ("info", "render", "export", "check", "run")
+_COMMANDS: tuple[str, ...] = ("info", "render", "export", "check", "equiv", "run")
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -32,13 +32,14 @@ from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
 from petriflow.check.structural import prove_deadlock_free, prove_live, prove_safe
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
+from petriflow.cli._equiv import detail_lines, fsm_equivalence
 from petriflow.cli._load import load_nets
 from petriflow.errors import CheckError
 from petriflow.nets import Net
 
 __all__ = ["register"]
 
-PROPERTIES = ("deadlock", "safe", "live", "reversible")
+PROPERTIES = ("deadlock", "safe", "live", "reversible", "fsm-equivalence")
 DEFAULT_PROPERTIES = "deadlock,safe"
 
 
@@ -67,6 +68,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                         help="skip the structural proofs (siphons and traps, invariants)")
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object per net and property instead of text")
+    parser.add_argument("--prune", metavar="NODES", default=None,
+                        help="graph files: force execution pruning on these nodes "
+                        "(comma-separated ids) even where the analysis forbids it, to see "
+                        "what dropping a ⊥ there does (figure 3.17)")
     parser.add_argument("--render-trace", metavar="OUT", default=None,
                         help="draw the marking a violation ends in (e.g. the dead marking) "
                         "into OUT (.svg, .pdf, .png, .dot)")
@@ -87,6 +92,24 @@ def _check_budget(args: argparse.Namespace) -> None:
         raise CheckError(f"--max-states {args.max_states}: give a number of states >= 1")
     if args.timeout is not None and not args.timeout > 0:
         raise CheckError(f"--timeout {args.timeout}: give seconds > 0")
+
+
+def _load(args: argparse.Namespace) -> list[tuple[str, Net]]:
+    if args.prune is None:
+        return load_nets(args.file)
+    nodes = [k.strip() for k in args.prune.split(",") if k.strip()]
+    if not nodes:
+        raise CheckError(f"--prune {args.prune!r}: give the ids of the nodes to prune")
+    if Path(args.file).suffix.lower() != ".py":
+        raise CheckError(f"--prune applies to graph files (.py); {args.file!r} is not one")
+    # The same colour-level compilation load_nets gives a graph file, with the analysis
+    # overridden on the named nodes (an unknown id is refused by compile_graph, naming it).
+    from petriflow.compile import compile_graph
+    from petriflow.graph import load_graphs
+
+    forced = dict.fromkeys(nodes, True)
+    return [(name, compile_graph(graph, colours=True, pruning=forced))
+            for name, graph in load_graphs(args.file)]
 
 
 def _deadlock(net: Net, args: argparse.Namespace) -> Result:
@@ -140,6 +163,7 @@ _CHECKS: dict[str, Callable[[Net, argparse.Namespace], Result]] = {
     "safe": _safe,
     "live": _live,
     "reversible": _reversible,
+    "fsm-equivalence": fsm_equivalence,
 }
 
 
@@ -166,6 +190,7 @@ def _human(name: str, prop: str, result: Result) -> list[str]:
     steps = f"{len(trace)} step" + ("" if len(trace) == 1 else "s")
     shorter = "; a shorter trace may exist" if result.details.get("shortest") is False else ""
     lines = [f"{head} violated after {steps}{extra}  ({_how(result.stats)}{shorter})"]
+    lines += detail_lines(result, graph_follows=True)
     lines += [f"    {line}" for line in explain_trace(trace)]
     ending = "dead marking" if prop == "deadlock" else "final marking"
     lines.append(f"  {ending}:")
@@ -217,7 +242,7 @@ def run(args: argparse.Namespace) -> int:
     """Check every chosen property of every net in ``args.file``; the exit status."""
     properties = _properties(args.property)
     _check_budget(args)
-    nets = load_nets(args.file)
+    nets = _load(args)
     verdicts: set[Verdict] = set()
     for name, net in nets:
         drawn = False

@@ -53,7 +53,8 @@ events fired by ``process`` are ``k.e/fire[process][B+;active]``.
 
 from petriflow.compile._compiler import compile_graph
 from petriflow.compile._describe import Term, connection_ends, describe
+from petriflow.compile._fsm_afg import FsmMapping, fsm_afg_mapping, fsm_to_afg
 from petriflow.compile._pruning import PruningInfo, analyse_pruning
 
-__all__ = ["PruningInfo", "Term", "analyse_pruning", "compile_graph",
-           "connection_ends", "describe"]
+__all__ = ["FsmMapping", "PruningInfo", "Term", "analyse_pruning", "compile_graph",
+           "connection_ends", "describe", "fsm_afg_mapping", "fsm_to_afg"]

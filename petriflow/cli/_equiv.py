@@ -1,0 +1,175 @@
+"""``petriflow equiv A.py:NAME B.py:NAME --map MAP``: do two models behave alike?
+
+Each model is a graph of a graph file (``FILE:NAME``; a file with one graph needs no
+name).  The mapping file says what is observed of each (``petriflow.equiv`` documents the
+observation strings), as JSON or TOML::
+
+    equivalence = "branching"          # optional: branching, weak or trace
+    [labels.fetched]                   # one table per label
+    a = "fsm:ctl.fetch->deliver"       # seen in model A (a string or a list of them)
+    b = "activate:deliver"             # seen in model B
+
+This module also answers ``petriflow check FILE --property fsm-equivalence``: an SDF+ or
+HFG graph is checked against each FSM it has, an AFG against the FSM the file names for it
+in a module-level dict ``fsms = {graph name: FSM}`` (or ``{name: (FSM, FsmMapping)}``).
+Exit status as for ``check``: 0 equivalent, 1 not, 3 inconclusive, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Mapping
+from pathlib import Path
+
+from petriflow.check import Result, Verdict
+from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
+from petriflow.compile import FsmMapping
+from petriflow.equiv import EQUIVALENCES, check_equivalent, check_fsm_equivalence, load_mapping
+from petriflow.errors import CheckError, GraphFileError
+from petriflow.graph import FSM, Graph, load_graphs
+from petriflow.nets import Net
+
+__all__ = ["detail_lines", "fsm_equivalence", "register"]
+
+FSM_PROPERTY = "fsm-equivalence"
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the ``equiv`` sub-command."""
+    parser = subparsers.add_parser(
+        "equiv",
+        help="prove two graphs equivalent under a mapping of what is observed of each",
+        description="Compare graph A with graph B (each FILE:NAME, NAME optional when the "
+        "file has one graph) through the observations of the mapping file (JSON or TOML). "
+        "Exit status 0: equivalent, 1: not (with the distinguishing trace in both models' "
+        "terms), 3: inconclusive (a budget ran out), 2: bad input.",
+    )
+    parser.add_argument("a", metavar="A", help="model A: FILE.py or FILE.py:NAME")
+    parser.add_argument("b", metavar="B", help="model B: FILE.py or FILE.py:NAME")
+    parser.add_argument("--map", required=True, metavar="MAPFILE",
+                        help="the mapping file (.json or .toml)")
+    parser.add_argument("--equivalence", choices=EQUIVALENCES, default=None,
+                        help="overrides the mapping file's (default: branching)")
+    parser.add_argument("--max-states", type=int, default=None, metavar="N",
+                        help="stop each exploration after N states (answer: inconclusive)")
+    parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
+                        help="stop each exploration after SECONDS (answer: inconclusive)")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON object instead of text")
+    parser.set_defaults(func=run)
+
+
+def _graph(spec: str) -> Graph:
+    path, colon, name = spec.rpartition(":")
+    if not colon or not path.endswith(".py"):
+        path, name = spec, ""
+    graphs = load_graphs(path)
+    if not name:
+        if len(graphs) != 1:
+            raise CheckError(f"{path!r} defines {len(graphs)} graphs; say which with "
+                             f"{path}:NAME (one of: {', '.join(n for n, _ in graphs)})")
+        return graphs[0][1]
+    found = [g for n, g in graphs if n == name]
+    if not found:
+        raise CheckError(f"{path!r} has no graph {name!r}; its graphs are: "
+                         f"{', '.join(n for n, _ in graphs)}")
+    return found[0]
+
+
+def detail_lines(result: Result, *, graph_follows: bool = False) -> list[str]:
+    """The evidence of an equivalence answer in words: explanation and each model's run
+    (``graph_follows``: the caller prints the graph's firings next, under a heading)."""
+    lines = []
+    explanation = result.details.get("explanation")
+    if isinstance(explanation, str):
+        lines.append(f"  {explanation}")
+    for key, title in (("fsm_trace", "the FSM"), ("a_trace", "model A"),
+                       ("b_trace", "model B")):
+        steps = result.details.get(key)
+        if isinstance(steps, list):
+            lines.append(f"  {title}:")
+            lines += [f"    {step}" for step in steps] or ["    (nothing)"]
+    if graph_follows and "explanation" in result.details:
+        lines.append("  the graph:")
+    return lines
+
+
+def _jsonable(value: object) -> object:
+    if isinstance(value, tuple | set | frozenset):
+        return list(value)
+    return str(value)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compare the two models; the exit status."""
+    if args.max_states is not None and args.max_states < 1:
+        raise CheckError(f"--max-states {args.max_states}: give a number of states >= 1")
+    if args.timeout is not None and not args.timeout > 0:
+        raise CheckError(f"--timeout {args.timeout}: give seconds > 0")
+    mapping, chosen = load_mapping(args.map)
+    equivalence = args.equivalence or chosen or "branching"
+    a, b = _graph(args.a), _graph(args.b)
+    result = check_equivalent(a, b, mapping, equivalence=equivalence,
+                              max_states=args.max_states, timeout=args.timeout)
+    if args.json:
+        record = {"a": args.a, "b": args.b, "map": args.map, "property": result.property,
+                  "equivalence": equivalence, "verdict": result.verdict.value,
+                  "reason": result.reason,
+                  "stats": {"states": result.stats.states, "edges": result.stats.edges,
+                            "seconds": round(result.stats.seconds, 6),
+                            "peak_bytes": result.stats.peak_bytes},
+                  "details": result.details}
+        print(json.dumps(record, ensure_ascii=False, default=_jsonable))
+    else:
+        head = f"{a.name} ~ {b.name}: {equivalence} equivalence"
+        if result.holds:
+            print(f"{head} holds  ({result.stats.states} states)")
+        elif result.inconclusive:
+            print(f"{head} inconclusive: {result.reason}")
+        else:
+            trace = result.details.get("trace")
+            shown = "·".join(map(str, trace)) if isinstance(trace, tuple) else ""
+            print(f"{head} violated after {shown or 'the start'}")
+            print("\n".join(detail_lines(result)))
+    return {Verdict.HOLDS: EXIT_HOLDS, Verdict.VIOLATED: EXIT_VIOLATED,
+            Verdict.INCONCLUSIVE: EXIT_INCONCLUSIVE}[result.verdict]
+
+
+def _named_fsms(path: str) -> Mapping[str, object]:
+    # load_graphs gives the graphs only; the FSMs an AFG implements are a convention of
+    # this property, read from the same file
+    from petriflow.graph._load import _import
+
+    named = vars(_import(Path(path).resolve())).get("fsms", {})
+    if not isinstance(named, Mapping):
+        raise GraphFileError(f"{path!r}: 'fsms' is {type(named).__name__}; give a dict "
+                             f"{{graph name: FSM}}", file=path)
+    return named
+
+
+def fsm_equivalence(net: Net, args: argparse.Namespace) -> Result:
+    """``check --property fsm-equivalence`` for the graph compiled into ``net``."""
+    graph = next((g for n, g in load_graphs(args.file) if g.name == net.name or n == net.name),
+                 None)
+    if graph is None:
+        raise CheckError(f"fsm-equivalence applies to graph files; {args.file!r} has no graph "
+                         f"{net.name!r}")
+    budget = {"max_states": args.max_states, "timeout": args.timeout}
+    if graph.fsms:
+        results = [check_fsm_equivalence(f, graph, **budget) for f in graph.fsms.values()]
+        for verdict in (Verdict.VIOLATED, Verdict.INCONCLUSIVE):
+            worst = next((r for r in results if r.verdict is verdict), None)
+            if worst is not None:
+                return worst
+        return results[0]
+    entry = _named_fsms(args.file).get(graph.name)
+    if entry is None:
+        raise CheckError(f"graph {graph.name!r} names no FSM: give an SDF+ graph its FSM "
+                         f"(graph.fsm(...)), or name the FSM an AFG implements in the file's "
+                         f"fsms = {{{graph.name!r}: fsm}}")
+    fsm, mapping = entry if isinstance(entry, tuple) else (entry, None)
+    if not isinstance(fsm, FSM) or not (mapping is None or isinstance(mapping, FsmMapping)):
+        raise CheckError(f"fsms[{graph.name!r}] must be an FSM or (FSM, FsmMapping); got "
+                         f"{entry!r}")
+    return check_fsm_equivalence(fsm, graph, mapping, **budget)

@@ -1,0 +1,100 @@
+"""Tests of ``petriflow equiv`` and ``check --property fsm-equivalence``, through ``main``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from petriflow.cli import main
+
+FIXTURES = Path(__file__).parents[1] / "check" / "fixtures"
+BLINKER = str(FIXTURES / "blinker_fsm.py")
+MAP = str(FIXTURES / "blinker_fsm_map.toml")
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_equiv_proves_the_sdf_graph_and_the_afg_trace_equivalent(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "equiv", f"{BLINKER}:blinker", f"{BLINKER}:blinker_afg",
+                       "--map", MAP)
+    assert code == 0
+    assert out.startswith("blinker ~ blinker_afg: trace equivalence holds")
+
+
+def test_equiv_refutes_branching_bisimulation_with_both_runs(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "equiv", f"{BLINKER}:blinker", f"{BLINKER}:blinker_afg",
+                       "--map", MAP, "--equivalence", "branching")
+    assert code == 1
+    assert "violated after switch_on·switch_off" in out
+    assert "model A:" in out and "model B:" in out
+    assert "FSM ctl went from on to off" in out  # model A's run in graph terms
+    assert "event on.e_switch_off triggered" in out  # model B's
+
+
+def test_equiv_json_gives_the_distinguishing_trace(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "equiv", f"{BLINKER}:blinker", f"{BLINKER}:blinker_afg",
+                       "--map", MAP, "--equivalence", "weak", "--json")
+    record = json.loads(out)
+    assert code == 1 and record["verdict"] == "violated"
+    assert record["details"]["trace"] == ["switch_on", "switch_off"]
+    assert record["details"]["b_transitions"][-1] == "on.e_switch_off/fire[process][active]"
+
+
+def test_equiv_budget_gives_inconclusive(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "equiv", f"{BLINKER}:blinker", f"{BLINKER}:blinker_afg",
+                       "--map", MAP, "--max-states", "50")
+    assert code == 3 and "inconclusive" in out
+
+
+def test_equiv_json_mapping_and_bad_input(capsys: pytest.CaptureFixture[str],
+                                          tmp_path: Path) -> None:
+    mapping = tmp_path / "map.json"
+    mapping.write_text(json.dumps({"labels": {"on": {"a": "fsm:ctl.switch_on",
+                                                     "b": "activate:on"}},
+                                   "equivalence": "trace"}))
+    code, _, _ = run(capsys, "equiv", f"{BLINKER}:blinker", f"{BLINKER}:blinker_afg",
+                     "--map", str(mapping))
+    assert code == 0
+    code, _, err = run(capsys, "equiv", BLINKER, f"{BLINKER}:blinker", "--map", str(mapping))
+    assert code == 2 and "defines 2 graphs; say which" in err
+    code, _, err = run(capsys, "equiv", f"{BLINKER}:nope", f"{BLINKER}:blinker",
+                       "--map", str(mapping))
+    assert code == 2 and "has no graph 'nope'" in err
+    mapping.write_text(json.dumps({"labels": {"on": {"a": "activate:nobody",
+                                                     "b": "activate:on"}}}))
+    code, _, err = run(capsys, "equiv", f"{BLINKER}:blinker_afg", f"{BLINKER}:blinker_afg",
+                       "--map", str(mapping))
+    assert code == 2 and "active node 'nobody'" in err
+
+
+def test_check_fsm_equivalence_on_a_graph_file(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "check", BLINKER, "--property", "fsm-equivalence")
+    lines = out.splitlines()
+    assert code == 1  # the SDF+ graph is only trace equivalent to its FSM
+    assert lines[0].startswith("blinker: fsm-equivalence violated after 15 steps")
+    assert "  the FSM:" in lines and "  the graph:" in lines
+    assert lines[-1].startswith("blinker_afg: fsm-equivalence holds")
+
+
+def test_check_fsm_equivalence_json(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "check", BLINKER, "--property", "fsm-equivalence", "--json")
+    records = [json.loads(line) for line in out.splitlines()]
+    assert code == 1
+    assert [r["verdict"] for r in records] == ["violated", "holds"]
+    assert records[0]["details"]["fsm_trace"][-1] == "takes switch_off: on -> off"
+
+
+def test_check_fsm_equivalence_needs_a_named_fsm(capsys: pytest.CaptureFixture[str],
+                                                tmp_path: Path) -> None:
+    plain = tmp_path / "plain.py"
+    plain.write_text("from petriflow.graph import Graph\ngraph = Graph('lonely')\n")
+    code, _, err = run(capsys, "check", str(plain), "--property", "fsm-equivalence")
+    assert code == 2 and "graph 'lonely' names no FSM" in err
