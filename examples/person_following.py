@@ -1,0 +1,174 @@
+"""The person-following robot of figures 8.10 and 8.11 as an activity flow graph.
+
+An omnidirectional robot follows a person down :func:`petriflow.sim.person_corridor`.
+Perception runs all the time: a laser scan gives the person's legs (``detect``).  The
+activity circulates through the high-level control of figure 8.11:
+
+* ``track`` (an activity gate, activated by ``*init``) forwards the person it tracks; the
+  one message it forwards while active hands the activity to ``fast_plan``;
+* **Follow Fast** (figure 8.10b, flattened: ``fast_plan`` -> ``fast_follow``, with
+  ``fast_delay``) plans a forward-only path towards the person and follows it at speed,
+  until its end or until the delay preempts it after 1.5 s; then ``E_done,F`` returns the
+  activity to ``track``;
+* when no forward path exists, ``E_no path,F`` hands the activity to **Follow Slow**
+  (``slow_plan`` -> ``slow_follow``), which plans in every direction and drives slower to
+  the end of its (short) path; its ``done`` and ``no_path`` return the activity to
+  ``track``.  Follow Slow has no delay of its own: with one, the two delays' events
+  interleave freely in the model and the state space grows from thousands of markings to
+  tens of thousands (a proof of a minute instead of a second).
+
+The mission ends when the robot is within 3 m of the corridor's end.  ``petriflow check``
+proves the graph deadlock-free; ``petriflow run examples/person_following.py --sim-clock
+--duration 40`` runs it and prints the mission's progress; ``python
+examples/person_following.py --plot run.png`` runs it to the end and draws the trajectory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import math
+import sys
+from typing import Any
+
+from petriflow.graph import Graph, Input, Node, Output, Param, slot
+from petriflow.nodes.following import FollowerParams, Pose
+from petriflow.nodes.generic import Delay, first_of
+from petriflow.nodes.robot_nodes import PathFollower, PathPlanner, PersonDetector
+from petriflow.nodes.sim_nodes import (
+    LaserReader,
+    OdometrySource,
+    RobotState,
+    SimLink,
+    VelocityCommand,
+    bind,
+    occupancy_grid,
+    run_mission,
+)
+from petriflow.sim import LaserScanner, OmniRobot, Simulation, person_corridor
+
+#: Simulated seconds the mission may take (the person needs about 23 s to the end).
+MISSION_TIME = 45.0
+
+
+class Tracker(Node):
+    """Object tracking of figure 8.11: keeps the last person seen and forwards it (an
+    activity gate: only while active, so one message hands the activity on)."""
+
+    activity = "gate"
+    person = Input(Pose, optional=True)
+    target = Output(Pose, emits="maybe")
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self._last: Pose | None = None
+
+    @slot
+    def resume(self, message: Any) -> None:
+        """Where the activity comes back from a Follow Person."""
+
+    def process(self, person: Pose | None = None) -> Pose | None:
+        if person is not None:
+            self._last = person
+        return self._last
+
+
+class Mission(Node):
+    """Watches the robot: reports its progress and ends the mission near ``goal_x``."""
+
+    goal_x = Param(26.0)
+    state = Input(RobotState)
+    link: SimLink | None = None
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self._next_report = 0.0
+
+    def process(self, state: RobotState) -> None:
+        link = type(self).link
+        if link is None:
+            raise AssertionError("Mission is bound to no link")
+        if state.time >= self._next_report:
+            link.report(f"robot at x={state.pose.x:5.2f} m, y={state.pose.y:5.2f} m")
+            self._next_report += 5.0
+        if state.pose.x >= self.params["goal_x"]:
+            link.finish(f"reached the corridor's end at x={state.pose.x:.2f} m")
+
+
+@functools.cache
+def _grid() -> tuple[Any, tuple[float, float]]:
+    """The planners' map of the corridor (without the person); computed once."""
+    return occupancy_grid(person_corridor().evolve(people=()), 0.1, clearance=0.35,
+                          height=0.6)
+
+
+def build(echo: Any = None) -> tuple[Graph, SimLink]:
+    """A fresh simulation and the graph that drives it."""
+    world = person_corridor()
+    sim = Simulation(world, seed=1)
+    sim.add_robot("robot", OmniRobot(pose=world.location("start"), max_speed=1.6))
+    link = SimLink(sim, dt=0.05, echo=echo)
+    link.mount("robot", "laser", LaserScanner(resolution=math.radians(0.5), max_range=10.0))
+    grid, origin = _grid()
+    mission = type("Mission", (Mission,), {"link": link, "__module__": __name__})
+
+    g = Graph("person_following", level="afg")
+    g.add_init()
+    odom = g.add(bind(OdometrySource, link, "robot", rate=10.0), "odom")
+    laser = g.add(bind(LaserReader, link, "robot", sensor="laser"), "laser")
+    drive = g.add(bind(VelocityCommand, link, "robot"), "drive")
+    motion = g.add(first_of(2), "motion")  # one of the followers is in charge
+    g.connect(motion.out, drive.command)
+    detect = g.add(PersonDetector, "detect")
+    track = g.add(Tracker, "track")
+    watch = g.add(mission, "mission")
+    g.connect(odom.state, laser.tick)
+    g.connect(laser.scan, detect.scan)
+    g.connect(detect.person, track.person)
+    g.connect("*init", track.resume, active=True)
+    g.connect(odom.state, watch.state)
+    follow = {"fast": FollowerParams(nominal_speed=1.3, goal_tolerance=0.3, max_omega=1.5),
+              "slow": FollowerParams(nominal_speed=0.5, goal_tolerance=0.3)}
+    plan = {}
+    for mode, params in follow.items():
+        planner = g.add(PathPlanner, f"{mode}_plan", grid=grid, origin=origin,
+                        resolution=0.1, standoff=1.2, forward_only=mode == "fast")
+        follower = g.add(PathFollower, f"{mode}_follow", follower=params, dt=0.1)
+        g.connect(odom.state, planner.state)
+        g.connect(odom.state, follower.state)
+        g.connect(planner.path, follower.path, active=True)
+        if mode == "fast":
+            delay = g.add(Delay, "fast_delay", seconds=1.5)
+            g.connect(planner.path, delay.start)
+            g.connect(delay.elapsed, follower.preempt)
+        g.connect(follower.done, track.resume, active=True)
+        g.connect(follower.command, motion[f"in{len(plan)}"])
+        plan[mode] = planner
+    g.connect(track.target, plan["fast"].in_goal, active=True)
+    g.connect(track.target, plan["slow"].in_goal)
+    g.connect(plan["fast"].no_path, plan["slow"].start, active=True)
+    g.connect(plan["slow"].no_path, track.resume, active=True)
+    return g, link
+
+
+graph, link = build(echo=print)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the mission to its end; ``--plot FILE`` draws the trajectory."""
+    from petriflow.runtime import Runtime, SimClock
+    from petriflow.sim import plot_trajectory
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--plot", metavar="PNG", help="write the trajectory plot here")
+    args = parser.parse_args(argv)
+    g, run_link = build(echo=print)
+    with Runtime(g, clock=SimClock()) as rt:
+        finished = run_mission(rt, run_link, duration=MISSION_TIME)
+    if args.plot:
+        print(f"trajectory: {plot_trajectory(run_link.sim, args.plot)}")
+    return 0 if finished else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,85 @@
+"""Every example is proved deadlock-free and runs in the simulated world to its mission's end."""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+import math
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+from petriflow.check import Verdict, check_deadlock
+from petriflow.compile import compile_graph
+from petriflow.graph import load_graphs
+from petriflow.nodes.sim_nodes import run_mission
+from petriflow.runtime import Runtime, SimClock
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+@functools.cache
+def _module(name: str) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(f"example_{name}", EXAMPLES / f"{name}.py")
+    if spec is None or spec.loader is None:
+        raise AssertionError(f"cannot import example {name}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("name", ["person_following", "patsy_mission"])
+def test_example_file_defines_its_graph(name: str) -> None:
+    (found, graph), = load_graphs(EXAMPLES / f"{name}.py")
+    assert found == name and graph.level == "afg"
+
+
+def test_person_following_is_deadlock_free() -> None:
+    net = compile_graph(_module("person_following").graph, colours=True)
+    assert check_deadlock(net).verdict is Verdict.HOLDS
+
+
+@pytest.mark.slow
+def test_patsy_is_deadlock_free() -> None:
+    net = compile_graph(_module("patsy_mission").graph, colours=True)
+    assert check_deadlock(net).verdict is Verdict.HOLDS
+
+
+def test_the_robot_follows_the_person_to_the_corridors_end() -> None:
+    example = _module("person_following")
+    graph, link = example.build()
+    with Runtime(graph, clock=SimClock()) as rt:
+        assert run_mission(rt, link, duration=example.MISSION_TIME)
+    assert not rt.incidents and not link.sim.collisions
+    person = link.sim.world.people[0].pose(link.sim.time)
+    robot = link.sim.robot("robot").pose
+    assert robot.x >= 26.0 and math.hypot(person.x - robot.x, person.y - robot.y) < 4.0
+
+
+def test_the_agv_delivers_the_container() -> None:
+    example = _module("patsy_mission")
+    graph, link = example.build()
+    with Runtime(graph, clock=SimClock()) as rt:
+        assert run_mission(rt, link, duration=example.MISSION_TIME)
+    assert not rt.incidents and not link.sim.collisions
+    steps = [message for _, message in link.log]
+    assert steps[-1].startswith("container delivered")
+    drop, agv = link.sim.world.location("drop_off"), link.sim.robot("agv").pose
+    assert math.hypot(drop.x - agv.x, drop.y - agv.y) < 0.3
+    assert link.lift < 0.01  # lowered again at the drop-off
+    trajectory = link.sim.trajectory("agv")
+    container = link.sim.world.location("container")
+    under = ((trajectory[:, 1] - container.x) ** 2 + (trajectory[:, 2] - container.y) ** 2) < 0.1
+    assert under.any()  # it went beneath the container
+
+
+def test_an_example_writes_its_trajectory_plot(tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run.png"
+    assert _module("person_following").main(["--plot", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    printed = capsys.readouterr().out
+    assert "reached the corridor's end" in printed and "trajectory:" in printed
