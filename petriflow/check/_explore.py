@@ -11,10 +11,20 @@ loop over states.  A marking is stored as a row of a numpy array:
 * the *count* representation (any P/T net: weights, read arcs, counts above one) keeps an
   ``int64`` count per place and fires with the incidence matrix.
 
+A block of one-word bitset rows (or a small block of wider ones) is expanded through a
+``rows x transitions`` table of enabling tests.  A large block of multi-word rows is expanded
+transition by transition instead, each testing only the words its pre-set and read arcs
+touch: a compiled dataflow net (three or four words, a handful of transitions enabled per
+marking, each touching a few neighbouring places) would otherwise spend most of its time on
+words and pairs that cannot matter.
+
 Each level is kept sorted by key, which gives deduplication (sort, drop equal neighbours),
 membership of successors in the visited set (``searchsorted`` against a few sorted runs that
 are merged as they grow, so the cost stays ``O(N log N)`` however many levels there are) and
-state numbering (level offset plus rank) for free.  A bitset of up to 64 places is its own
+state numbering (level offset plus rank) for free.  On the bitset path a level's successor
+keys are deduplicated and looked up once per level (or whenever ``_PENDING_KEYS`` of them
+wait), not once per chunk: the chunks of a level share most successors, and a dense batch
+of sorted queries finds the visited runs in cache.  A bitset of up to 64 places is its own
 key; wider rows are keyed by a 64-bit hash (sorted as one ``uint64``, which numpy does fast)
 with the row beside it, and every pair of equal hashes is checked row against row, so a
 collision is never a merge: it restarts the search on the rows' bytes as keys.  States are
@@ -59,6 +69,12 @@ BoolArray = npt.NDArray[np.bool_]
 #: Successor pairs generated per chunk: large enough to amortise numpy's per-call cost,
 #: small enough that the temporaries of one chunk stay in the tens of megabytes.
 _CHUNK_PAIRS = 1 << 19
+#: From this many rows on, a multi-word bitset block is expanded transition by transition:
+#: below it the per-transition calls cost more than testing every word of every pair.
+_SPARSE_ROWS = 512
+#: Bitset successor keys of one level held before they are deduplicated and looked up in
+#: the visited set: one lookup per level is cheapest, this bounds the memory of a wide one.
+_PENDING_KEYS = 1 << 22
 #: Progress appears on stderr once a run has lasted this long (``progress=None``).
 _PROGRESS_AFTER = 3.0
 _PROGRESS_EVERY = 2.0
@@ -170,12 +186,12 @@ class _Keying:
     def rows(self, keys: Array) -> Array:
         raise NotImplementedError
 
-    def order(self, keys: Array) -> IntArray:
+    def order(self, keys: Array, stable: bool = False) -> IntArray:
         raise NotImplementedError
 
-    def sort(self, keys: Array) -> Array:
+    def sort(self, keys: Array, stable: bool = False) -> Array:
         # ``take`` gathers whole rows several times faster than fancy indexing does.
-        return np.take(keys, self.order(keys), axis=0)
+        return np.take(keys, self.order(keys, stable), axis=0)
 
     def firsts(self, sorted_keys: Array) -> BoolArray:
         keep = np.ones(len(sorted_keys), dtype=np.bool_)
@@ -212,11 +228,11 @@ class _Flat(_Keying):
     def rows(self, keys: Array) -> Array:
         return keys
 
-    def order(self, keys: Array) -> IntArray:
-        return np.argsort(keys).astype(np.int64)
+    def order(self, keys: Array, stable: bool = False) -> IntArray:
+        return np.argsort(keys, kind="stable" if stable else None).astype(np.int64)
 
-    def sort(self, keys: Array) -> Array:
-        return np.sort(keys)
+    def sort(self, keys: Array, stable: bool = False) -> Array:
+        return np.sort(keys, kind="stable" if stable else None)
 
 
 class _Bytes(_Keying):
@@ -233,8 +249,8 @@ class _Bytes(_Keying):
     def rows(self, keys: Array) -> Array:
         return keys.view(self.dtype).reshape(-1, self.width)
 
-    def order(self, keys: Array) -> IntArray:
-        return np.argsort(keys).astype(np.int64)
+    def order(self, keys: Array, stable: bool = False) -> IntArray:
+        return np.argsort(keys, kind="stable" if stable else None).astype(np.int64)
 
 
 _MIX = np.uint64(0x9E37_79B9_7F4A_7C15)
@@ -276,8 +292,8 @@ class _Hashed(_Keying):
     def rows(self, keys: Array) -> Array:
         return keys[:, 1:].view(self.dtype)
 
-    def order(self, keys: Array) -> IntArray:
-        return np.argsort(keys[:, 0]).astype(np.int64)
+    def order(self, keys: Array, stable: bool = False) -> IntArray:
+        return np.argsort(keys[:, 0], kind="stable" if stable else None).astype(np.int64)
 
     def firsts(self, sorted_keys: Array) -> BoolArray:
         keep = np.ones(len(sorted_keys), dtype=np.bool_)
@@ -323,7 +339,9 @@ class _KeySet:
         self.runs.append(sorted_keys)
         while len(self.runs) > 1 and len(self.runs[-2]) <= 2 * len(self.runs[-1]):
             last = self.runs.pop()
-            self.runs[-1] = self.keying.sort(np.concatenate((self.runs[-1], last)))
+            # Two sorted runs side by side: the stable sort (a timsort) merges them in
+            # linear time, where the default one sorts them afresh.
+            self.runs[-1] = self.keying.sort(np.concatenate((self.runs[-1], last)), stable=True)
 
     def fresh(self, sorted_keys: Array) -> BoolArray:
         """Which of ``sorted_keys`` are not in the set."""
@@ -346,13 +364,19 @@ class _KeySet:
 
 @dataclass(slots=True)
 class _Expansion:
-    """The successor pairs of a block of rows: which row, which transition, which marking."""
+    """The successor pairs of a block of rows: which row, which transition, which marking.
 
-    enabled: Array
+    ``fired`` says per transition whether some row enables it, ``dead`` per row whether it
+    enables nothing.  Pairs come sorted by source row, then transition, unless the
+    representation says otherwise (``_Rep.expand(rows, ordered=False)``).
+    """
+
     source: IntArray
     transition: IntArray
     successors: Array
     clash: BoolArray | None
+    fired: BoolArray
+    dead: BoolArray
 
 
 class _Rep:
@@ -371,7 +395,7 @@ class _Rep:
     def initial(self, net: Net) -> Array:
         raise NotImplementedError
 
-    def expand(self, rows: Array) -> _Expansion:
+    def expand(self, rows: Array, ordered: bool = True) -> _Expansion:
         raise NotImplementedError
 
     def predecessors(self, rows: Array) -> tuple[IntArray, IntArray, Array]:
@@ -403,6 +427,10 @@ class _Bits(_Rep):
         self.post = words(net.post_bits)
         self.keep = ~self.pre
         self.unpost = ~self.post
+        # Per transition, the words its enabling test has to look at: a compiled net's
+        # transition touches a few neighbouring places, so mostly one word of ``W``.
+        self.tests = [[(w, self.need[t, w]) for w in range(self.width) if self.need[t, w]]
+                      for t in range(len(net.transitions))] if self.width > 1 else []
         if self.width == 1:
             self.need1 = self.need[:, 0].copy()
             self.keep1 = self.keep[:, 0].copy()
@@ -421,30 +449,70 @@ class _Bits(_Rep):
                          for w in range(self.width)]], dtype=np.uint64)
         return self.keys(row[:, 0].copy() if self.width == 1 else row)
 
-    def expand(self, rows: Array) -> _Expansion:
+    def expand(self, rows: Array, ordered: bool = True) -> _Expansion:
         if self.width == 1:
             enabled = (rows[:, None] & self.need1) == self.need1
             source, transition = np.nonzero(enabled)
             kept = rows[source] & self.keep1[transition]
             post = self.post1[transition]
             clash = (kept & post) != 0
-            successors = kept | post
-        else:
-            # Word by word: numpy reduces a short last axis far slower than it combines
-            # whole 2-D arrays.
-            enabled = (rows[:, 0, None] & self.need[:, 0]) == self.need[:, 0]
-            for w in range(1, self.width):
-                enabled &= (rows[:, w, None] & self.need[:, w]) == self.need[:, w]
-            source, transition = np.nonzero(enabled)
-            successors = np.empty((len(source), self.width), dtype=np.uint64)
-            clash = np.zeros(len(source), dtype=np.bool_)
+            return _Expansion(source.astype(np.int64), transition.astype(np.int64),
+                              kept | post, clash, enabled.any(axis=0), ~enabled.any(axis=1))
+        if len(rows) < _SPARSE_ROWS:
+            return self._expand_table(rows)
+        return self._expand_sparse(rows, ordered)
+
+    def _expand_table(self, rows: Array) -> _Expansion:
+        # Word by word: numpy reduces a short last axis far slower than it combines whole
+        # 2-D arrays.
+        enabled = (rows[:, 0, None] & self.need[:, 0]) == self.need[:, 0]
+        for w in range(1, self.width):
+            enabled &= (rows[:, w, None] & self.need[:, w]) == self.need[:, w]
+        source, transition = np.nonzero(enabled)
+        successors = np.empty((len(source), self.width), dtype=np.uint64)
+        clash = np.zeros(len(source), dtype=np.bool_)
+        for w in range(self.width):
+            kept = rows[source, w] & self.keep[transition, w]
+            post = self.post[transition, w]
+            clash |= (kept & post) != 0
+            successors[:, w] = kept | post
+        return _Expansion(source.astype(np.int64), transition.astype(np.int64), successors,
+                          clash, enabled.any(axis=0), ~enabled.any(axis=1))
+
+    def _expand_sparse(self, rows: Array, ordered: bool) -> _Expansion:
+        # Transition by transition, testing only the words its pre-set and read arcs touch:
+        # the table of all words costs ``W`` times as much, and the pairs are few (a
+        # compiled net enables a handful of its transitions).
+        cols = [np.ascontiguousarray(rows[:, w]) for w in range(self.width)]
+        every = np.arange(len(rows), dtype=np.int64)
+        hits: list[IntArray] = []
+        for test in self.tests:
+            if not test:
+                hits.append(every)
+                continue
+            w, need = test[0]
+            ok = (cols[w] & need) == need
+            for w, need in test[1:]:
+                ok &= (cols[w] & need) == need
+            hits.append(ok.nonzero()[0])
+        per_transition = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
+        source = np.concatenate(hits) if hits else every[:0]
+        transition = np.repeat(np.arange(len(hits), dtype=np.int64), per_transition)
+        if ordered:
+            # A stable sort by source keeps each row's transitions ascending.
+            by_source = np.argsort(source, kind="stable")
+            source, transition = source[by_source], transition[by_source]
+        successors: Array = np.take(rows, source, axis=0) & np.take(self.keep, transition, axis=0)
+        post = np.take(self.post, transition, axis=0)
+        successors_post = successors & post
+        clash = np.zeros(len(source), dtype=np.bool_)
+        # A 1-safe net never clashes: one reduction over all words says so in one pass.
+        if len(source) and np.bitwise_or.reduce(successors_post, axis=None):
             for w in range(self.width):
-                kept = rows[source, w] & self.keep[transition, w]
-                post = self.post[transition, w]
-                clash |= (kept & post) != 0
-                successors[:, w] = kept | post
-        return _Expansion(enabled, source.astype(np.int64), transition.astype(np.int64),
-                          successors, clash)
+                clash |= successors_post[:, w] != 0
+        successors |= post
+        dead = np.bincount(source, minlength=len(rows)) == 0
+        return _Expansion(source, transition, successors, clash, per_transition > 0, dead)
 
     def predecessors(self, rows: Array) -> tuple[IntArray, IntArray, Array]:
         # Firing t from m gives s = (m & ~pre) | post with no clash, so the only
@@ -488,12 +556,14 @@ class _Counts(_Rep):
         row[0, : len(net.places)] = net.initial
         return self.keys(row)
 
-    def expand(self, rows: Array) -> _Expansion:
+    def expand(self, rows: Array, ordered: bool = True) -> _Expansion:
         enabled = np.asarray((rows[:, None, :] >= self.need).all(axis=2), dtype=np.bool_)
         source, transition = np.nonzero(enabled)
         successors = np.take(rows, source, axis=0) + np.take(self.delta, transition, axis=0)
-        return _Expansion(enabled, source.astype(np.int64), transition.astype(np.int64),
-                          successors, None)
+        fired = np.asarray(enabled.any(axis=0), dtype=np.bool_)
+        dead = np.asarray(~enabled.any(axis=1), dtype=np.bool_)
+        return _Expansion(source.astype(np.int64), transition.astype(np.int64),
+                          successors, None, fired, dead)
 
     def predecessors(self, rows: Array) -> tuple[IntArray, IntArray, Array]:
         cand = rows[:, None, :] - self.delta
@@ -667,13 +737,15 @@ class Search:
             parts: list[Array] = []
             part_parents: list[IntArray] = []
             part_via: list[IntArray] = []
-            pending = 0
+            pending = pending_keys = 0
             for lo in range(0, len(frontier), rows_per_chunk):
                 rows = rep.rows(frontier[lo: lo + rows_per_chunk])
-                exp = rep.expand(rows)
+                # Only the count path needs the pairs in order (parents); the first
+                # clash is picked by (source, transition) below.
+                exp = rep.expand(rows, ordered=rep.kind == "counts")
                 self.edges += len(exp.transition)
-                self.fired |= exp.enabled.any(axis=0)
-                dead = np.asarray(~exp.enabled.any(axis=1), dtype=np.bool_)
+                self.fired |= exp.fired
+                dead = exp.dead
                 n_dead = int(dead.sum())
                 self.deadlocks += n_dead
                 if n_dead and self.deadlock is not None and self._dead_hit(level, lo, rows, dead):
@@ -683,7 +755,8 @@ class Search:
                     if self.unsafe == "raise":
                         raise LeftSafeWorld
                     if self.unsafe == "stop":
-                        j = int(np.flatnonzero(exp.clash)[0])
+                        at = np.flatnonzero(exp.clash)
+                        j = int(at[np.lexsort((exp.transition[at], exp.source[at]))[0]])
                         self.hit = Hit("unsafe", level, lo + int(exp.source[j]),
                                        int(exp.transition[j]))
                         return self._finish()
@@ -701,17 +774,23 @@ class Search:
                     part_parents.append(lo + exp.source[order[fresh]])
                     part_via.append(exp.transition[order[fresh]])
                 else:
-                    parts.append(self.visited.missing(rep.keying.unique(keys)))
+                    # Duplicates go and the visited set is consulted once per level
+                    # (below): one lookup of a level's distinct successors costs far less
+                    # than one per chunk, as the chunks share most successors and denser
+                    # queries hit the cache.
+                    parts.append(keys)
+                    pending_keys += len(keys)
+                    if pending_keys > _PENDING_KEYS:
+                        parts = [self.visited.missing(rep.keying.unique(np.concatenate(parts)))]
+                        pending_keys = len(parts[0])
+                        pending = 0
                 pending += parts[-1].nbytes
-                scratch = exp.enabled.nbytes + exp.successors.nbytes * 4
+                scratch = exp.source.nbytes * 3 + exp.successors.nbytes * 4
                 reason = self._over_budget(pending + scratch)
                 if reason is not None:
                     self._stop(reason)
                     return self._finish()
                 self.progress.update(self.states, len(frontier), level)
-            if not parts or sum(len(p) for p in parts) == 0:
-                self.complete = True
-                return self._finish()
             merged = np.concatenate(parts)
             if rep.kind == "counts":
                 parents_all = np.concatenate(part_parents)
@@ -723,9 +802,12 @@ class Search:
                 new_parents: IntArray | None = parents_all[order[first]]
                 new_via: IntArray | None = via_all[order[first]]
             else:
-                new = rep.keying.unique(merged)
+                new = self.visited.missing(rep.keying.unique(merged))
                 new_parents = new_via = None
             del merged, parts
+            if len(new) == 0:
+                self.complete = True
+                return self._finish()
             limit = self.budget.max_states
             if limit is not None and self.states + len(new) > limit:
                 keep = limit - self.states

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import importlib.util
 import itertools
+from pathlib import Path
 
 import networkx as nx
+import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from petriflow.check import _explore, explore, reachability_graph
 from petriflow.check._explore import Budget, default_max_memory, fast_path_applies
@@ -255,3 +260,51 @@ def test_hash_collisions_restart_on_byte_keys(monkeypatch: pytest.MonkeyPatch) -
     weighted = Net.from_arcs(pre={"a": {"p": 2}, "b": ["q"]}, post={"a": ["q"], "b": ["p"]},
                              initial={"p": 3})
     assert explore(weighted).states == naive(weighted)[0]
+
+
+# -- the multi-word bitset expansion: the sparse per-transition method equals the table -------
+
+
+def _wide_net(seed: int, places: int, transitions: int) -> Net:
+    rng = np.random.default_rng(seed)
+    names = [f"p{i}" for i in range(places)]
+    pre, post = {}, {}
+    for t in range(transitions):
+        pre[f"t{t}"] = [names[i] for i in rng.choice(places, size=rng.integers(0, 3),
+                                                      replace=False)]
+        post[f"t{t}"] = [names[i] for i in rng.choice(places, size=rng.integers(0, 3),
+                                                       replace=False)]
+    return Net.from_arcs(pre=pre, post=post, places=names, initial={names[0]: 1})
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(65, 200), st.integers(1, 40))
+def test_sparse_expansion_equals_the_table(seed: int, places: int, transitions: int) -> None:
+    net = _wide_net(seed, places, transitions)
+    bits = _explore._Bits(net)
+    rng = np.random.default_rng(seed)
+    rows = rng.integers(0, 2**63, size=(700, bits.width), dtype=np.uint64)
+    rows &= rng.integers(0, 2**63, size=rows.shape, dtype=np.uint64)  # sparser markings
+    table = bits._expand_table(rows)
+    sparse = bits._expand_sparse(rows, ordered=True)
+    for name in ("source", "transition", "successors", "clash", "fired", "dead"):
+        assert np.array_equal(getattr(table, name), getattr(sparse, name)), name
+    loose = bits._expand_sparse(rows, ordered=False)
+    assert sorted(zip(loose.source.tolist(), loose.transition.tolist(), strict=True)) == list(
+        zip(table.source.tolist(), table.transition.tolist(), strict=True))
+
+
+def test_bounding_the_pending_keys_changes_no_count(monkeypatch: pytest.MonkeyPatch) -> None:
+    spec = importlib.util.spec_from_file_location(
+        "forkjoin", Path(__file__).resolve().parents[2] / "benchmarks" / "forkjoin.py")
+    if spec is None or spec.loader is None:
+        raise AssertionError("benchmarks/forkjoin.py cannot be imported")
+    forkjoin = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(forkjoin)
+    net = forkjoin.forkjoin(4)
+    before = explore(net, progress=False)
+    monkeypatch.setattr(_explore, "_PENDING_KEYS", 100)
+    after = explore(net, progress=False)
+    assert (after.states, after.edges, after.deadlocks, after.levels) == (
+        before.states, before.edges, before.deadlocks, before.levels)
+    assert before.states == 4823
