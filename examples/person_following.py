@@ -25,11 +25,12 @@ examples/person_following.py --plot run.png`` runs it to the end and draws the t
 
 from __future__ import annotations
 
-import argparse
 import functools
 import math
 import sys
 from typing import Any
+
+import _mission
 
 from petriflow.graph import Graph, Input, Node, Output, Param, slot
 from petriflow.nodes.following import FollowerParams, Pose
@@ -43,7 +44,6 @@ from petriflow.nodes.sim_nodes import (
     VelocityCommand,
     bind,
     occupancy_grid,
-    run_mission,
 )
 from petriflow.sim import LaserScanner, OmniRobot, Simulation, person_corridor
 
@@ -156,18 +156,7 @@ graph, link = build(echo=print)
 
 def main(argv: list[str] | None = None) -> int:
     """Run the mission to its end; ``--plot FILE`` draws the trajectory."""
-    from petriflow.runtime import Runtime, SimClock
-    from petriflow.sim import plot_trajectory
-
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--plot", metavar="PNG", help="write the trajectory plot here")
-    args = parser.parse_args(argv)
-    g, run_link = build(echo=print)
-    with Runtime(g, clock=SimClock()) as rt:
-        finished = run_mission(rt, run_link, duration=MISSION_TIME)
-    if args.plot:
-        print(f"trajectory: {plot_trajectory(run_link.sim, args.plot)}")
-    return 0 if finished else 1
+    return _mission.main(build, MISSION_TIME, __doc__ or "", argv)
 
 
 if __name__ == "__main__":
