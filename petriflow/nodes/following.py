@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petriflow.errors import ParameterError
+from petriflow.sim import wrap_angle
 
 __all__ = [
     "STOP",
@@ -49,17 +50,6 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
-
-
-def wrap_angle(angle: float) -> float:
-    """The angle in [-pi, pi).
-
-    Examples
-    --------
-    >>> round(wrap_angle(3 * math.pi / 2), 6)
-    -1.570796
-    """
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _check_params(obj: object) -> None:

@@ -229,7 +229,7 @@ class ActivityGate(Node):
         return value
 
 
-class ActivitySwitch(Node):
+class ActivitySwitch(Switch):
     """A switch that routes activity: while active, ``value`` goes to ``if_true`` or
     ``if_false`` as ``condition`` says; while inactive both outputs are ``⊥``.
 
@@ -242,15 +242,8 @@ class ActivitySwitch(Node):
     ('gate', (1, None))
     """
 
+    # Switch's ports and routing; the gate contract adds "only while active".
     activity = "gate"
-    value = Input(Any)
-    condition = Input(bool)
-    if_true = Output(Any, emits="maybe")
-    if_false = Output(Any, emits="maybe")
-
-    def process(self, value: Any, condition: bool) -> tuple[Any, Any]:
-        """``(value, ⊥)`` or ``(⊥, value)``."""
-        return (value, None) if condition else (None, value)
 
 
 class StringCompare(Node):
