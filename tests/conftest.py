@@ -8,11 +8,20 @@ when it is absent.  Tests that need Graphviz's ``dot`` program ask for ``require
 from __future__ import annotations
 
 import csv
+import os
 import shutil
 from pathlib import Path
 from typing import NamedTuple
 
 import pytest
+from hypothesis import settings
+
+# Under CI (``CI`` set, as .ci/run does) the property tests draw the same examples on every
+# run, so that a red build always means a change broke something; elsewhere they explore
+# new examples on every run, which is how the random search finds bugs.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 #: The repository root (the folder holding ``pyproject.toml``).
 REPO_ROOT = Path(__file__).resolve().parents[1]

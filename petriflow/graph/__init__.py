@@ -28,7 +28,7 @@ from petriflow.graph._graph import (
 from petriflow.graph._load import graph_factory, load_graphs
 from petriflow.graph._node import Node, NodeContext, NodeSpec, node
 from petriflow.graph._ports import Event, Input, Output, Param, Port, Slot, slot
-from petriflow.graph._types import is_compatible, type_name
+from petriflow.graph._types import conforms, is_compatible, type_name
 
 __all__ = [
     "FSM",
@@ -48,6 +48,7 @@ __all__ = [
     "Port",
     "PortRef",
     "Slot",
+    "conforms",
     "find_sync_cycle",
     "graph_factory",
     "is_compatible",

@@ -9,11 +9,16 @@ by subclassing and their arguments match pairwise.  Anything else matches only i
 
 from __future__ import annotations
 
+import numbers
 import types
 import typing
 from typing import Any
 
-__all__ = ["is_compatible", "type_name"]
+__all__ = ["conforms", "is_compatible", "type_name"]
+
+#: Python's numeric tower as PEP 484 reads it, so that numpy scalars count as numbers.
+_NUMERIC: dict[object, type] = {int: numbers.Integral, float: numbers.Real,
+                                complex: numbers.Complex}
 
 
 def type_name(tp: object) -> str:
@@ -68,3 +73,32 @@ def is_compatible(source: object, target: object) -> bool:
     if isinstance(source, type) and isinstance(target, type):
         return issubclass(source, target)
     return source == target
+
+
+def conforms(value: object, tp: object) -> bool:
+    """Whether a message ``value`` is of the port type ``tp``, as far as Python can tell
+    at run time.
+
+    Plain classes are checked with ``isinstance`` (``int`` and ``float`` along the numeric
+    tower, so ``numpy.int64(3)`` is an ``int`` and ``3`` a ``float``), a ``Union`` by its
+    members, a generic by its origin only (``list[Pose]`` accepts any list: checking every
+    element of every message would cost more than the check is worth).  Types Python
+    cannot check (type variables, protocols that are not runtime-checkable) accept all.
+
+    >>> conforms(3, float), conforms("t", int), conforms([1], list[str]), conforms(None, int)
+    (True, False, True, False)
+    """
+    if tp is Any or tp is object:
+        return True
+    members = _union_members(tp)
+    if members is not None:
+        return any(conforms(value, m) for m in members)
+    if tp is None or tp is type(None):
+        return value is None
+    cls = typing.get_origin(tp) or tp
+    if not isinstance(cls, type):
+        return True
+    try:
+        return isinstance(value, _NUMERIC.get(cls, cls))
+    except TypeError:  # a protocol that is not runtime-checkable
+        return True

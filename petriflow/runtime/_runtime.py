@@ -31,7 +31,7 @@ from typing import Any, Literal
 
 from petriflow.compile import compile_graph
 from petriflow.errors import ContractError, GraphError, NodeError, PetriflowError, RunError
-from petriflow.graph import Graph, Output
+from petriflow.graph import Graph, Output, conforms, type_name
 from petriflow.nets import Marking, Net
 from petriflow.runtime._clock import Clock, RealClock
 from petriflow.runtime._plan import BOTTOM, CTRL, PlanNode, make_plan, split_connection
@@ -778,6 +778,7 @@ class Runtime:
                                 port=wrong[0])
         for o in data:
             _check_emits(pn.id, o, outputs.get(o.name))
+            _check_type(pn.id, "output", o.name, o.type, outputs.get(o.name))
         for out_port, name in live.param_outputs:
             outputs[out_port] = live.obj.params.get(name) if live.obj is not None else None
         return outputs
@@ -1009,6 +1010,7 @@ class Runtime:
             raise ContractError(f"node {k!r}: {job.handler} triggered event {event!r} twice "
                                 f"in one run; its contract (always=True) says exactly once",
                                 node=k, port=event)
+        _check_type(k, "event", event, decl.type, value)
         job.events.append((event, value))
 
     def _publish(self, k: str, port: str, value: Any) -> None:
@@ -1277,6 +1279,14 @@ def _check_emits(k: str, output: Output, value: Any) -> None:
     if value is not None and output.emits == "never":
         raise ContractError(f"node {k!r} sent {value!r} on output {output.name!r}, which its "
                             f"contract declares emits='never'", node=k, port=output.name)
+
+
+def _check_type(k: str, kind: str, port: str, tp: Any, value: Any) -> None:
+    """A message must be of its port's declared type; ``None`` is ``⊥`` (or an event
+    without a value) and always fits."""
+    if value is not None and not conforms(value, tp):
+        raise ContractError(f"node {k!r} sent {value!r} ({type(value).__name__}) on {kind} "
+                            f"{port!r}, which is declared {type_name(tp)}", node=k, port=port)
 
 
 def _gate_closed(pn: PlanNode, act: int) -> bool:

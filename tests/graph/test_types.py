@@ -2,11 +2,12 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from petriflow.graph import is_compatible, type_name
+from petriflow.graph import conforms, is_compatible, type_name
 
 
 class A:
@@ -35,3 +36,13 @@ def test_compatibility_is_reflexive(tp: object) -> None:
 def test_type_names_read_like_annotations() -> None:
     assert [type_name(t) for t in (A, list[int], Any, int | None)] == [
         "A", "list[int]", "Any", "int | None"]
+
+
+@pytest.mark.parametrize(("value", "tp", "ok"), [
+    (3, int, True), (np.int64(3), int, True), (3, float, True), (np.float32(1), float, True),
+    (True, int, True), (2.5, int, False), ("t", int, False), (B(), A, True), (A(), B, False),
+    ([1], list[str], True), ((1,), list[int], False), (3, int | str, True), (b"", int | str, False),
+    (None, int, False), (None, int | None, True), ("x", Any, True), (A(), object, True),
+])
+def test_messages_conform_to_their_port_type(value: object, tp: object, ok: bool) -> None:
+    assert conforms(value, tp) is ok

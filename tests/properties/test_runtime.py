@@ -58,7 +58,9 @@ class Async(Node):
     e = Event(int, triggered_by="s", deactivates=True)
 
     @slot
-    def s(self, value: Any) -> None:
+    def s(self, value: int) -> None:
+        # typed as its event: a text forwarded as an int event breaks the contract (the
+        # runtime checks every message against its port type)
         self.trigger("e", value)
 
 

@@ -249,6 +249,24 @@ def test_an_event_from_a_handler_its_contract_does_not_allow_is_refused() -> Non
     assert rt.node("ear").heard == []
 
 
+class Shouter(Node):
+    x = Input(int)
+    s = Event(int, triggered_by="process")
+
+    def process(self, x: int) -> None:
+        self.trigger("s", "loud" if x == 2 else np.int64(x))  # numpy integers are ints
+
+
+def test_an_event_value_of_the_wrong_type_is_refused_before_anyone_receives_it() -> None:
+    rt = Runtime(_pipeline(Shouter), seed=0)
+    with pytest.raises(ContractError, match=r"node 'mid' sent 'loud' \(str\) on event 's', "
+                                            r"which is declared int") as info:
+        rt.run(steps=1_000)
+    assert (info.value.node, info.value.port) == ("mid", "s")
+    assert rt.node("ear").heard == [1]
+    assert replay(rt.net, rt.record) == rt.marking
+
+
 def test_node_exceptions_name_the_node_and_keep_the_cause() -> None:
     rt = Runtime(_pipeline(Crash), seed=0)
     with pytest.raises(NodeError, match="node 'mid' raised in process: ZeroDivisionError") as e:
@@ -799,14 +817,19 @@ class Odd(Node):
         return 10 * x if x % 2 else None
 
 
-def _iterating() -> Runtime:
+class AnyLists(Lists):
+    out = Output(Any)
+
+
+def _iterating(typed: bool = True) -> Runtime:
     inner = Graph("inner", level="hfg")
     x, y = inner.add_input("x", int), inner.add_output("y", int)
     odd = inner.add(Odd, "odd")
     inner.connect(x, odd.x)
     inner.connect(odd.out, y)
     g = Graph("it", level="hfg")
-    s, v, d = g.add(Lists, "s"), g.add(inner, "v", iterate=True), g.add(Collect, "d")
+    s = g.add(Lists if typed else AnyLists, "s")
+    v, d = g.add(inner, "v", iterate=True), g.add(Collect, "d")
     g.connect(s.out, v.x)
     g.connect(v.y, d.x)
     return Runtime(g, seed=3)
@@ -820,8 +843,18 @@ def test_an_iterating_subgraph_runs_once_per_element_and_gathers_the_messages() 
     assert replay(rt.net, rt.record) == rt.marking
 
 
-def test_an_iterating_subgraph_needs_a_list() -> None:
+def test_a_message_of_the_wrong_type_breaks_the_senders_contract() -> None:
     rt = _iterating()
+    rt.node("s").lists = [7]
+    with pytest.raises(ContractError, match=r"node 's' sent 7 \(int\) on output 'out', "
+                                            r"which is declared list\[int\]") as info:
+        rt.run(steps=300)
+    assert (info.value.node, info.value.port) == ("s", "out")
+
+
+def test_an_iterating_subgraph_needs_a_list() -> None:
+    # an untyped source gets past the type check; the iterating sub-graph still refuses
+    rt = _iterating(typed=False)
     rt.node("s").lists = [7]
     with pytest.raises(RunError, match="iterates over input 'x', which received 7; an "
                                        "iterating sub-graph takes lists") as info:
