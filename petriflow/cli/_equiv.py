@@ -19,15 +19,13 @@ from __future__ import annotations
 
 import argparse
 import json
-from collections.abc import Mapping
-from pathlib import Path
 
 from petriflow.check import Result, Verdict
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
 from petriflow.compile import FsmMapping
 from petriflow.equiv import EQUIVALENCES, check_equivalent, check_fsm_equivalence, load_mapping
-from petriflow.errors import CheckError, GraphFileError
-from petriflow.graph import FSM, Graph, load_graphs
+from petriflow.errors import CheckError
+from petriflow.graph import FSM, Graph, load_graph_file
 from petriflow.nets import Net
 
 __all__ = ["detail_lines", "fsm_equivalence", "register"]
@@ -64,17 +62,11 @@ def _graph(spec: str) -> Graph:
     path, colon, name = spec.rpartition(":")
     if not colon or not path.endswith(".py"):
         path, name = spec, ""
-    graphs = load_graphs(path)
-    if not name:
-        if len(graphs) != 1:
-            raise CheckError(f"{path!r} defines {len(graphs)} graphs; say which with "
-                             f"{path}:NAME (one of: {', '.join(n for n, _ in graphs)})")
-        return graphs[0][1]
-    found = [g for n, g in graphs if n == name]
-    if not found:
-        raise CheckError(f"{path!r} has no graph {name!r}; its graphs are: "
-                         f"{', '.join(n for n, _ in graphs)}")
-    return found[0]
+    file = load_graph_file(path)
+    if not name and len(file.graphs) != 1:
+        raise CheckError(f"{path!r} defines {len(file.graphs)} graphs; say which with "
+                         f"{path}:NAME (one of: {', '.join(n for n, _ in file.graphs)})")
+    return file.graph(name or None)
 
 
 def detail_lines(result: Result, *, graph_follows: bool = False) -> list[str]:
@@ -136,25 +128,12 @@ def run(args: argparse.Namespace) -> int:
             Verdict.INCONCLUSIVE: EXIT_INCONCLUSIVE}[result.verdict]
 
 
-def _named_fsms(path: str) -> Mapping[str, object]:
-    # load_graphs gives the graphs only; the FSMs an AFG implements are a convention of
-    # this property, read from the same file
-    from petriflow.graph._load import _import
-
-    named = vars(_import(Path(path).resolve())).get("fsms", {})
-    if not isinstance(named, Mapping):
-        raise GraphFileError(f"{path!r}: 'fsms' is {type(named).__name__}; give a dict "
-                             f"{{graph name: FSM}}", file=path)
-    return named
-
-
 def fsm_equivalence(net: Net, args: argparse.Namespace) -> Result:
     """``check --property fsm-equivalence`` for the graph compiled into ``net``."""
-    graph = next((g for n, g in load_graphs(args.file) if g.name == net.name or n == net.name),
-                 None)
-    if graph is None:
-        raise CheckError(f"fsm-equivalence applies to graph files; {args.file!r} has no graph "
-                         f"{net.name!r}")
+    if not args.file.endswith(".py"):
+        raise CheckError(f"fsm-equivalence applies to graph files; {args.file!r} is a net")
+    file = load_graph_file(args.file)
+    graph = file.graph(net.name)
     budget = {"max_states": args.max_states, "timeout": args.timeout}
     if graph.fsms:
         results = [check_fsm_equivalence(f, graph, **budget) for f in graph.fsms.values()]
@@ -163,7 +142,7 @@ def fsm_equivalence(net: Net, args: argparse.Namespace) -> Result:
             if worst is not None:
                 return worst
         return results[0]
-    entry = _named_fsms(args.file).get(graph.name)
+    entry = file.fsms.get(graph.name)
     if entry is None:
         raise CheckError(f"graph {graph.name!r} names no FSM: give an SDF+ graph its FSM "
                          f"(graph.fsm(...)), or name the FSM an AFG implements in the file's "

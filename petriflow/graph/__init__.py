@@ -25,7 +25,7 @@ from petriflow.graph._graph import (
     PortRef,
     find_sync_cycle,
 )
-from petriflow.graph._load import graph_factory, load_graphs
+from petriflow.graph._load import GraphFile, graph_factory, load_graph_file, load_graphs
 from petriflow.graph._node import Node, NodeContext, NodeSpec, node
 from petriflow.graph._ports import Event, Input, Output, Param, Port, Slot, slot
 from petriflow.graph._types import conforms, is_compatible, type_name
@@ -36,6 +36,7 @@ __all__ = [
     "Event",
     "FsmTransition",
     "Graph",
+    "GraphFile",
     "GraphPort",
     "Input",
     "Node",
@@ -52,6 +53,7 @@ __all__ = [
     "find_sync_cycle",
     "graph_factory",
     "is_compatible",
+    "load_graph_file",
     "load_graphs",
     "node",
     "slot",

@@ -8,6 +8,11 @@ A graph file gives its graphs in any of three ways, collected in this order:
    they are defined (for graphs that need parameters of their own or are costly to build).
 
 The same graph object found twice (say, ``graph`` also listed in ``graphs``) counts once.
+
+A file may also name the state machines its activity flow graphs implement, as a
+module-level ``fsms``: ``{graph name: FSM}`` or ``{graph name: (FSM, FsmMapping)}``
+(``petriflow check --property fsm-equivalence`` proves them).  :func:`load_graph_file`
+gives the graphs, those FSMs and the file's namespace in one import.
 """
 
 from __future__ import annotations
@@ -16,14 +21,15 @@ import hashlib
 import importlib.util
 import sys
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
+from types import MappingProxyType, ModuleType
 from typing import Any, TypeVar
 
 from petriflow.errors import GraphFileError, PetriflowError
 from petriflow.graph._graph import Graph
 
-__all__ = ["graph_factory", "load_graphs"]
+__all__ = ["GraphFile", "graph_factory", "load_graph_file", "load_graphs"]
 
 F = TypeVar("F", bound=Callable[[], Graph])
 _MARK = "__petriflow_graph_factory__"
@@ -87,6 +93,37 @@ def _check(value: object, what: str, path: Path) -> Graph:
     return value
 
 
+@dataclass(frozen=True)
+class GraphFile:
+    """What one import of a graph file gives: its ``(name, graph)`` pairs in the order of
+    :func:`load_graphs`, the ``fsms`` it names (``{graph name: FSM or (FSM, mapping)}``,
+    checked to be a mapping only), and its module ``namespace`` for conventions of the
+    commands (read-only)."""
+
+    path: Path
+    graphs: tuple[tuple[str, Graph], ...]
+    fsms: Mapping[str, Any]
+    namespace: Mapping[str, Any]
+
+    def graph(self, name: str | None = None) -> Graph:
+        """The graph called ``name``, or the only one when ``name`` is ``None``.
+
+        Raises :class:`~petriflow.errors.GraphFileError` naming the file and the graphs it
+        has when there is no such graph, or several and no name.
+        """
+        names = ", ".join(n for n, _ in self.graphs)
+        if name is None:
+            if len(self.graphs) > 1:
+                raise GraphFileError(f"{str(self.path)!r} defines {len(self.graphs)} graphs "
+                                     f"({names}); choose one", file=str(self.path))
+            return self.graphs[0][1]
+        for found, g in self.graphs:
+            if name in (found, g.name):
+                return g
+        raise GraphFileError(f"{str(self.path)!r} has no graph {name!r}; it defines: {names}",
+                             file=str(self.path))
+
+
 def load_graphs(path: str | Path) -> list[tuple[str, Graph]]:
     """The ``(name, graph)`` pairs a graph file defines, in the order described above.
 
@@ -96,6 +133,18 @@ def load_graphs(path: str | Path) -> list[tuple[str, Graph]]:
     and rule) pass through unchanged.
 
     >>> load_graphs("missing.py")
+    Traceback (most recent call last):
+    ...
+    petriflow.errors.GraphFileError: cannot import 'missing.py': no such file
+    """
+    return list(load_graph_file(path).graphs)
+
+
+def load_graph_file(path: str | Path) -> GraphFile:
+    """Import a graph file once: its graphs (as :func:`load_graphs`), its ``fsms`` and its
+    namespace.
+
+    >>> load_graph_file("missing.py")
     Traceback (most recent call last):
     ...
     petriflow.errors.GraphFileError: cannot import 'missing.py': no such file
@@ -131,4 +180,8 @@ def load_graphs(path: str | Path) -> list[tuple[str, Graph]]:
         raise GraphFileError(f"{str(path)!r} defines no graph; give it a module-level "
                              f"'graph' or 'graphs', or a function decorated with "
                              f"@petriflow.graph_factory", file=str(path))
-    return unique
+    fsms = ns.get("fsms", {})
+    if not isinstance(fsms, Mapping):
+        raise GraphFileError(f"{str(path)!r}: 'fsms' is {type(fsms).__name__}; give a dict "
+                             f"{{graph name: FSM}}", file=str(path))
+    return GraphFile(path, tuple(unique), MappingProxyType(dict(fsms)), MappingProxyType(ns))

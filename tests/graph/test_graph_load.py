@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from petriflow.errors import GraphError, GraphFileError
-from petriflow.graph import Graph, load_graphs
+from petriflow.graph import Graph, load_graph_file, load_graphs
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -99,3 +99,30 @@ def test_the_example_file_loads_and_compiles() -> None:
     assert name == "patsy" and g.level == "afg"
     net = compile_graph(g, colours=True)
     assert "planner/active" in net.place_index
+
+
+def test_one_import_gives_graphs_fsms_and_namespace(tmp_path: Path) -> None:
+    path = _file(tmp_path, """
+        imports = []
+        imports.append(1)
+        graphs = [chain("a"), chain("b")]
+        machine = object()  # the commands that read fsms check what they hold
+        fsms = {"a": machine}
+    """)
+    file = load_graph_file(path)
+    assert [n for n, _ in file.graphs] == ["a", "b"]
+    assert file.graph("b").name == "b" and file.fsms["a"] is file.namespace["machine"]
+    assert file.namespace["imports"] == [1]  # imported once
+    with pytest.raises(GraphFileError, match=r"defines 2 graphs \(a, b\); choose one"):
+        file.graph()
+    with pytest.raises(GraphFileError, match="has no graph 'c'; it defines: a, b"):
+        file.graph("c")
+
+
+def test_fsms_must_be_a_mapping(tmp_path: Path) -> None:
+    path = _file(tmp_path, """
+        graph = chain("a")
+        fsms = ["not", "a", "dict"]
+    """)
+    with pytest.raises(GraphFileError, match="'fsms' is list; give a dict"):
+        load_graph_file(path)
