@@ -64,6 +64,7 @@ from petriflow.check import (
     branching_bisimilar,
     explain_trace,
     reachability_graph,
+    reduced_graph,
     tau_reduce,
     trace_equivalent,
     weakly_bisimilar,
@@ -315,14 +316,25 @@ class _Side:
 
 
 def _explore(graph: Graph, specs: Mapping[str, Sequence[str]], max_states: int | None,
-             timeout: float | None) -> _Side:
+             timeout: float | None, reduce: bool, activity: bool = False) -> _Side:
+    """Compile ``graph`` and explore it, reduced (keeping branching bisimilarity under the
+    labels of ``specs``) when ``reduce``; ``activity``: the activity invariant will be
+    checked on the states found, so steps that move activity are never fired alone."""
     if not isinstance(graph, Graph):
         raise CheckError(f"expected a Graph; got {type(graph).__name__}")
     net = compile_graph(graph, colours=True)
     seen = {label: frozenset().union(*(observe(net, s) for s in group))
             for label, group in specs.items()}
     codes, labels = _codes(net, seen)
-    space = reachability_graph(net, max_states=max_states, timeout=timeout, progress=False)
+    if not reduce:
+        space = reachability_graph(net, max_states=max_states, timeout=timeout, progress=False)
+        return _Side(graph, net, space, codes, labels)
+    watched = {h[0] for h in _holders(graph, net)} if activity else set()
+    moves = np.zeros(len(net.transitions), dtype=np.bool_)
+    for p in watched:
+        moves[list(net.consumers[p]) + list(net.producers[p])] = True
+    invisible = np.flatnonzero((codes == 0) & ~moves).tolist()
+    space = reduced_graph(net, invisible, max_states=max_states, timeout=timeout)
     return _Side(graph, net, space, codes, labels)
 
 
@@ -346,7 +358,7 @@ def _graph_lines(side: _Side, trace: Sequence[str]) -> tuple[Trace, list[str], l
 def check_fsm_equivalence(fsm: FSM, graph: Graph, mapping: FsmMapping | None = None, *,
                           equivalence: Equivalence = "branching",
                           max_states: int | None = None,
-                          timeout: float | None = None) -> Result:
+                          timeout: float | None = None, reduce: bool = True) -> Result:
     """Whether ``graph`` behaves as ``fsm`` (SEMANTICS.md section 9).
 
     Parameters
@@ -365,6 +377,11 @@ def check_fsm_equivalence(fsm: FSM, graph: Graph, mapping: FsmMapping | None = N
         ``"branching"`` (bisimulation), ``"weak"`` or ``"trace"``.
     max_states, timeout
         Budgets of the exploration; when one runs out the answer is inconclusive.
+    reduce
+        Explore the graph's net with the partial-order reduction that keeps branching
+        bisimilarity (:func:`~petriflow.check.reduced_graph`): the same answer from far
+        fewer markings (the fetch-cube machine of figure 4.10: about 1,200 instead of some
+        10^10).  The firing sequences shown are real ones, but not always the shortest.
 
     Returns
     -------
@@ -411,7 +428,7 @@ def check_fsm_equivalence(fsm: FSM, graph: Graph, mapping: FsmMapping | None = N
             mapping = fsm_afg_mapping(fsm, literal=literal)
         _check_mapping(fsm, graph, mapping)
         specs = {t: [f"activity:{c}"] for t, c in mapping.transitions.items()}
-    side = _explore(graph, specs, max_states, timeout)
+    side = _explore(graph, specs, max_states, timeout, reduce, activity=not own)
     answer = _decide(equivalence, fsm_lts(fsm), side.lts)
     stats = _stats(answer, started, side)
     details: dict[str, object] = {"equivalence": equivalence}
@@ -506,15 +523,7 @@ def _activity_invariant(fsm: FSM, side: _Side, mapping: FsmMapping,
     arrays: a pair is ``graph state * len(states) + FSM state``."""
     net, space, graph = side.net, side.space, side.graph
     inits = {"*" + p.name for p in graph.ports.values() if p.init}
-    holders: list[tuple[int, str, str]] = []  # (place, kind, element)
-    for i, p in enumerate(net.places):
-        role = (p.logical or p.name).rpartition("/")[2]
-        if p.role == "active" and p.element is not None:
-            holders.append((i, "node", p.element))
-        elif p.role == "enabled" and p.element in inits:
-            holders.append((i, "port", p.element))
-        elif role in ("in", "buf", "out") and _plus(net, i) and p.element is not None:
-            holders.append((i, "connection", p.element))
+    holders = _holders(graph, net)
     into: dict[str, set[str]] = {}
     for c in graph.connections:
         if c.active and c.src.owner in inits:
@@ -580,6 +589,22 @@ def _activity_invariant(fsm: FSM, side: _Side, mapping: FsmMapping,
     return None
 
 
+def _holders(graph: Graph, net: Net) -> list[tuple[int, str, str]]:
+    """The places that hold activity, as ``(place, kind, element)``: active places of
+    nodes, unfired init ports, and the ``+1`` colour of connections in transit."""
+    inits = {"*" + p.name for p in graph.ports.values() if p.init}
+    holders: list[tuple[int, str, str]] = []
+    for i, p in enumerate(net.places):
+        role = (p.logical or p.name).rpartition("/")[2]
+        if p.role == "active" and p.element is not None:
+            holders.append((i, "node", p.element))
+        elif p.role == "enabled" and p.element in inits:
+            holders.append((i, "port", p.element))
+        elif role in ("in", "buf", "out") and _plus(net, i) and p.element is not None:
+            holders.append((i, "connection", p.element))
+    return holders
+
+
 def _wrong(holders: list[tuple[int, str, str]], held: np.ndarray, node: str) -> str:
     have = [holders[j] for j in np.flatnonzero(held)]
     if len(have) != 1:
@@ -624,7 +649,7 @@ def _specs(mapping: Observation) -> tuple[dict[str, list[str]], dict[str, list[s
 
 def check_equivalent(graph_a: Graph, graph_b: Graph, mapping: Observation, *,
                      equivalence: Equivalence = "branching", max_states: int | None = None,
-                     timeout: float | None = None) -> Result:
+                     timeout: float | None = None, reduce: bool = True) -> Result:
     """Whether two graphs behave alike, each seen through its observations of ``mapping``.
 
     Parameters
@@ -635,7 +660,7 @@ def check_equivalent(graph_a: Graph, graph_b: Graph, mapping: Observation, *,
         ``{label: (observations in a, observations in b)}``; an observation is one string
         of the module documentation or a list of them (any of them is the label).
         Everything not observed is internal.
-    equivalence, max_states, timeout
+    equivalence, max_states, timeout, reduce
         As for :func:`check_fsm_equivalence`.
 
     Returns
@@ -659,8 +684,8 @@ def check_equivalent(graph_a: Graph, graph_b: Graph, mapping: Observation, *,
     _equivalence(equivalence)  # refuse a bad name before compiling anything
     specs_a, specs_b = _specs(mapping)
     started = time.perf_counter()
-    a = _explore(graph_a, specs_a, max_states, timeout)
-    b = _explore(graph_b, specs_b, max_states, timeout)
+    a = _explore(graph_a, specs_a, max_states, timeout, reduce)
+    b = _explore(graph_b, specs_b, max_states, timeout, reduce)
     answer = _decide(equivalence, a.lts, b.lts)
     stats = _stats(answer, started, a, b)
     details: dict[str, object] = {"equivalence": equivalence}

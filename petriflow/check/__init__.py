@@ -5,6 +5,7 @@ carries the shortest witness :class:`Trace`.
 """
 
 from petriflow.check._explore import ReachabilityGraph, StateSpace, explore, reachability_graph
+from petriflow.check._reduce import reduced_graph
 from petriflow.check._result import Result, Stats, Trace, Verdict
 from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
@@ -80,6 +81,7 @@ __all__ = [
     "prove_live",
     "prove_safe",
     "reachability_graph",
+    "reduced_graph",
     "tau_reduce",
     "trace_equivalent",
     "transition_invariants",

@@ -110,6 +110,9 @@ class _Engine(abc.ABC, Generic[S]):
         self.dependent: tuple[int, ...] = tuple(dependent)
         #: Per place: its producers, what (D2) adds when it is the scapegoat.
         self.producers: tuple[int, ...] = tuple(producers)
+        #: Per place: the transitions that consume or read it.
+        self.touching: tuple[int, ...] = tuple(c | r for c, r in zip(consumers, readers,
+                                                                     strict=True))
 
     @abc.abstractmethod
     def initial(self) -> S:

@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from petriflow.check import _bisim
 from petriflow.check._explore import reachability_graph
+from petriflow.check._reduce import reduced_graph
 from petriflow.errors import CheckError
 
 if TYPE_CHECKING:
@@ -218,6 +219,7 @@ def lts_from_net(
     max_states: int | None = None,
     timeout: float | None = None,
     max_memory: int | None = None,
+    reduce: bool = False,
 ) -> LTS:
     """The LTS of ``net``'s reachability graph as seen through ``observe``.
 
@@ -226,7 +228,9 @@ def lts_from_net(
     mapping (transitions it lacks are internal) or a callable (answering ``None`` for
     internal ones).  A label equal to :data:`TAU` is internal too.  The budgets are those of
     :func:`petriflow.check.reachability_graph`; when one stops the exploration, the LTS has
-    ``complete=False`` and the explorer's reason.
+    ``complete=False`` and the explorer's reason.  ``reduce=True`` explores the
+    :func:`~petriflow.check.reduced_graph` instead: a branching-bisimilar LTS of (often far)
+    fewer states.
 
     >>> from petriflow.nets import Net
     >>> net = Net.from_arcs(pre={"go": ["p"], "back": ["q"]}, post={"go": ["q"], "back": ["p"]},
@@ -262,9 +266,13 @@ def lts_from_net(
                 f"got {label!r}"
             )
         codes[t] = table.setdefault(label, len(table))
-    graph = reachability_graph(
-        net, max_states=max_states, timeout=timeout, max_memory=max_memory
-    )
+    if reduce:
+        graph = reduced_graph(net, np.flatnonzero(codes == 0).tolist(), max_states=max_states,
+                              timeout=timeout, max_memory=max_memory)
+    else:
+        graph = reachability_graph(
+            net, max_states=max_states, timeout=timeout, max_memory=max_memory
+        )
     transition = np.asarray(graph.transitions, dtype=np.int64)
     return LTS(
         len(graph),

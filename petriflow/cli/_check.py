@@ -63,7 +63,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
                         help="stop each property's search after SECONDS (answer: inconclusive)")
     parser.add_argument("--no-por", action="store_true",
-                        help="skip the stubborn-set reduced search")
+                        help="skip the stubborn-set reduced search (fsm-equivalence: explore "
+                        "the full state space)")
+    parser.add_argument("--equivalence", choices=("branching", "weak", "trace"),
+                        default="branching",
+                        help="fsm-equivalence: the equivalence to prove (default: branching)")
     parser.add_argument("--no-structural", action="store_true",
                         help="skip the structural proofs (siphons and traps, invariants)")
     parser.add_argument("--json", action="store_true",

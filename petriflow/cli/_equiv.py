@@ -53,6 +53,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                         help="stop each exploration after N states (answer: inconclusive)")
     parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
                         help="stop each exploration after SECONDS (answer: inconclusive)")
+    parser.add_argument("--no-por", action="store_true",
+                        help="explore the full state spaces instead of the reduced ones")
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object instead of text")
     parser.set_defaults(func=run)
@@ -103,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
     equivalence = args.equivalence or chosen or "branching"
     a, b = _graph(args.a), _graph(args.b)
     result = check_equivalent(a, b, mapping, equivalence=equivalence,
-                              max_states=args.max_states, timeout=args.timeout)
+                              max_states=args.max_states, timeout=args.timeout,
+                              reduce=not args.no_por)
     if args.json:
         record = {"a": args.a, "b": args.b, "map": args.map, "property": result.property,
                   "equivalence": equivalence, "verdict": result.verdict.value,
@@ -134,7 +137,8 @@ def fsm_equivalence(net: Net, args: argparse.Namespace) -> Result:
         raise CheckError(f"fsm-equivalence applies to graph files; {args.file!r} is a net")
     file = load_graph_file(args.file)
     graph = file.graph(net.name)
-    budget = {"max_states": args.max_states, "timeout": args.timeout}
+    budget = {"max_states": args.max_states, "timeout": args.timeout,
+              "equivalence": args.equivalence, "reduce": not args.no_por}
     if graph.fsms:
         results = [check_fsm_equivalence(f, graph, **budget) for f in graph.fsms.values()]
         for verdict in (Verdict.VIOLATED, Verdict.INCONCLUSIVE):

@@ -91,16 +91,25 @@ def test_fsm_lts_has_a_state_per_fsm_state_and_a_label_per_transition() -> None:
 
 def test_figure_7_3_hand_built_afg_is_equivalent_to_its_fsm() -> None:
     for equivalence in ("branching", "weak", "trace"):
-        result = check_fsm_equivalence(fig73_fsm(), fig73(), fig73_mapping(),
-                                       equivalence=equivalence)
-        assert result.verdict is Verdict.HOLDS, result.details
-        assert result.property == "fsm-equivalence"
-        assert result.stats.states > 1000
+        full = check_fsm_equivalence(fig73_fsm(), fig73(), fig73_mapping(),
+                                     equivalence=equivalence, reduce=False)
+        assert full.verdict is Verdict.HOLDS, full.details
+        assert full.property == "fsm-equivalence"
+        assert full.stats.states > 1000
+        reduced = check_fsm_equivalence(fig73_fsm(), fig73(), fig73_mapping(),
+                                        equivalence=equivalence)
+        assert reduced.verdict is Verdict.HOLDS
+        assert reduced.stats.states < full.stats.states / 5
+
+
+def test_figure_7_3_translated_by_petriflow_is_proved_on_the_reduced_state_space() -> None:
+    # about 0.7 million markings in full (benchmarks/bench_fsm_equivalence.py)
+    result = check_fsm_equivalence(fig73_fsm(), fsm_to_afg(fig73_fsm()))
+    assert result.holds and result.stats.states < 20_000
 
 
 def test_figure_7_3_translated_literally_is_equivalent() -> None:
-    # (petriflow's own translation adds a node for s0; benchmarks/bench_fsm_equivalence.py
-    # proves it, at about 0.7 million states too slow for a unit test)
+    # (petriflow's own translation adds a node for s0: proved above)
     fsm = fig73_fsm()
     literal = fsm_to_afg(fsm, literal=True)
     assert sorted(literal.nodes) == ["S1", "S2", "Sq"]  # s0 is the init port, as in 7.3
@@ -203,19 +212,40 @@ def test_fetch_cube_translates_to_a_node_per_state_and_a_connection_per_transiti
     assert mapping.transitions["did not get a cube"] == (
         "evaluate_cube.e_did_not_get_a_cube->go_to_free_filling_station.s_did_not_get_a_cube")
     assert all(c.active for c in fetch.graph.connections)
-    # nine concurrently cycling state nodes are far beyond a unit test's budget: the
-    # answer must say so rather than claim anything
-    result = check_fsm_equivalence(fetch.fsm, fetch.graph, max_states=20_000)
-    assert result.verdict is Verdict.INCONCLUSIVE and "20000" in str(result.reason)
+    # nine concurrently cycling state nodes: some 10^10 markings in full, where a budget
+    # must give an honest "inconclusive"
+    full = check_fsm_equivalence(fetch.fsm, fetch.graph, max_states=20_000, reduce=False)
+    assert full.verdict is Verdict.INCONCLUSIVE and "20000" in str(full.reason)
 
 
-def test_the_fetch_cube_retry_loop_is_proved() -> None:
-    # the part of figure 4.10 that makes s0 re-entered, small enough to explore in full
-    fsm = Graph("retry_spec").fsm("retry", states=["go", "position", "drive"], initial="go")
-    fsm.transition("go", "position", name="at target")
-    fsm.transition("position", "go", name="no target found")
-    fsm.transition("position", "drive", name="positioned")
-    assert check_fsm_equivalence(fsm, fsm_to_afg(fsm)).holds
+def test_fetch_cube_is_proved_on_the_reduced_state_space() -> None:
+    fetch = fixture("fetch_cube_fsm")
+    for equivalence in ("branching", "trace"):
+        result = check_fsm_equivalence(fetch.fsm, fetch.graph, equivalence=equivalence)
+        assert result.holds, result.details
+        assert result.stats.states < 5_000
+
+
+def test_a_mutation_of_fetch_cube_is_caught_on_the_reduced_state_space() -> None:
+    # "no target found" wired back to "drive to wall" instead of to the start
+    fetch = fixture("fetch_cube_fsm")
+    mapping = fsm_afg_mapping(fetch.fsm)
+    wrong = mapping.transitions["no target found"]
+    g = Graph(fetch.graph.name, level="afg")
+    g.add_init("init")
+    for k, inst in fetch.graph.nodes.items():
+        g.add(inst.type, k)  # type: ignore[arg-type]
+    transitions = dict(mapping.transitions)
+    for c in fetch.graph.connections:
+        dst = "drive_to_wall.s_positioned" if c.id == wrong else c.dst.label
+        made = g.connect(c.src.label, dst, active=True)
+        transitions = {t: made.id if conn == c.id else conn for t, conn in transitions.items()}
+    result = check_fsm_equivalence(fetch.fsm, g, FsmMapping(mapping.states, transitions))
+    assert result.violated and result.stats.states < 5_000
+    # after the wrong transition the FSM is back at the start, the graph at the wall
+    assert result.details["trace"] == ("at target", "no target found", "at target")
+    assert result.details["side"] == "fsm"
+    assert "it can do at wall or error or timeout instead" in result.details["explanation"]
 
 
 # -- refusals ----------------------------------------------------------------------------

@@ -26,6 +26,8 @@ def test_equiv_proves_the_sdf_graph_and_the_afg_trace_equivalent(
                        "--map", MAP)
     assert code == 0
     assert out.startswith("blinker ~ blinker_afg: trace equivalence holds")
+    assert run(capsys, "equiv", f"{BLINKER}:blinker", f"{BLINKER}:blinker_afg", "--map", MAP,
+               "--no-por")[0] == 0
 
 
 def test_equiv_refutes_branching_bisimulation_with_both_runs(
@@ -82,6 +84,20 @@ def test_check_fsm_equivalence_on_a_graph_file(capsys: pytest.CaptureFixture[str
     assert lines[0].startswith("blinker: fsm-equivalence violated after 15 steps")
     assert "  the FSM:" in lines and "  the graph:" in lines
     assert lines[-1].startswith("blinker_afg: fsm-equivalence holds")
+
+
+def test_check_fsm_equivalence_with_another_equivalence_and_no_reduction(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "check", BLINKER, "--property", "fsm-equivalence",
+                       "--equivalence", "trace", "--no-por")
+    assert code == 0, out
+    assert [line.split(":")[0] for line in out.splitlines()] == ["blinker", "blinker_afg"]
+
+
+def test_check_proves_the_fetch_cube_machine(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "check", str(FIXTURES / "fetch_cube_fsm.py"), "--property",
+                       "fsm-equivalence")
+    assert code == 0 and out.startswith("fetch_cube_afg: fsm-equivalence holds"), out
 
 
 def test_check_fsm_equivalence_json(capsys: pytest.CaptureFixture[str]) -> None:
