@@ -2,27 +2,32 @@
 
 The FSM is a ring ``q0 -> q1 -> ... -> q(n-1) -> q0`` with a chord ``q0 -> q(n-1)`` (so
 that ``q0`` has a choice and is re-entered), translated by petriflow's own construction
-(``fsm_to_afg``); figure 7.3's FSM is the last row.  Per row: the compiled net's size,
-its reachable markings, the time of the whole check (branching bisimulation and the
-activity invariant), the time of the plain exploration of the same net measured in the
-same run (the baseline: ``check / explore`` is what the equivalence adds), the explorer's
-own peak array estimate and the process's max RSS so far.
+(``fsm_to_afg``); figure 7.3's FSM and the fetch-cube machine of figure 4.10 are the last
+rows.  Per row: the compiled net's size; the check on the reduced state space (the
+default: markings, seconds); for rows up to ``FULL_N``, the same check on the full state
+space measured in the same run (markings, seconds) and the speed-up; the peak array
+estimate of the reduced check and the process's max RSS so far.
 
-Run: ``python benchmarks/bench_fsm_equivalence.py [MAX_N]`` (default 4; each state
-multiplies the markings by about twenty, since every state node cycles through its
-processing concurrently with the others).
+Run: ``python benchmarks/bench_fsm_equivalence.py [MAX_N [FULL_N]]`` (defaults 8 and 3;
+the full state space grows about twentyfold per state, since every state node cycles
+through its processing concurrently with the others: ring 4 is a million markings and
+five minutes).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import resource
 import sys
 import time
+from pathlib import Path
 
-from petriflow.check import explore
 from petriflow.compile import compile_graph, fsm_to_afg
 from petriflow.equiv import check_fsm_equivalence
 from petriflow.graph import FSM, Graph
+
+FETCH_CUBE = Path(__file__).resolve().parents[1] / "tests" / "check" / "fixtures" / \
+    "fetch_cube_fsm.py"
 
 
 def ring(n: int) -> FSM:
@@ -43,31 +48,46 @@ def fig73() -> FSM:
     return fsm
 
 
-def row(fsm: FSM) -> None:
+def fetch_cube() -> FSM:
+    spec = importlib.util.spec_from_file_location("fetch_cube_fsm", FETCH_CUBE)
+    if spec is None or spec.loader is None:
+        raise SystemExit(f"cannot import {FETCH_CUBE}")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    fsm: FSM = module.fsm
+    return fsm
+
+
+def row(fsm: FSM, full: bool) -> None:
     graph = fsm_to_afg(fsm)
     net = compile_graph(graph, colours=True)
     started = time.perf_counter()
-    space = explore(net, progress=False)
-    explored = time.perf_counter() - started
-    started = time.perf_counter()
-    result = check_fsm_equivalence(fsm, graph)
-    checked = time.perf_counter() - started
+    reduced = check_fsm_equivalence(fsm, graph)
+    fast = time.perf_counter() - started
+    cells = f"{'-':>10} {'-':>8} {'-':>8}"
+    if full:
+        started = time.perf_counter()
+        whole = check_fsm_equivalence(fsm, graph, reduce=False)
+        slow = time.perf_counter() - started
+        if whole.verdict is not reduced.verdict:
+            raise SystemExit(f"{fsm.name}: reduced {reduced.verdict}, full {whole.verdict}")
+        cells = f"{whole.stats.states:>10,} {slow:>8.2f} {slow / max(fast, 1e-9):>8.1f}"
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"{fsm.name:>7} {len(fsm.states):>2} {len(graph.nodes):>5} "
-          f"{len(net.places):>6} {len(net.transitions):>6} {space.states:>10,} "
-          f"{result.verdict.value:>8} {checked:>8.2f} {explored:>8.2f} "
-          f"{checked / max(explored, 1e-9):>7.1f} {result.stats.peak_bytes / 2**20:>9.1f} "
-          f"{rss:>8.0f}", flush=True)
+    print(f"{fsm.name:>10} {len(fsm.states):>2} {len(net.places):>6} {len(net.transitions):>6} "
+          f"{reduced.verdict.value:>8} {reduced.stats.states:>9,} {fast:>8.2f} {cells} "
+          f"{reduced.stats.peak_bytes / 2**20:>9.1f} {rss:>8.0f}", flush=True)
 
 
 def main() -> None:
-    top = int(sys.argv[1]) if len(sys.argv) > 1 else 4
-    print(f"{'fsm':>7} {'n':>2} {'nodes':>5} {'places':>6} {'trans':>6} {'markings':>10} "
-          f"{'verdict':>8} {'check s':>8} {'expl. s':>8} {'ratio':>7} {'peak MiB':>9} "
+    top = int(sys.argv[1]) if len(sys.argv) > 1 else 8
+    full_top = int(sys.argv[2]) if len(sys.argv) > 2 else 3
+    print(f"{'fsm':>10} {'n':>2} {'places':>6} {'trans':>6} {'verdict':>8} {'reduced':>9} "
+          f"{'red. s':>8} {'full':>10} {'full s':>8} {'speed-up':>8} {'peak MiB':>9} "
           f"{'RSS MiB':>8}")
     for n in range(1, top + 1):
-        row(ring(n))
-    row(fig73())
+        row(ring(n), n <= full_top)
+    row(fig73(), 4 <= full_top)
+    row(fetch_cube(), False)
 
 
 if __name__ == "__main__":
