@@ -5,6 +5,11 @@ carries the shortest witness :class:`Trace`.
 """
 
 from petriflow.check._explore import ReachabilityGraph, StateSpace, explore, reachability_graph
+from petriflow.check._linear import (
+    find_bounding_invariants,
+    find_unsafe_candidates,
+    prove_deadlock_free_by_state_equation,
+)
 from petriflow.check._reduce import reduced_graph
 from petriflow.check._result import Result, Stats, Trace, Verdict
 from petriflow.check._stubborn import find_deadlock_por
@@ -69,15 +74,18 @@ __all__ = [
     "explain_marking",
     "explain_trace",
     "explore",
+    "find_bounding_invariants",
     "find_dead_transitions",
     "find_deadlock_por",
     "find_siphon_without_marked_trap",
+    "find_unsafe_candidates",
     "has_siphon_trap_property",
     "is_unreachable_by_state_equation",
     "lts_from_net",
     "never_both",
     "place_invariants",
     "prove_deadlock_free",
+    "prove_deadlock_free_by_state_equation",
     "prove_live",
     "prove_safe",
     "reachability_graph",

@@ -33,6 +33,7 @@ from collections.abc import Mapping, Sequence
 
 import z3
 
+from petriflow.check._linear import find_unsafe_candidates
 from petriflow.check._result import Result, Stats, Verdict
 from petriflow.errors import CheckError
 from petriflow.nets import Marking, Net
@@ -270,30 +271,25 @@ def prove_safe(net: Net) -> Result | None:
     """A proof from place invariants that ``net`` is 1-safe, or ``None`` where none applies.
 
     A place invariant ``y`` with ``y_p > 0`` bounds ``m(p) <= (y · m0) / y_p`` in every
-    reachable ``m``; the least such bound is reached at a minimal-support invariant (a
-    ratio of non-negative combinations is at least the least ratio of their parts), so the
-    basis of :func:`place_invariants` finds it.  The net is safe when that bound is at most
-    1 for every place.  A place on no invariant, or an invariant that is too large to
-    compute, gives ``None``.
+    reachable ``m``.  The net is safe when every place has an invariant that bounds it by
+    1; :func:`~petriflow.check.find_unsafe_candidates` looks for them one linear query
+    per place (the basis of :func:`place_invariants` would find the same bounds, but
+    compiled graphs have hundreds of minimal invariants), and asks the state equation of
+    a place on none of them.  A place neither bounds, or z3 running out of time, gives
+    ``None``.
 
     >>> net = Net.from_arcs(pre={"go": ["idle"], "back": ["busy"]},
     ...                     post={"go": ["busy"], "back": ["idle"]}, initial={"idle": 1})
     >>> prove_safe(net).reason
-    'place invariants bound every place by 1 token'
+    'place invariants (and the state equation) bound every place by 1 token'
     """
     started = time.monotonic()
-    try:
-        invariants = place_invariants(net)
-    except CheckError:
+    if find_unsafe_candidates(net) != ():
         return None
-    for p in range(len(net.places)):
-        bounds = [sum(a * b for a, b in zip(y, net.initial, strict=True)) // y[p]
-                  for y in invariants if y[p]]
-        if not bounds or min(bounds) > 1:
-            return None
     stats = Stats(seconds=time.monotonic() - started, method="structural:invariant")
     return Result("safe", Verdict.HOLDS, stats,
-                  reason="place invariants bound every place by 1 token")
+                  reason="place invariants (and the state equation) bound every place by 1 "
+                         "token")
 
 
 def _as_marking(net: Net, marking: Mapping[str, int] | Sequence[int]) -> Marking:

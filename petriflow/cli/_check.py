@@ -1,8 +1,8 @@
 """``petriflow check FILE``: prove or refute properties of each net, saying how.
 
 Per net and property the cheapest sound method goes first: a structural proof (siphons
-and traps for deadlocks, and for liveness of free-choice nets; place invariants for
-1-safety), then the stubborn-set reduced
+and traps, then the state equation, for deadlocks; siphons and traps for liveness of
+free-choice nets; place invariants for 1-safety), then the stubborn-set reduced
 search (deadlocks; dead transitions with the cycle proviso), then the full breadth-first
 search, which also gives the shortest trace of a violation.  Each answer says which one
 decided it.  Exit status: 0 every property holds, 1 one is violated, 3 one is
@@ -26,6 +26,7 @@ from petriflow.check import (
     check_reversible,
     check_safe,
     find_dead_transitions,
+    prove_deadlock_free_by_state_equation,
 )
 from petriflow.check._explore import default_max_memory
 from petriflow.check._stubborn import find_deadlock_por
@@ -119,6 +120,10 @@ def _load(args: argparse.Namespace) -> list[tuple[str, Net]]:
 def _deadlock(net: Net, args: argparse.Namespace) -> Result:
     if not args.no_structural:
         proof = prove_deadlock_free(net)
+        if proof is None:
+            # bounded even without --timeout: the integer query may be hard on large nets
+            proof = prove_deadlock_free_by_state_equation(
+                net, timeout=10.0 if args.timeout is None else args.timeout)
         if proof is not None:
             return proof
     return check_deadlock(net, por=not args.no_por, progress=False,

@@ -90,7 +90,7 @@ def test_json_gives_one_object_per_property(stuck: str, capsys: pytest.CaptureFi
     assert deadlock["trace"] == ["a", "b"] and deadlock["method"] == "explicit"
     assert deadlock["final"] == ["place s holds 1 token"]
     assert deadlock["stats"]["states"] == 3
-    assert safe["method"] == "explicit"  # r lies on no place invariant
+    assert safe["method"] == "structural:invariant"  # r: on no invariant; the state equation
     assert live["details"]["dead"] == ["c"] and live["trace"] is None
 
 
