@@ -4,23 +4,27 @@ An omnidirectional robot follows a person down :func:`petriflow.sim.person_corri
 Perception runs all the time: a laser scan gives the person's legs (``detect``).  The
 activity circulates through the high-level control of figure 8.11:
 
-* ``track`` (an activity gate, activated by ``*init``) forwards the person it tracks; the
-  one message it forwards while active hands the activity to ``fast_plan``;
+* ``track`` (an activity gate; "initially, the Person Detection node is activated", so it
+  starts active) forwards the person it tracks; the one message it forwards while active
+  hands the activity to ``fast_plan``;
 * **Follow Fast** (figure 8.10b, flattened: ``fast_plan`` -> ``fast_follow``, with
   ``fast_delay``) plans a forward-only path towards the person and follows it at speed,
   until its end or until the delay preempts it after 1.5 s; then ``E_done,F`` returns the
   activity to ``track``;
 * when no forward path exists, ``E_no path,F`` hands the activity to **Follow Slow**
-  (``slow_plan`` -> ``slow_follow``), which plans in every direction and drives slower to
-  the end of its (short) path; its ``done`` and ``no_path`` return the activity to
-  ``track``.  Follow Slow has no delay of its own: with one, the two delays' events
-  interleave freely in the model and the state space grows from thousands of markings to
-  tens of thousands (a proof of a minute instead of a second).
+  (``slow_plan`` -> ``slow_follow``, with ``slow_delay``), which plans in every direction
+  and drives slower, until its path's end or its delay (:data:`SLOW_HOLD`); its ``done``
+  and ``no_path`` return the activity to ``track``.
 
-The mission ends when the robot is within 3 m of the corridor's end.  ``petriflow check``
-proves the graph deadlock-free; ``petriflow run examples/person_following.py --sim-clock
---duration 40`` runs it and prints the mission's progress; ``python
-examples/person_following.py --plot run.png`` runs it to the end and draws the trajectory.
+The two delays' events interleave freely in the model (tens of thousands of markings,
+half a minute of search); ``petriflow check`` proves the graph deadlock-free and 1-safe
+in a few seconds without exploring: no solution of the state equation is a dead marking,
+and place invariants bound every place by one token.  The mission ends when the robot is
+within 3 m of the corridor's end; ``petriflow run examples/person_following.py
+--sim-clock`` runs it to that end (``--plot run.png`` draws the trajectory), as does
+``python examples/person_following.py --plot run.png``.  ``build(heading=2.0)`` starts
+the robot with its back half turned on the person: Follow Fast finds no path and
+Follow Slow takes over until its delay preempts it.
 """
 
 from __future__ import annotations
@@ -46,9 +50,13 @@ from petriflow.nodes.sim_nodes import (
     occupancy_grid,
 )
 from petriflow.sim import LaserScanner, OmniRobot, Simulation, person_corridor
+from petriflow.sim import Pose as SimPose
 
 #: Simulated seconds the mission may take (the person needs about 23 s to the end).
 MISSION_TIME = 45.0
+
+#: Seconds Follow Slow drives along a path before its delay preempts it.
+SLOW_HOLD = 1.0
 
 
 class Tracker(Node):
@@ -102,33 +110,35 @@ def _grid() -> tuple[Any, tuple[float, float]]:
                           height=0.6)
 
 
-def build(echo: Any = None) -> tuple[Graph, SimLink]:
-    """A fresh simulation and the graph that drives it."""
+def build(echo: Any = None, *, heading: float = 0.0) -> tuple[Graph, SimLink]:
+    """A fresh simulation and the graph that drives it; the robot starts at ``heading``
+    (radians; at 2.0 it sees the person behind its side, where Follow Fast finds no
+    forward path)."""
     world = person_corridor()
     sim = Simulation(world, seed=1)
-    sim.add_robot("robot", OmniRobot(pose=world.location("start"), max_speed=1.6))
+    start = world.location("start")
+    sim.add_robot("robot", OmniRobot(pose=SimPose(start.x, start.y, heading), max_speed=1.6))
     link = SimLink(sim, dt=0.05, echo=echo)
     link.mount("robot", "laser", LaserScanner(resolution=math.radians(0.5), max_range=10.0))
     grid, origin = _grid()
     mission = type("Mission", (Mission,), {"link": link, "__module__": __name__})
 
     g = Graph("person_following", level="afg")
-    g.add_init()
     odom = g.add(bind(OdometrySource, link, "robot", rate=10.0), "odom")
     laser = g.add(bind(LaserReader, link, "robot", sensor="laser"), "laser")
     drive = g.add(bind(VelocityCommand, link, "robot"), "drive")
     motion = g.add(first_of(2), "motion")  # one of the followers is in charge
     g.connect(motion.out, drive.command)
     detect = g.add(PersonDetector, "detect")
-    track = g.add(Tracker, "track")
+    track = g.add(Tracker, "track", active=True)  # "initially ... activated"
     watch = g.add(mission, "mission")
     g.connect(odom.state, laser.tick)
     g.connect(laser.scan, detect.scan)
     g.connect(detect.person, track.person)
-    g.connect("*init", track.resume, active=True)
     g.connect(odom.state, watch.state)
     follow = {"fast": FollowerParams(nominal_speed=1.3, goal_tolerance=0.3, max_omega=1.5),
               "slow": FollowerParams(nominal_speed=0.5, goal_tolerance=0.3)}
+    hold = {"fast": 1.5, "slow": SLOW_HOLD}
     plan = {}
     for mode, params in follow.items():
         planner = g.add(PathPlanner, f"{mode}_plan", grid=grid, origin=origin,
@@ -137,10 +147,10 @@ def build(echo: Any = None) -> tuple[Graph, SimLink]:
         g.connect(odom.state, planner.state)
         g.connect(odom.state, follower.state)
         g.connect(planner.path, follower.path, active=True)
-        if mode == "fast":
-            delay = g.add(Delay, "fast_delay", seconds=1.5)
-            g.connect(planner.path, delay.start)
-            g.connect(delay.elapsed, follower.preempt)
+        # figure 8.10b: the delay takes the planner's path and preempts the follower
+        delay = g.add(Delay, f"{mode}_delay", seconds=hold[mode])
+        g.connect(planner.path, delay.start)
+        g.connect(delay.elapsed, follower.preempt)
         g.connect(follower.done, track.resume, active=True)
         g.connect(follower.command, motion[f"in{len(plan)}"])
         plan[mode] = planner

@@ -4,22 +4,98 @@ The run ends after ``--steps`` firings, ``--duration`` seconds, when nothing can
 more, or on Ctrl-C; then a per-node profile table is printed.  ``--record FILE`` writes the
 firing record (JSON) that :func:`petriflow.runtime.replay` checks.  A live progress line goes
 to stderr when it is a terminal, or with ``--progress``.
+
+**Missions.**  A graph file defines a mission when it has, at module level,
+
+* ``MISSION_TIME``: the seconds (of the runtime's clock) the mission may take, and
+* ``build(echo=...)``: a function returning a fresh ``(Graph, SimLink)``, the graph that
+  drives the :class:`~petriflow.nodes.sim_nodes.SimLink`'s simulation; a node of it calls
+  :meth:`~petriflow.nodes.sim_nodes.SimLink.finish` when the mission is over, and ``echo``
+  receives the mission's progress lines.
+
+Then ``petriflow run`` builds the mission (unless ``--graph`` names another of the file's
+graphs) and runs it until it is finished, or ``--duration`` (default ``MISSION_TIME``) is
+up: exit 0 when it finished, 1 when not.  ``--plot PNG`` draws the simulated world and the
+robots' trajectories afterwards (:func:`petriflow.sim.plot_trajectory`); a graph without a
+simulated world has nothing to draw (exit 2).  :func:`run_mission_main` is the same run for
+a mission file run as a script (``python examples/person_following.py --plot run.png``).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
-from petriflow.errors import ContractError, NodeError, PetriflowError
-from petriflow.graph import Graph, load_graphs
+from petriflow.errors import ContractError, GraphFileError, NodeError, PetriflowError
+from petriflow.graph import Graph, GraphFile, load_graph_file
 from petriflow.runtime import RealClock, RunReport, Runtime, SimClock, save_record
 
-__all__ = ["register"]
+if TYPE_CHECKING:
+    from petriflow.nodes.sim_nodes import SimLink
+
+__all__ = ["Mission", "find_mission", "register", "run_mission_main"]
 
 #: The progress line is refreshed about this often (seconds of wall time).
 _TICK = 0.25
+
+#: A mission's run looks whether it is finished this often (seconds of the runtime's clock).
+_MISSION_CHUNK = 0.5
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A graph file's mission: ``build(echo=...)`` makes a fresh ``(Graph, SimLink)``, and
+    the mission may take ``time`` seconds (see the module docstring)."""
+
+    build: Callable[..., tuple[Graph, SimLink]]
+    time: float
+    file: str = "<mission>"
+
+    def start(self, echo: Callable[[str], None] | None = print) -> tuple[Graph, SimLink]:
+        """A fresh graph and the link to its simulation, from ``build(echo=echo)``."""
+        # imported here: the simulator is no concern of the commands that never run one
+        from petriflow.nodes.sim_nodes import SimLink
+
+        try:
+            built = self.build(echo=echo)
+        except PetriflowError:
+            raise
+        except Exception as error:
+            # as for a failing import of the file: one line naming the file, no traceback
+            raise GraphFileError(f"{self.file!r}: build(echo) failed: {type(error).__name__}: "
+                                 f"{error}", file=self.file) from error
+        if not (isinstance(built, tuple) and len(built) == 2 and isinstance(built[0], Graph)
+                and isinstance(built[1], SimLink)):
+            raise GraphFileError(f"{self.file!r}: build(echo) returned {built!r:.80}; a mission's "
+                                 f"build returns (Graph, SimLink)", file=self.file)
+        return built[0], built[1]
+
+
+def find_mission(namespace: Mapping[str, Any], file: str) -> Mission | None:
+    """The mission the namespace of graph file ``file`` defines, or ``None`` without a
+    module-level ``MISSION_TIME``.
+
+    >>> find_mission({"graph": None}, "plain.py") is None
+    True
+    >>> find_mission({"MISSION_TIME": 20, "build": lambda echo=None: None}, "m.py").time
+    20.0
+    """
+    if "MISSION_TIME" not in namespace:
+        return None
+    limit, build = namespace["MISSION_TIME"], namespace.get("build")
+    if (not isinstance(limit, int | float) or isinstance(limit, bool) or not limit > 0
+            or not math.isfinite(limit)):
+        raise GraphFileError(f"{file!r}: MISSION_TIME is {limit!r}; give the seconds the "
+                             f"mission may take (a number > 0)", file=file)
+    if not callable(build):
+        raise GraphFileError(f"{file!r} defines MISSION_TIME but no function build(echo) "
+                             f"returning (Graph, SimLink); a mission needs both", file=file)
+    return Mission(build, float(limit), file)
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -32,6 +108,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     parser.add_argument("file", metavar="FILE", help="a graph file (.py)")
     parser.add_argument("--graph", metavar="NAME", help="which graph, when the file has several")
+    _options(parser)
+    parser.set_defaults(func=run)
+
+
+def _options(parser: argparse.ArgumentParser) -> None:
+    """The options of a run, shared by ``petriflow run`` and :func:`run_mission_main`."""
     parser.add_argument("--steps", type=int, metavar="N", help="stop after N firings")
     parser.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sequential choice")
@@ -41,15 +123,16 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("--on-error", choices=("stop", "disable"), default="stop",
                         help="what a failing node does: stop the run or get disabled")
     parser.add_argument("--record", metavar="FILE", help="write the firing record (JSON)")
+    parser.add_argument("--plot", metavar="PNG",
+                        help="missions: draw the robots' trajectories into this PNG file")
     progress = parser.add_mutually_exclusive_group()
     progress.add_argument("--progress", action="store_true", default=None,
                           help="show the progress line even when stderr is no terminal")
     progress.add_argument("--no-progress", action="store_false", dest="progress")
-    parser.set_defaults(func=run)
 
 
-def _pick(path: str, name: str | None) -> Graph:
-    graphs = load_graphs(path)
+def _pick(path: str, loaded: GraphFile, name: str | None) -> Graph:
+    graphs = loaded.graphs
     if name is None:
         if len(graphs) > 1:
             raise PetriflowError(f"{path!r} defines {len(graphs)} graphs "
@@ -74,28 +157,76 @@ def _table(rt: Runtime) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the graph; exit 0, or 1 when a node failed and stopped the run."""
+    """Run the graph (or the mission) of ``args.file``; the exit status."""
+    _check_budget(args)
+    loaded = load_graph_file(args.file)
+    mission = find_mission(loaded.namespace, args.file)
+    if mission is not None:
+        graph, link = mission.start()
+        if args.graph is None or args.graph == graph.name:
+            return _execute(graph, args, link, mission.time)
+    graph = _pick(args.file, loaded, args.graph)
+    if args.plot:
+        raise GraphFileError(f"--plot {args.plot}: graph {graph.name!r} of {args.file!r} drives "
+                             f"no simulated world to draw; a mission file defines "
+                             f"MISSION_TIME and build(echo) returning (Graph, SimLink)",
+                             file=args.file)
+    return _execute(graph, args, None, None)
+
+
+def run_mission_main(mission: Mission, description: str = "",
+                     argv: Sequence[str] | None = None) -> int:
+    """Run ``mission`` as ``petriflow run FILE --sim-clock`` runs a mission file, taking the
+    same options from ``argv`` (default: ``sys.argv[1:]``); the exit status.
+
+    For a mission file run as a script, where ``FILE`` is the running module itself;
+    ``description`` (its docstring) heads the ``--help`` text.
+    """
+    parser = argparse.ArgumentParser(description=description.strip().split("\n")[0] or None)
+    _options(parser)
+    args = parser.parse_args(argv)
+    args.sim_clock = True
+    try:
+        _check_budget(args)
+        graph, link = mission.start()
+        return _execute(graph, args, link, mission.time)
+    except (PetriflowError, OSError) as error:
+        print(f"{parser.prog}: error: {error}", file=sys.stderr)
+        return 2
+
+
+def _check_budget(args: argparse.Namespace) -> None:
     if args.steps is not None and args.steps < 0:
         raise PetriflowError(f"--steps {args.steps}: give a count >= 0")
     if args.duration is not None and not args.duration >= 0:
         raise PetriflowError(f"--duration {args.duration}: give seconds >= 0")
-    graph = _pick(args.file, args.graph)
+
+
+def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
+             limit: float | None) -> int:
+    """Run ``graph``; with a mission's ``link``, until it is finished (``limit`` seconds by
+    default).  Exit 0, or 1 when a node failed and stopped the run or the mission did not
+    finish."""
     clock = SimClock() if args.sim_clock else RealClock()
     show = sys.stderr.isatty() if args.progress is None else args.progress
+    duration = limit if args.duration is None else args.duration
     status = 0
     began = time.perf_counter()
     with Runtime(graph, scheduler=args.scheduler, seed=args.seed, clock=clock,
                  on_error=args.on_error) as rt:
-        end = None if args.duration is None else clock.now() + args.duration
+        end = None if duration is None else clock.now() + duration
         report: RunReport | None = None
         try:
-            while True:
+            while link is None or not link.finished:
                 left = None if args.steps is None else args.steps - rt.steps
                 if left == 0 or (end is not None and clock.now() >= end):
                     break
                 chunk = None if end is None else end - clock.now()
                 if show and not args.sim_clock:
                     chunk = _TICK if chunk is None else min(chunk, _TICK)
+                if link is not None:
+                    # finish() is noticed between runs: a mission runs in short pieces
+                    chunk = _MISSION_CHUNK if chunk is None else min(chunk, _MISSION_CHUNK)
                 report = rt.run(steps=left if not show else min(left or 20_000, 20_000),
                                 duration=chunk)
                 if show:
@@ -119,9 +250,16 @@ def run(args: argparse.Namespace) -> int:
         reason = "interrupted" if report is None else report.reason
         ending = {"dead": "nothing could fire any more", "steps": "step limit reached",
                   "duration": "time is up"}.get(reason, reason)
+        if link is not None:
+            ending = "the mission finished" if link.finished else f"mission unfinished: {ending}"
+            status = status or (0 if link.finished else 1)
         print(f"graph {graph.name!r}: {rt.steps} firings in {wall:.3f} s "
               f"({ending}); {len(rt.incidents)} incidents")
         for incident in rt.incidents:
             print(f"  {incident}")
         print(_table(rt))
+    if link is not None and args.plot:
+        from petriflow.sim import plot_trajectory
+
+        print(f"trajectory: {plot_trajectory(link.sim, args.plot)}")
     return status

@@ -11,7 +11,12 @@ from types import ModuleType
 
 import pytest
 
-from petriflow.check import Verdict, check_deadlock
+from petriflow.check import (
+    Verdict,
+    check_deadlock,
+    prove_deadlock_free_by_state_equation,
+    prove_safe,
+)
 from petriflow.compile import compile_graph
 from petriflow.graph import load_graphs
 from petriflow.nodes.sim_nodes import run_mission
@@ -27,7 +32,11 @@ def _module(name: str) -> ModuleType:
         raise AssertionError(f"cannot import example {name}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
+    sys.path.insert(0, str(EXAMPLES))  # the examples import their neighbour _mission
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(EXAMPLES))
     return module
 
 
@@ -38,12 +47,23 @@ def test_example_file_defines_its_graph(name: str) -> None:
 
 
 def test_person_following_is_deadlock_free() -> None:
+    # The two delays interleave into tens of thousands of markings; the state equation
+    # and the place invariants prove it without exploring (what petriflow check does).
     net = compile_graph(_module("person_following").graph, colours=True)
-    assert check_deadlock(net).verdict is Verdict.HOLDS
+    deadlock, safe = prove_deadlock_free_by_state_equation(net), prove_safe(net)
+    assert deadlock is not None and deadlock.verdict is Verdict.HOLDS
+    assert safe is not None and safe.verdict is Verdict.HOLDS
+
+
+def test_patsy_is_deadlock_free() -> None:
+    # what petriflow check proves first; the stubborn-set search agrees (slow tier)
+    net = compile_graph(_module("patsy_mission").graph, colours=True)
+    proof = prove_deadlock_free_by_state_equation(net, timeout=60.0)
+    assert proof is not None and proof.verdict is Verdict.HOLDS
 
 
 @pytest.mark.slow
-def test_patsy_is_deadlock_free() -> None:
+def test_patsy_is_deadlock_free_by_the_reduced_search() -> None:
     net = compile_graph(_module("patsy_mission").graph, colours=True)
     assert check_deadlock(net).verdict is Verdict.HOLDS
 
@@ -57,6 +77,29 @@ def test_the_robot_follows_the_person_to_the_corridors_end() -> None:
     person = link.sim.world.people[0].pose(link.sim.time)
     robot = link.sim.robot("robot").pose
     assert robot.x >= 26.0 and math.hypot(person.x - robot.x, person.y - robot.y) < 4.0
+
+
+def test_follow_slow_is_preempted_by_its_delay() -> None:
+    # Turned away from the person, the robot finds no forward path: Follow Slow takes the
+    # activity and its delay, not the path's end, hands it back to the tracker.
+    example = _module("person_following")
+    graph, _ = example.build(heading=2.0)
+    with Runtime(graph, clock=SimClock()) as rt:
+        rt.run(duration=example.SLOW_HOLD + 1.5)
+    firings = rt.record.firings
+    assert not rt.incidents
+
+    def first(prefix: str, after: int = 0) -> int:
+        return next(i for i, name in enumerate(firings) if i >= after
+                    and name.startswith(prefix))
+
+    handed = first("fast_plan.no_path->slow_plan.start/o")
+    elapsed = first("slow_delay.elapsed/fire", handed)
+    preempted = first("slow_follow.preempt/fire", elapsed)
+    done = first("slow_follow.done/fire", handed)
+    assert handed < elapsed < preempted < done  # done only after the preemption
+    assert "active" in firings[done]  # the follower was still in charge
+    assert first("slow_follow.done->track.resume/o", done) > done
 
 
 def test_the_agv_delivers_the_container() -> None:

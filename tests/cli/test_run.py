@@ -1,0 +1,173 @@
+"""``petriflow run`` on mission files (``petriflow/cli/_run.py``): run to the mission's end,
+draw the trajectory; the plain runs are tested in ``tests/runtime/test_run_command.py``."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from petriflow.cli import main
+from petriflow.cli._run import Mission, find_mission, run_mission_main
+from petriflow.errors import GraphFileError
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+PNG = b"\x89PNG\r\n\x1a\n"
+
+#: A robot that stands still; the mission is over after ``{finish}`` simulated seconds.
+MISSION_FILE = '''
+from petriflow.graph import Graph, Input, Node
+from petriflow.nodes.sim_nodes import OdometrySource, RobotState, SimLink, bind
+from petriflow.sim import OmniRobot, Simulation, World
+
+MISSION_TIME = {time}
+
+
+class Finish(Node):
+    state = Input(RobotState)
+    link = None
+
+    def process(self, state):
+        if state.time >= {finish}:
+            type(self).link.finish("over at t=%.1f" % state.time)
+
+
+def build(echo=None):
+    sim = Simulation(World())
+    sim.add_robot("r", OmniRobot())
+    link = SimLink(sim, dt=0.1, echo=echo)
+    g = Graph("tiny")
+    odom = g.add(bind(OdometrySource, link, "r", rate=10.0), "odom")
+    finish = g.add(type("Finish", (Finish,), {{"link": link, "__module__": __name__}}),
+                   "finish")
+    g.connect(odom.state, finish.state)
+    return g, link
+
+
+graph, link = build()
+idle = Graph("idle")
+graphs = [graph, idle]
+'''
+
+PLAIN_FILE = '''
+from petriflow import Graph, node
+
+@node
+def count() -> int:
+    return 1
+
+graph = Graph("plain")
+graph.add(count, "count")
+'''
+
+
+def write(tmp_path: Path, text: str, name: str = "tiny_mission.py") -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def test_a_mission_runs_to_its_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, MISSION_FILE.format(time=5.0, finish=1.0))
+    assert main(["run", path, "--sim-clock"]) == 0
+    out = capsys.readouterr().out
+    assert "over at t=1." in out and "(the mission finished)" in out
+    # the run stops soon after finish() (11 firings a tick), not at MISSION_TIME
+    firings = int(out.split("graph 'tiny': ")[1].split()[0])
+    assert 0 < firings < 11 * 20
+
+
+def test_a_mission_out_of_time_exits_1(tmp_path: Path,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, MISSION_FILE.format(time=1.0, finish=3.0))
+    assert main(["run", path, "--sim-clock"]) == 1
+    assert "(mission unfinished: time is up)" in capsys.readouterr().out
+    # --duration overrides MISSION_TIME
+    assert main(["run", path, "--sim-clock", "--duration", "4"]) == 0
+    assert "over at t=3." in capsys.readouterr().out
+
+
+def test_plot_writes_the_trajectory(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, MISSION_FILE.format(time=5.0, finish=0.5))
+    out = tmp_path / "run.png"
+    assert main(["run", path, "--sim-clock", "--plot", str(out)]) == 0
+    assert out.read_bytes()[:8] == PNG
+    assert f"trajectory: {out}" in capsys.readouterr().out
+
+
+def test_plot_without_a_simulated_world_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run.png"
+    plain = write(tmp_path, PLAIN_FILE, "plain.py")
+    assert main(["run", plain, "--sim-clock", "--steps", "5", "--plot", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--plot" in err and "no simulated world" in err and err.count("\n") == 1
+    # another graph of a mission file is no mission either
+    mission = write(tmp_path, MISSION_FILE.format(time=5.0, finish=1.0))
+    assert main(["run", mission, "--graph", "idle", "--plot", str(out)]) == 2
+    assert "graph 'idle'" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_another_graph_of_a_mission_file_runs_plainly(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    mission = write(tmp_path, MISSION_FILE.format(time=5.0, finish=1.0))
+    assert main(["run", mission, "--graph", "idle", "--sim-clock"]) == 0
+    assert "graph 'idle': 0 firings" in capsys.readouterr().out
+    assert main(["run", mission, "--graph", "tiny", "--sim-clock"]) == 0
+    assert "(the mission finished)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("time, build, message", [
+    ("-1", "build", "MISSION_TIME is -1; give the seconds"),
+    ("'soon'", "build", "MISSION_TIME is 'soon'"),
+    ("5", "None", "defines MISSION_TIME but no function build(echo)"),
+    ("5", "lambda echo=None: graph", "build(echo) returned Graph("),
+])
+def test_a_broken_mission_protocol_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                           time: str, build: str, message: str) -> None:
+    text = MISSION_FILE.format(time=5.0, finish=1.0) + f"MISSION_TIME = {time}\n" \
+        f"build = {build}\n"
+    assert main(["run", write(tmp_path, text), "--sim-clock"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_find_mission_reads_the_protocol() -> None:
+    assert find_mission({"build": print}, "f.py") is None  # no MISSION_TIME: no mission
+    nothing = lambda echo=None: None  # noqa: E731
+    mission = find_mission({"MISSION_TIME": 2, "build": nothing}, "f.py")
+    assert mission == Mission(nothing, 2.0, "f.py")
+    returned = re.escape("'f.py': build(echo) returned None; a mission")
+    with pytest.raises(GraphFileError, match=returned):
+        mission.start()
+    failed = re.escape("build(echo) failed: TypeError: 'echo' is an")
+    with pytest.raises(GraphFileError, match=failed):
+        Mission(print, 2.0, "f.py").start()
+
+
+def test_the_script_runner_is_the_same_run(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    from petriflow.graph import load_graph_file
+
+    loaded = load_graph_file(write(tmp_path, MISSION_FILE.format(time=5.0, finish=1.0)))
+    mission = find_mission(loaded.namespace, "tiny_mission.py")
+    assert mission is not None
+    out = tmp_path / "run.png"
+    assert run_mission_main(mission, "A tiny mission.", ["--plot", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "over at t=1." in printed and "(the mission finished)" in printed
+    assert out.read_bytes()[:8] == PNG
+    assert run_mission_main(mission, "", ["--steps", "-1"]) == 2
+    assert "--steps -1" in capsys.readouterr().err
+
+
+def test_the_person_following_mission_runs_to_the_corridors_end(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run.png"
+    code = main(["run", str(EXAMPLES / "person_following.py"), "--sim-clock", "--plot",
+                 str(out)])
+    printed = capsys.readouterr().out
+    assert code == 0 and "reached the corridor's end" in printed
+    assert out.read_bytes()[:8] == PNG
