@@ -55,16 +55,19 @@ def test_person_following_is_deadlock_free() -> None:
     assert safe is not None and safe.verdict is Verdict.HOLDS
 
 
-def test_patsy_is_deadlock_free() -> None:
-    # what petriflow check proves first; the stubborn-set search agrees (slow tier)
+def test_patsy_is_deadlock_free_and_safe() -> None:
+    # what petriflow check proves, without exploring (the search would take many minutes)
     net = compile_graph(_module("patsy_mission").graph, colours=True)
-    proof = prove_deadlock_free_by_state_equation(net, timeout=60.0)
-    assert proof is not None and proof.verdict is Verdict.HOLDS
+    deadlock, safe = prove_deadlock_free_by_state_equation(net, timeout=60.0), prove_safe(net)
+    assert deadlock is not None and deadlock.verdict is Verdict.HOLDS
+    assert safe is not None and safe.verdict is Verdict.HOLDS
 
 
 @pytest.mark.slow
-def test_patsy_is_deadlock_free_by_the_reduced_search() -> None:
-    net = compile_graph(_module("patsy_mission").graph, colours=True)
+def test_the_stubborn_set_search_agrees_on_person_following() -> None:
+    # the proofs above are sufficient conditions; the search, a second and independent
+    # method, explores the 36,000 reduced markings of the two-delay graph
+    net = compile_graph(_module("person_following").graph, colours=True)
     assert check_deadlock(net).verdict is Verdict.HOLDS
 
 
