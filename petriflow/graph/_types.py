@@ -9,6 +9,7 @@ by subclassing and their arguments match pairwise.  Anything else matches only i
 
 from __future__ import annotations
 
+import functools
 import numbers
 import types
 import typing
@@ -88,17 +89,36 @@ def conforms(value: object, tp: object) -> bool:
     >>> conforms(3, float), conforms("t", int), conforms([1], list[str]), conforms(None, int)
     (True, False, True, False)
     """
+    try:
+        classes = _classes(tp)
+    except TypeError:  # unhashable annotations are rare; work them out each time
+        classes = _classes.__wrapped__(tp)
+    return classes is None or isinstance(value, classes)
+
+
+@functools.lru_cache(maxsize=1024)
+def _classes(tp: object) -> tuple[type, ...] | None:
+    """The classes a value of type ``tp`` is an instance of one of, or ``None`` for
+    anything (worked out once per type: the runtime asks for every message)."""
     if tp is Any or tp is object:
-        return True
+        return None
     members = _union_members(tp)
     if members is not None:
-        return any(conforms(value, m) for m in members)
+        found: list[type] = []
+        for m in members:
+            classes = _classes(m)
+            if classes is None:
+                return None
+            found += classes
+        return tuple(found)
     if tp is None or tp is type(None):
-        return value is None
+        return (type(None),)
     cls = typing.get_origin(tp) or tp
     if not isinstance(cls, type):
-        return True
+        return None
+    checked = _NUMERIC.get(cls, cls)
     try:
-        return isinstance(value, _NUMERIC.get(cls, cls))
+        isinstance(None, checked)
     except TypeError:  # a protocol that is not runtime-checkable
-        return True
+        return None
+    return (checked,)
