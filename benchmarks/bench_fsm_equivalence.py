@@ -86,7 +86,7 @@ def main() -> None:
           f"{'RSS MiB':>8}")
     for n in range(1, top + 1):
         row(ring(n), n <= full_top)
-    row(fig73(), 4 <= full_top)
+    row(fig73(), full_top >= 4)
     row(fetch_cube(), False)
 
 
