@@ -119,8 +119,10 @@ def _idle(engine: _Engine[Any], m: Any, enabled: int, invisible: int) -> int:
             touching = 0
             for p in changed:
                 touching |= engine.touching[p]
+            # the other loops' steps count as outsiders: two loops that share places may
+            # stall each other half-way
             if all(any(p not in made for p in engine.short(m, u))
-                   for u in _bits_of(touching & ~dropped)):
+                   for u in _bits_of(touching & ~steps)):
                 kept.append(steps)
         if len(kept) == len(loops):
             return dropped
