@@ -151,7 +151,7 @@ def occupancy_grid(world: Any, resolution: float, *, clearance: float,
     """The static occupancy grid of ``world`` for a robot of ``clearance`` and ``height``.
 
     A cell is occupied when a disc of radius ``clearance`` at its centre touches the world
-    (``World.collides``), so the planner may treat the robot as a point.  Returns the grid
+    (``World.collides_at``), so the planner may treat the robot as a point.  Returns the grid
     (``grid[ix, iy]``, the convention of :mod:`petriflow.nodes.planning`) and its origin.
 
     Examples
@@ -165,12 +165,10 @@ def occupancy_grid(world: Any, resolution: float, *, clearance: float,
     x0, y0, x1, y1 = world.bounds()
     nx = max(1, math.ceil((x1 - x0) / resolution))
     ny = max(1, math.ceil((y1 - y0) / resolution))
-    grid = np.zeros((nx, ny), dtype=bool)
-    for ix in range(nx):
-        for iy in range(ny):
-            centre = SimPose(x0 + (ix + 0.5) * resolution, y0 + (iy + 0.5) * resolution, 0.0)
-            grid[ix, iy] = world.collides(centre, clearance, height)
-    return grid, (x0, y0)
+    ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    centres = np.stack((x0 + (ix.ravel() + 0.5) * resolution,
+                        y0 + (iy.ravel() + 0.5) * resolution), axis=1)
+    return world.collides_at(centres, clearance, height).reshape(nx, ny), (x0, y0)
 
 
 @dataclass(frozen=True, slots=True)

@@ -19,10 +19,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from petriflow.sim._geometry import FloatArray, points_in_polygon
 
-__all__ = ["Scene", "cast", "cull", "overlaps"]
+__all__ = ["Scene", "cast", "cull", "overlaps", "overlaps_at"]
 
 # Hits closer than this are the surface the ray starts on, not an obstacle.
 _EPS = 1e-9
@@ -133,8 +134,10 @@ def _beyond(x: FloatArray, y: FloatArray, ox: float, oy: float, nx: float, ny: f
     return np.asarray((x - ox) * nx + (y - oy) * ny)
 
 
-def _segment_distance(faces: FloatArray, x: float, y: float) -> FloatArray:
-    """The distance in the plane from ``(x, y)`` to each face's segment."""
+def _segment_distance(faces: FloatArray, x: float | FloatArray,
+                      y: float | FloatArray) -> FloatArray:
+    """The distance in the plane from ``(x, y)`` to each face's segment (points as (N, 1)
+    columns give (N, F))."""
     ax, ay, bx, by = faces[:, 0], faces[:, 1], faces[:, 2], faces[:, 3]
     ex, ey = bx - ax, by - ay
     f = np.clip(((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
@@ -255,18 +258,32 @@ def overlaps(scene: Scene, x: float, y: float, radius: float, height: float) -> 
     above ``height`` (a container an AGV drives under) does not.  The inner walls of holes
     are below the floor and never touch; standing over a hole is what counts there.
     """
+    return bool(overlaps_at(scene, np.array([[x, y]], dtype=np.float64), radius, height)[0])
+
+
+def overlaps_at(scene: Scene, points: FloatArray, radius: float, height: float,
+                ) -> NDArray[np.bool_]:
+    """:func:`overlaps` for many footprint centres ``points`` (N, 2) at once: (N,)."""
     faces = scene.faces[(scene.faces[:, 4] < height) & (scene.faces[:, 5] > 0)]
-    if len(faces) and np.any(_segment_distance(faces, x, y) < radius):
-        return True
     boxes = scene.footprints[scene.footprints[:, 6] < height]
-    if len(boxes):
-        cx, cy, cos, sin, hl, hw = boxes[:, :6].T
-        u, v = cos * (x - cx) + sin * (y - cy), -sin * (x - cx) + cos * (y - cy)
-        du, dv = np.maximum(np.abs(u) - hl, 0.0), np.maximum(np.abs(v) - hw, 0.0)
-        if np.any(np.hypot(du, dv) < radius):
-            return True
     cyl = scene.cylinders[scene.cylinders[:, 3] < height]
-    if len(cyl) and np.any(np.hypot(cyl[:, 0] - x, cyl[:, 1] - y) < cyl[:, 2] + radius):
-        return True
-    centre = np.array([x, y], dtype=np.float64)
-    return any(bool(points_in_polygon(centre, polygon)) for polygon, _ in scene.holes)
+    out = np.zeros(len(points), dtype=np.bool_)
+    for lo in range(0, len(points), _BLOCK):
+        x, y = points[lo:lo + _BLOCK, 0, None], points[lo:lo + _BLOCK, 1, None]
+        hit = np.zeros(len(x), dtype=np.bool_)
+        if len(faces):
+            hit |= np.any(_segment_distance(faces, x, y) < radius, axis=1)
+        if len(boxes):
+            cx, cy, cos, sin, hl, hw = boxes[:, :6].T
+            u, v = cos * (x - cx) + sin * (y - cy), -sin * (x - cx) + cos * (y - cy)
+            du, dv = np.maximum(np.abs(u) - hl, 0.0), np.maximum(np.abs(v) - hw, 0.0)
+            hit |= np.any(np.hypot(du, dv) < radius, axis=1)
+        if len(cyl):
+            hit |= np.any(np.hypot(cyl[:, 0] - x, cyl[:, 1] - y) < cyl[:, 2] + radius,
+                          axis=1)
+        for polygon, _ in scene.holes:
+            hit |= points_in_polygon(points[lo:lo + _BLOCK], polygon)
+        out[lo:lo + _BLOCK] = hit
+    return out
+
+

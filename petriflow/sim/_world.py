@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from petriflow.errors import SimError
 from petriflow.sim._geometry import (
@@ -27,7 +27,7 @@ from petriflow.sim._geometry import (
     check_positive,
     points_in_polygon,
 )
-from petriflow.sim._raycast import Scene, overlaps
+from petriflow.sim._raycast import Scene, overlaps, overlaps_at
 
 __all__ = ["Box", "Container", "Cylinder", "Hole", "Person", "Wall", "World"]
 
@@ -427,6 +427,23 @@ class World:
         radius = check_positive(radius, "World.collides radius")
         height = check_positive(height, "World.collides height", allow_inf=True)
         return overlaps(self._scene(), pose.x, pose.y, radius, height)
+
+    def collides_at(self, points: ArrayLike, radius: float,
+                    height: float = math.inf) -> NDArray[np.bool_]:
+        """:meth:`collides` for many robot centres at once: ``points`` is ``(N, 2)`` of
+        ``x, y``; one answer per point (what occupancy grids are made of).
+
+        >>> world = World(walls=[Wall((0, 0), (0, 2))])
+        >>> world.collides_at([[0.1, 1.0], [1.0, 1.0]], 0.2).tolist()
+        [True, False]
+        """
+        xy = np.asarray(points, dtype=np.float64)
+        if xy.ndim != 2 or xy.shape[1] != 2 or not np.isfinite(xy).all():
+            raise SimError(f"World.collides_at needs finite (N, 2) points, got shape "
+                           f"{xy.shape}", element="World")
+        radius = check_positive(radius, "World.collides_at radius")
+        height = check_positive(height, "World.collides_at height", allow_inf=True)
+        return overlaps_at(self._scene(), xy, radius, height)
 
     def _scene(self) -> Scene:
         """The world at :attr:`time` as ray-casting primitives (for the sensors)."""

@@ -146,3 +146,27 @@ def test_collides_with_what_is_in_reach(x, height, expected):
     )
     y = 2.0 if x < 1.0 and x > 0.5 else 0.0
     assert world.collides(Pose(x, y), 0.3, height) is expected
+
+
+_CLUTTER = World(walls=[Wall((0, 0), (6, 0)), Wall((6, 0), (6, 4))],
+                 boxes=[Box((2, 2), (0.6, 0.4), yaw=0.5, height=0.5)],
+                 cylinders=[Cylinder((4, 1), 0.2, height=1.0)],
+                 holes=[Hole([(3, 3), (4, 3), (4, 3.6), (3, 3.6)])],
+                 containers=[Container(Pose(1, 3, 0.3))])
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1, 7), st.floats(-1, 5)), min_size=1, max_size=60),
+       st.floats(0.05, 0.8), st.sampled_from([0.25, 0.6, math.inf]))
+def test_many_centres_at_once_agree_with_one_at_a_time(
+        points: list[tuple[float, float]], radius: float, height: float) -> None:
+    many = _CLUTTER.collides_at(points, radius, height)
+    assert many.tolist() == [_CLUTTER.collides(Pose(x, y, 0.0), radius, height)
+                             for x, y in points]
+
+
+def test_many_centres_need_finite_pairs() -> None:
+    with pytest.raises(SimError, match=r"finite \(N, 2\) points, got shape \(3,\)"):
+        _CLUTTER.collides_at([1.0, 2.0, 3.0], 0.2)
+    with pytest.raises(SimError, match="finite"):
+        _CLUTTER.collides_at([[math.nan, 1.0]], 0.2)
