@@ -55,6 +55,7 @@ import numpy as np
 
 from petriflow.check import (
     LTS,
+    REDUCED,
     TAU,
     ReachabilityGraph,
     Result,
@@ -339,11 +340,14 @@ def _explore(graph: Graph, specs: Mapping[str, Sequence[str]], max_states: int |
 
 
 def _stats(result: Result, started: float, *sides: _Side) -> Stats:
+    """The explorations' sizes; the method of the decision, ``+reduced`` when the state
+    spaces were reduced."""
+    reduced = any(s.space.space.method == REDUCED for s in sides)
     return Stats(states=sum(len(s.space) for s in sides),
                  edges=sum(len(s.space.sources) for s in sides),
                  seconds=time.perf_counter() - started,
                  peak_bytes=max(s.space.space.peak_bytes for s in sides),
-                 method=result.stats.method)
+                 method=result.stats.method + ("+reduced" if reduced else ""))
 
 
 def _graph_lines(side: _Side, trace: Sequence[str]) -> tuple[Trace, list[str], list[str] | None]:

@@ -10,7 +10,7 @@ from petriflow.check._linear import (
     find_unsafe_candidates,
     prove_deadlock_free_by_state_equation,
 )
-from petriflow.check._reduce import reduced_graph
+from petriflow.check._reduce import REDUCED, reduced_graph
 from petriflow.check._result import Result, Stats, Trace, Verdict
 from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
@@ -50,6 +50,7 @@ from petriflow.check.structural import (
 
 __all__ = [
     "LTS",
+    "REDUCED",
     "TAU",
     "Diamond",
     "Formula",

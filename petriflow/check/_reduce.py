@@ -51,7 +51,10 @@ from petriflow.check._stubborn import _Bits, _bits_of, _check_budget, _Counts, _
 from petriflow.errors import CheckError
 from petriflow.nets import Net
 
-__all__ = ["reduced_graph"]
+__all__ = ["REDUCED", "reduced_graph"]
+
+#: The ``space.method`` of a reduced graph.
+REDUCED = "explicit+por(branching)"
 
 #: The longest idle loop recognised (a node's cycle is a handful of steps).
 _LOOP = 16
@@ -192,7 +195,7 @@ def _search(engine: _Engine[Any], invisible: int, max_states: int | None,
         # a reduced graph decides neither safety nor boundedness, except by a counterexample
         safe=False if top > 1 else None, bounded=None, max_tokens=top, deadlocks=deadlocks,
         seconds=time.monotonic() - started, peak_bytes=peak + markings.nbytes,
-        levels=max(depth) + 1, method="explicit+por(branching)")
+        levels=max(depth) + 1, method=REDUCED)
     return ReachabilityGraph(net, markings.astype(np.uint8 if top < 256 else np.int64),
                              np.asarray(sources, dtype=np.int64),
                              np.asarray(fired, dtype=np.int64),

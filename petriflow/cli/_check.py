@@ -179,7 +179,8 @@ _CHECKS: dict[str, Callable[[Net, argparse.Namespace], Result]] = {
 def _how(stats: Stats) -> str:
     if stats.method.startswith("structural:"):
         return f"structural: {stats.method.split(':', 1)[1]}"
-    search = "reduced search" if stats.method == "explicit+por" else "full search"
+    reduced = stats.method == "explicit+por" or stats.method.endswith("+reduced")
+    search = "reduced search" if reduced else "full search"
     return f"{search}, {stats.states} states"
 
 

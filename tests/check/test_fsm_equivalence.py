@@ -100,6 +100,8 @@ def test_figure_7_3_hand_built_afg_is_equivalent_to_its_fsm() -> None:
                                         equivalence=equivalence)
         assert reduced.verdict is Verdict.HOLDS
         assert reduced.stats.states < full.stats.states / 5
+        assert reduced.stats.method.endswith("+reduced")
+        assert not full.stats.method.endswith("+reduced")
 
 
 def test_figure_7_3_translated_by_petriflow_is_proved_on_the_reduced_state_space() -> None:

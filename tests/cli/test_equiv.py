@@ -97,7 +97,8 @@ def test_check_fsm_equivalence_with_another_equivalence_and_no_reduction(
 def test_check_proves_the_fetch_cube_machine(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(capsys, "check", str(FIXTURES / "fetch_cube_fsm.py"), "--property",
                        "fsm-equivalence")
-    assert code == 0 and out.startswith("fetch_cube_afg: fsm-equivalence holds"), out
+    assert code == 0 and out.startswith("fetch_cube_afg: fsm-equivalence holds  (reduced "
+                                        "search, "), out
 
 
 def test_check_fsm_equivalence_json(capsys: pytest.CaptureFixture[str]) -> None:
