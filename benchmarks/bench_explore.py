@@ -36,7 +36,7 @@ from petriflow.nets import Net  # noqa: E402
 from petriflow.nets.pnml import read_pnml  # noqa: E402
 from petriflow.nets.promela import write_promela  # noqa: E402
 
-MCC = HERE.parent.parent / "shared" / "benchmarks" / "mcc"
+MCC = HERE / "mcc"
 REFERENDUM = "Referendum-PT-0015"
 
 _CHILD = """

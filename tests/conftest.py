@@ -1,8 +1,8 @@
 """Fixtures shared by the whole test suite.
 
-The benchmark nets live outside the repository, in ``shared/`` beside it (CI checks the
-repository out fresh with ``../shared`` next to it); tests that need them skip, saying why,
-when it is absent.  Tests that need Graphviz's ``dot`` program ask for ``requires_dot``.
+The Model Checking Contest nets the tests need are vendored in ``benchmarks/mcc`` (public
+models, with their published answers in ``known.csv``), so a fresh clone runs every test.
+Tests that need Graphviz's ``dot`` program ask for ``requires_dot``.
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ if os.environ.get("CI"):
 
 #: The repository root (the folder holding ``pyproject.toml``).
 REPO_ROOT = Path(__file__).resolve().parents[1]
-#: Where the shared material (dissertation, benchmark nets) is expected.
-SHARED_DIR = (REPO_ROOT.parent / "shared").resolve()
+#: The vendored Model Checking Contest nets and their published answers.
+MCC_DIR = REPO_ROOT / "benchmarks" / "mcc"
 
 
 class MccModel(NamedTuple):
@@ -43,20 +43,11 @@ class MccModel(NamedTuple):
 
 
 @pytest.fixture(scope="session")
-def shared_dir() -> Path:
-    """``<repo>/../shared``; skips the test when it is absent."""
-    if not SHARED_DIR.is_dir():
-        pytest.skip(f"shared material not found at {SHARED_DIR} (expected beside the repository)")
-    return SHARED_DIR
-
-
-@pytest.fixture(scope="session")
-def mcc_dir(shared_dir: Path) -> Path:
-    """The folder of Model Checking Contest nets (``shared/benchmarks/mcc``)."""
-    path = shared_dir / "benchmarks" / "mcc"
-    if not (path / "known.csv").is_file():
-        pytest.skip(f"MCC benchmark nets not found at {path}")
-    return path
+def mcc_dir() -> Path:
+    """The folder of vendored Model Checking Contest nets (``benchmarks/mcc``)."""
+    if not (MCC_DIR / "known.csv").is_file():
+        raise AssertionError(f"the vendored MCC nets are missing from {MCC_DIR}")
+    return MCC_DIR
 
 
 @pytest.fixture(scope="session")

@@ -15,11 +15,9 @@ from hypothesis import strategies as st
 from petriflow.errors import ExportError, PnmlError
 from petriflow.nets import Net, NetBuilder, Place, Transition, fire
 from petriflow.nets.pnml import PTNET_TYPE, parse_pnml, read_pnml, to_pnml, write_pnml
+from tests.conftest import MCC_DIR as MCC
 
-MCC = Path("/work/shared/benchmarks/mcc")
-KNOWN = (list(csv.DictReader((MCC / "known.csv").read_text().splitlines()))
-         if MCC.is_dir() else [])
-needs_mcc = pytest.mark.skipif(not KNOWN, reason=f"MCC benchmarks not found in {MCC}")
+KNOWN = list(csv.DictReader((MCC / "known.csv").read_text().splitlines()))
 
 
 def doc(body: str, *, type_: str = PTNET_TYPE, page: bool = True) -> str:
@@ -40,7 +38,6 @@ def arc(ident: str, source: str, target: str, weight: int | str | None = None) -
 # -- the MCC models --------------------------------------------------------------------
 
 
-@needs_mcc
 @pytest.mark.parametrize("row", KNOWN, ids=[r["model"] for r in KNOWN])
 def test_reads_every_mcc_model_with_the_published_counts(row: dict[str, str]) -> None:
     net = read_pnml(MCC / f"{row['model']}.pnml")
@@ -50,13 +47,11 @@ def test_reads_every_mcc_model_with_the_published_counts(row: dict[str, str]) ->
     assert parse_pnml(to_pnml(net)) == net
 
 
-@needs_mcc
 def test_kanban_keeps_its_2000_token_markings() -> None:
     net = read_pnml(MCC / "Kanban-PT-02000.pnml")
     assert net.describe_marking(net.initial) == {"P1": 2000, "P2": 2000, "P3": 2000, "P4": 2000}
 
 
-@needs_mcc
 def test_mcc_names_are_ids_and_the_first_firing_matches_the_file() -> None:
     net = read_pnml(MCC / "Sudoku-PT-AN01.pnml")
     assert [p.name for p in net.places] == ["Rows_0_0", "Board_0_0_0", "Cells_0_0",

@@ -22,10 +22,9 @@ from petriflow.nets.promela import (
     to_promela,
     write_promela,
 )
+from tests.conftest import MCC_DIR as MCC
 
-MCC = Path("/work/shared/benchmarks/mcc")
-KNOWN = {r["model"]: r for r in csv.DictReader((MCC / "known.csv").read_text().splitlines())} \
-    if MCC.is_dir() else {}
+KNOWN = {r["model"]: r for r in csv.DictReader((MCC / "known.csv").read_text().splitlines())}
 SMALL_MCC = ["Sudoku-PT-AN01", "ERK-PT-000001", "ShieldRVt-PT-001A", "Angiogenesis-PT-01",
              "Raft-PT-02"]
 
@@ -187,7 +186,6 @@ def test_spin_agrees_with_a_bfs_over_fire(name: str, tmp_path: Path) -> None:
 
 
 @needs_spin
-@pytest.mark.skipif(not KNOWN, reason=f"MCC benchmarks not found in {MCC}")
 @pytest.mark.parametrize("model", SMALL_MCC)
 def test_spin_matches_the_mcc_answers_and_the_bfs(model: str) -> None:
     net = read_pnml(MCC / f"{model}.pnml")
