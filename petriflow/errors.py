@@ -25,6 +25,7 @@ __all__ = [
     "ParameterError",
     "PetriflowError",
     "PnmlError",
+    "RecordError",
     "ReplayError",
     "RunError",
     "SimError",
@@ -124,13 +125,39 @@ class CheckError(PetriflowError, ValueError):
     """A check was asked for something it cannot decide (an unknown property, a bad budget)."""
 
 
-class ReplayError(PetriflowError, ValueError):
-    """A recorded run is not a firing sequence of its net: ``step`` and ``transition`` say where."""
+class RecordError(PetriflowError, ValueError):
+    """A run record cannot be used: its file is not a record (not UTF-8, not JSON, nested
+    too deeply, a key missing or of the wrong type, no segments), or it is not a run of
+    the nets it is replayed against.
+
+    ``file`` names the file the record was read from (``None`` for a record made in
+    Python) and ``element`` the part at fault, as a path into the JSON document
+    (``segments[1].firings[7]``; ``None`` for the document as a whole).
+    """
 
     def __init__(
-        self, message: str, *, step: int | None = None, transition: str | None = None
+        self, message: str, *, file: str | None = None, element: str | None = None
     ) -> None:
-        super().__init__(message)
+        super().__init__(f"{file}: {message}" if file is not None else message)
+        self.file = file
+        self.element = element
+
+
+class ReplayError(RecordError):
+    """A recorded run is not a firing sequence of its net: ``step`` (counted over the whole
+    record) and ``transition`` say where, ``element`` names the segment or firing.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        step: int | None = None,
+        transition: str | None = None,
+        file: str | None = None,
+        element: str | None = None,
+    ) -> None:
+        super().__init__(message, file=file, element=element)
         self.step = step
         self.transition = transition
 

@@ -10,11 +10,18 @@ What node code may call on ``self`` while a handler runs (the typed API of
 ``self.trigger("event", value)`` and ``self.publish("output", value)``;
 ``self.is_active()`` tells the node's activity (AFG); ``self.params`` holds the parameters
 (settable while running with :meth:`Runtime.set_param`), ``self.clock`` is the runtime's
-clock and ``self.node_id`` the node's id.  The runtime enforces the node's contract: an
-``always`` event not triggered (or triggered twice) in a run, or two members of an
-exclusive group in one run, raise :class:`~petriflow.errors.ContractError`.  A handler
-returns its outputs: the message of its one output, a tuple or dict for several, ``None``
-for ``⊥`` (no message).
+clock and ``self.node_id`` the node's id.  A handler returns its outputs: the message of
+its one output, a tuple or a dict (of some of them; the others get ``⊥``) for several,
+``None`` for ``⊥`` (no message).
+
+The runtime enforces the node's contract on every run of a handler: a return value of the
+wrong shape or naming an output the node does not have, a message of the wrong type, an
+event the handler may not trigger, an ``always`` event not triggered (or triggered twice),
+or two members of an exclusive group in one run raise
+:class:`~petriflow.errors.ContractError` (node code that catches it has still broken its
+contract).  Each failure, a breach or an exception of node code
+(:class:`~petriflow.errors.NodeError`), is recorded as an :class:`Incident` and handled by
+the runtime's ``on_error`` policy: ``"stop"`` the run, or ``"disable"`` the node.
 
 >>> from petriflow.graph import Graph, node
 >>> @node

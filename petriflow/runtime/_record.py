@@ -19,10 +19,89 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from petriflow.errors import FiringError, ReplayError
+from petriflow.errors import FiringError, RecordError, ReplayError
 from petriflow.nets import Marking, Net, fire
+from petriflow.runtime._text import describe
 
 __all__ = ["Record", "Segment", "load_record", "replay", "save_record"]
+
+#: the format a record file names, and the keys of its document and of each segment
+FORMAT = "petriflow-record/1"
+_KEYS = ("format", "segments", "incidents")
+_SEGMENT_KEYS = ("net", "reason", "firings", "start", "end")
+#: why a segment begins: the run started, the graph changed, the activity was reset
+REASONS = ("start", "change", "reset-activity")
+
+
+class _Invalid(Exception):
+    """One part of a record is not what a record holds (``element``: where, as a path)."""
+
+    def __init__(self, element: str, detail: str) -> None:
+        super().__init__(f"{element} {detail}")
+        self.element = element
+        self.detail = detail
+
+
+def _kind(value: object) -> str:
+    """How a value reads in a message about a JSON document: a scalar as JSON writes it,
+    a container by its kind."""
+    if value is None or isinstance(value, bool):
+        return json.dumps(value)
+    if type(value) in (str, int, float):
+        return describe(value)
+    if isinstance(value, dict):
+        return "an object"
+    if isinstance(value, list):
+        return "a list"
+    return f"{describe(value)} ({type(value).__name__})"
+
+
+def _check_tokens(tokens: object, element: str) -> None:
+    if tokens is None:
+        return
+    if not isinstance(tokens, Mapping):
+        raise _Invalid(element, f"is {_kind(tokens)}; a marking is {{place: tokens}} or null")
+    for place, count in tokens.items():
+        if not isinstance(place, str):
+            raise _Invalid(element, f"names place {_kind(place)}; place names are strings")
+        if isinstance(count, bool) or not isinstance(count, int) or count < 0:
+            raise _Invalid(f"{element}[{place!r}]",
+                           f"is {_kind(count)}; token counts are integers >= 0")
+
+
+def _check_segment(net: object, firings: object, start: object, end: object,
+                   reason: object) -> None:
+    """Every field of a segment is of its type (what its constructor and the JSON reader
+    both require)."""
+    if not isinstance(net, str):
+        raise _Invalid("net", f"is {_kind(net)}; a net is named by a string")
+    if not isinstance(reason, str) or reason not in REASONS:
+        raise _Invalid("reason", f"is {_kind(reason)}; a segment begins for one of: "
+                                 f"{', '.join(REASONS)}")
+    if isinstance(firings, str) or not isinstance(firings, Sequence):
+        raise _Invalid("firings", f"is {_kind(firings)}; firings are a list of transition "
+                                  f"names")
+    for i, name in enumerate(firings):
+        if not isinstance(name, str):
+            raise _Invalid(f"firings[{i}]", f"is {_kind(name)}; a firing is a transition name "
+                                            f"(a string)")
+    _check_tokens(start, "start")
+    _check_tokens(end, "end")
+
+
+def _check_incidents(incidents: object) -> None:
+    if isinstance(incidents, str) or not isinstance(incidents, Sequence):
+        raise _Invalid("incidents", f"is {_kind(incidents)}; incidents are a list of lines")
+    for i, line in enumerate(incidents):
+        if not isinstance(line, str):
+            raise _Invalid(f"incidents[{i}]", f"is {_kind(line)}; an incident is a line of "
+                                              f"text")
+
+
+def _refused(error: _Invalid, file: str | None, prefix: str = "") -> RecordError:
+    element = prefix + error.element
+    return RecordError(f"not a petriflow run record: {element} {error.detail}", file=file,
+                       element=element)
 
 
 def _frozen(tokens: Mapping[str, int] | None) -> Mapping[str, int] | None:
@@ -35,7 +114,8 @@ class Segment:
 
     ``start`` and ``end`` are ``{place: tokens}`` of the marked places; ``start=None`` means
     the net's initial marking.  ``reason`` says why the segment began (``"start"``,
-    ``"reset-activity"``, ``"change"``).
+    ``"reset-activity"``, ``"change"``).  A field of the wrong type raises
+    :class:`~petriflow.errors.RecordError`.
     """
 
     net: str
@@ -45,6 +125,11 @@ class Segment:
     reason: str = "start"
 
     def __post_init__(self) -> None:
+        try:
+            _check_segment(self.net, self.firings, self.start, self.end, self.reason)
+        except _Invalid as error:
+            raise RecordError(f"segment of net {describe(self.net)}: {error.element} "
+                              f"{error.detail}", element=error.element) from None
         object.__setattr__(self, "firings", tuple(self.firings))
         object.__setattr__(self, "start", _frozen(self.start))
         object.__setattr__(self, "end", _frozen(self.end))
@@ -56,13 +141,33 @@ class Segment:
 
 @dataclass(frozen=True, slots=True)
 class Record:
-    """A run's firing record (its segments) and its ``incidents`` (one line each)."""
+    """A run's firing record (its segments) and its ``incidents`` (one line each).
+
+    A record has at least one segment: a record of no segments is not a record of a run.
+    ``source`` names the file it was read from (it is not part of the value).
+    """
 
     segments: tuple[Segment, ...]
     incidents: tuple[str, ...] = field(default=())
+    source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "segments", tuple(self.segments))
+        segments = self.segments
+        if isinstance(segments, str | bytes) or not isinstance(segments, Sequence):
+            raise RecordError(f"a record's segments are a sequence of Segment, not "
+                              f"{_kind(segments)}", file=self.source, element="segments")
+        if not segments:
+            raise RecordError("a record has no segments: a record of no segments is not a "
+                              "record of a run", file=self.source, element="segments")
+        for i, segment in enumerate(segments):
+            if not isinstance(segment, Segment):
+                raise RecordError(f"segments[{i}] is {_kind(segment)}, not a Segment",
+                                  file=self.source, element=f"segments[{i}]")
+        try:
+            _check_incidents(self.incidents)
+        except _Invalid as error:
+            raise _refused(error, self.source) from None
+        object.__setattr__(self, "segments", tuple(segments))
         object.__setattr__(self, "incidents", tuple(self.incidents))
 
     @property
@@ -73,7 +178,7 @@ class Record:
     def to_json(self) -> str:
         """The record as JSON text (what :func:`save_record` writes)."""
         data: dict[str, Any] = {
-            "format": "petriflow-record/1",
+            "format": FORMAT,
             "segments": [{"net": s.net, "reason": s.reason, "firings": list(s.firings),
                           "start": None if s.start is None else dict(s.start),
                           "end": None if s.end is None else dict(s.end)}
@@ -83,18 +188,78 @@ class Record:
         return json.dumps(data, ensure_ascii=False, indent=1)
 
     @classmethod
-    def from_json(cls, text: str) -> Record:
-        """The record :meth:`to_json` wrote; a malformed text raises ``ReplayError``."""
+    def from_json(cls, text: str | bytes, *, source: str | None = None) -> Record:
+        """The record :meth:`to_json` wrote (text, or UTF-8 bytes); anything else raises
+        :class:`~petriflow.errors.RecordError` naming ``source`` (the file) and the part
+        at fault.
+
+        >>> Record.from_json('{"format": "petriflow-record/1", "segments": [], '
+        ...                  '"incidents": []}', source="run.json")
+        Traceback (most recent call last):
+        ...
+        petriflow.errors.RecordError: run.json: not a petriflow run record: segments is \
+an empty list; a record holds at least one segment
+        """
+        if isinstance(text, bytes | bytearray):
+            try:
+                text = bytes(text).decode("utf-8")
+            except UnicodeDecodeError as error:
+                raise RecordError(f"not a petriflow run record: byte {error.start} is not "
+                                  f"UTF-8 (a record is UTF-8 JSON text)", file=source) from None
         try:
             data = json.loads(text)
-            if data.get("format") != "petriflow-record/1":
-                raise ValueError(f"format is {data.get('format')!r}, expected "
-                                 f"'petriflow-record/1'")
-            segments = tuple(Segment(s["net"], tuple(s["firings"]), s["start"], s["end"],
-                                     s["reason"]) for s in data["segments"])
-            return cls(segments, tuple(data.get("incidents", ())))
-        except (ValueError, KeyError, TypeError, AttributeError) as error:
-            raise ReplayError(f"not a petriflow run record: {error}") from None
+        except RecursionError:
+            raise RecordError("not a petriflow run record: its JSON is nested too deeply",
+                              file=source) from None
+        except ValueError as error:  # not JSON, or an integer of too many digits
+            raise RecordError(f"not a petriflow run record: not JSON ({error})",
+                              file=source) from None
+        try:
+            segments, incidents = _parse(data)
+        except _Invalid as error:
+            raise _refused(error, source) from None
+        return cls(segments, incidents, source)
+
+
+def _keys(data: object, keys: tuple[str, ...], element: str) -> dict[str, Any]:
+    """``data`` as an object with exactly ``keys``."""
+    if not isinstance(data, dict):
+        raise _Invalid(element, f"is {_kind(data)}; expected an object with keys "
+                                f"{', '.join(keys)}")
+    missing = next((k for k in keys if k not in data), None)
+    if missing is not None:
+        raise _Invalid(element, f"has no key {missing!r}; it needs: {', '.join(keys)}")
+    unknown = next((k for k in data if k not in keys), None)
+    if unknown is not None:
+        raise _Invalid(element, f"has key {describe(unknown)}, which a record does not use; "
+                                f"its keys are: {', '.join(keys)}")
+    return data
+
+
+def _parse(data: object) -> tuple[tuple[Segment, ...], tuple[str, ...]]:
+    """The segments and incidents of a decoded record document."""
+    if isinstance(data, dict) and "format" in data and data["format"] != FORMAT:
+        raise _Invalid("format", f"is {_kind(data['format'])}, expected {FORMAT!r}")
+    doc = _keys(data, _KEYS, "the document")
+    raw = doc["segments"]
+    if not isinstance(raw, list):
+        raise _Invalid("segments", f"is {_kind(raw)}; segments are a list")
+    if not raw:
+        raise _Invalid("segments", "is an empty list; a record holds at least one segment")
+    segments = []
+    for i, item in enumerate(raw):
+        seg = _keys(item, _SEGMENT_KEYS, f"segments[{i}]")
+        fields = (seg["net"], seg["firings"], seg["start"], seg["end"], seg["reason"])
+        if not isinstance(fields[1], list):
+            raise _Invalid(f"segments[{i}].firings", f"is {_kind(fields[1])}; firings are a "
+                                                      f"list of transition names")
+        try:
+            _check_segment(*fields)
+        except _Invalid as error:
+            raise _Invalid(f"segments[{i}].{error.element}", error.detail) from None
+        segments.append(Segment(*fields))
+    _check_incidents(doc["incidents"])
+    return tuple(segments), tuple(doc["incidents"])
 
 
 def save_record(record: Record, path: str | Path) -> None:
@@ -111,22 +276,24 @@ def save_record(record: Record, path: str | Path) -> None:
 
 def load_record(path: str | Path) -> Record:
     """Read a record that :func:`save_record` wrote (example there); a file that holds
-    no record raises :class:`~petriflow.errors.ReplayError`."""
-    return Record.from_json(Path(path).read_text(encoding="utf-8"))
+    no record raises :class:`~petriflow.errors.RecordError` naming the file and the part
+    at fault."""
+    return Record.from_json(Path(path).read_bytes(), source=str(path))
 
 
 def replay(net: Net | Sequence[Net], record: Record) -> Marking:
     """Check that ``record`` is a run of ``net``; return the final marking.
 
-    Each segment must be a firing sequence of its net from its start marking (the net's
-    initial marking when ``start`` is ``None``), and must end in its recorded ``end``
-    marking.  ``net`` is one net for every segment, or one net per segment.  A firing the
-    net does not allow raises :class:`~petriflow.errors.ReplayError` with the ``step``
-    (counted over the whole record) and the ``transition``.
+    Each segment must be a firing sequence of its net (the one it names) from its start
+    marking (the net's initial marking when ``start`` is ``None``), and must end in its
+    recorded ``end`` marking.  ``net`` is one net for every segment, or one net per
+    segment.  A record that is not such a run raises :class:`~petriflow.errors.ReplayError`
+    (a :class:`~petriflow.errors.RecordError`) naming the record's file, the part at fault
+    and, for a firing, the ``step`` (counted over the whole record) and the ``transition``.
 
     Examples
     --------
-    >>> net = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, initial={"p": 1})
+    >>> net = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, initial={"p": 1}, name="n")
     >>> net.describe_marking(replay(net, Record((Segment("n", ("t",)),))))
     {'q': 1}
     >>> replay(net, Record((Segment("n", ("t", "t")),)))
@@ -135,29 +302,53 @@ def replay(net: Net | Sequence[Net], record: Record) -> Marking:
     petriflow.errors.ReplayError: step 1 of the record: transition 't' is not enabled: \
 place 'p' holds 0 tokens, it needs 1
     """
-    nets = [net] * len(record.segments) if isinstance(net, Net) else list(net)
-    if len(nets) != len(record.segments):
-        raise ReplayError(f"the record has {len(record.segments)} segments but {len(nets)} "
-                          f"nets were given; give one net, or one per segment")
+    if not isinstance(record, Record):
+        raise RecordError(f"replay needs a Record, got {_kind(record)}")
+    file, count = record.source, len(record.segments)
+    if isinstance(net, Net):
+        nets = [net] * count
+    elif isinstance(net, Sequence) and all(isinstance(n, Net) for n in net):
+        nets = list(net)
+    else:
+        raise RecordError(f"replay needs a Net or a sequence of Nets, got {_kind(net)}")
+    if len(nets) != count:
+        raise ReplayError(f"the record has {count} segments but {len(nets)} nets were given; "
+                          f"give one net, or one per segment", file=file)
     step = 0
     marking = Marking()
     for index, (n, segment) in enumerate(zip(nets, record.segments, strict=True)):
+        where = f"segments[{index}]"
+        if segment.net != n.name:
+            raise ReplayError(f"segment {index} is a run of net {segment.net!r}, but net "
+                              f"{n.name!r} was given for it", step=step, file=file,
+                              element=f"{where}.net")
         try:
             marking = n.initial if segment.start is None else n.marking(segment.start)
         except ValueError as error:
             raise ReplayError(f"segment {index} starts in a marking net {n.name!r} cannot "
-                              f"hold: {error}", step=step) from None
-        for name in segment.firings:
+                              f"hold: {error}", step=step, file=file,
+                              element=f"{where}.start") from None
+        for i, name in enumerate(segment.firings):
+            if name not in n.transition_index:
+                raise ReplayError(f"step {step} of the record: net {n.name!r} has no "
+                                  f"transition {name!r}", step=step, transition=name,
+                                  file=file, element=f"{where}.firings[{i}]")
             try:
                 marking = fire(n, marking, name)
-            except FiringError as error:
+            except (FiringError, ValueError) as error:
                 raise ReplayError(f"step {step} of the record: {error}", step=step,
-                                  transition=name) from None
-            except ValueError as error:
-                raise ReplayError(f"step {step} of the record: {error}", step=step,
-                                  transition=name) from None
+                                  transition=name, file=file,
+                                  element=f"{where}.firings[{i}]") from None
             step += 1
-        if segment.end is not None and n.describe_marking(marking) != dict(segment.end):
-            raise ReplayError(f"segment {index} ends in {n.describe_marking(marking)} but the "
-                              f"record says {dict(segment.end)}", step=step)
+        if segment.end is not None:
+            try:
+                end = n.marking(segment.end)
+            except ValueError as error:
+                raise ReplayError(f"segment {index} ends in a marking net {n.name!r} cannot "
+                                  f"hold: {error}", step=step, file=file,
+                                  element=f"{where}.end") from None
+            if end != marking:
+                raise ReplayError(f"segment {index} ends in {n.describe_marking(marking)} but "
+                                  f"the record says {dict(segment.end)}", step=step, file=file,
+                                  element=f"{where}.end")
     return marking

@@ -46,6 +46,7 @@ from petriflow.runtime._report import (
     Tap,
     TapMessage,
 )
+from petriflow.runtime._text import describe, describe_error
 
 __all__ = ["Runtime"]
 
@@ -67,6 +68,9 @@ class _Job:
     events: list[tuple[str, Any]] = field(default_factory=list)
     duration: float = 0.0
     running: bool = False
+    #: the first contract breach of this run's node code (kept even if the code caught the
+    #: ContractError it raised, so that a breach is never lost)
+    breach: ContractError | None = None
 
 
 @dataclass(slots=True)
@@ -176,9 +180,19 @@ class Runtime:
     groups
         ``{group: node ids}`` (threaded); a node in no group gets a thread of its own.
     on_error
-        What a failing node (an exception, a broken contract) does to the run: ``"stop"``
-        stops it and :meth:`run` raises the error; ``"disable"`` disables the node (it
-        keeps its tokens and never runs again) and the run goes on.  Both are recorded.
+        What a failing node does to the run.  A node fails when its code raises (anything,
+        ``SystemExit`` included; an exception that cannot be printed is described by its
+        type) or breaks its contract: a return value of the wrong shape or for an output it
+        does not have, a message of the wrong type, no message on an ``always`` output or one
+        on a ``never`` output, an event it has not or that this handler may not trigger, an
+        ``always`` event missed or triggered twice, two events of one exclusive group.  A
+        breach counts even when the node's code catches the ``ContractError`` it raised.
+        Every failure is an :class:`Incident` (:attr:`incidents`, and a line of the
+        record).  ``"stop"`` ends the run: :meth:`run` raises the
+        :class:`~petriflow.errors.NodeError` or :class:`~petriflow.errors.ContractError`.
+        ``"disable"`` disables the node (it keeps its tokens and never runs again) and the
+        run goes on.  A ``KeyboardInterrupt`` in node code stops the run under either
+        policy, and is raised on.
     record
         Whether to record the firing sequence (:attr:`record`).
 
@@ -365,8 +379,8 @@ class Runtime:
         except PetriflowError:
             raise
         except Exception as error:
-            raise NodeError(f"node {pn.id!r}: creating {cls.__name__}(**{pn.params!r}) "
-                            f"raised {type(error).__name__}: {error}", node=pn.id) from error
+            raise NodeError(f"node {pn.id!r}: creating {cls.__name__}(**{describe(pn.params)}) "
+                            f"raised {describe_error(error)}", node=pn.id) from error
         if not isinstance(getattr(obj, "params", None), dict):
             obj.params = {p.name: p.default for p in cls.spec.params} | pn.params
         obj._petriflow_context = _Context(self, pn.id)
@@ -423,7 +437,8 @@ class Runtime:
         With the threaded scheduler it returns once the handlers still running have
         finished, so that between runs no node code runs.  Raises the
         :class:`~petriflow.errors.NodeError` or :class:`~petriflow.errors.ContractError` of
-        a failing node under ``on_error="stop"`` (after recording it).
+        a failing node under ``on_error="stop"`` (after recording it as an incident; the
+        record replays up to the failure), and ``RunError`` on every later call.
         """
         if steps is not None and (not isinstance(steps, int) or steps < 0):
             raise RunError(f"steps={steps!r}: give a count >= 0")
@@ -687,16 +702,23 @@ class Runtime:
             live.longest = max(live.longest, job.duration)
         if live.disabled:
             return
+        if job.breach is not None:  # first, even when the code caught the error and went on
+            self._fail(live, job.breach, "contract", job.breach.port)
+            return
         if job.error is not None:
             error = job.error
-            if isinstance(error, ContractError):
-                self._fail(live, error, "contract", error.port)
-                return
-            if not isinstance(error, Exception):
-                raise error
             where = "process" if job.handler == "process" else f"slot {job.handler!r}"
-            wrapped = NodeError(f"node {pn.id!r} raised in {where}: "
-                                f"{type(error).__name__}: {error}", node=pn.id)
+            if isinstance(error, KeyboardInterrupt):
+                # the user's interrupt, not the node's fault: it stops the run whatever the
+                # policy, and goes on up once the run's state says where it stopped
+                interrupted = NodeError(f"node {pn.id!r} was interrupted in {where}",
+                                        node=pn.id)
+                interrupted.__cause__ = error
+                self._fail(live, interrupted, "node-error", None, stop=True)
+                raise error
+            # anything else node code raises is the node's failure, SystemExit included
+            wrapped = NodeError(f"node {pn.id!r} raised in {where}: {describe_error(error)}",
+                                node=pn.id)
             wrapped.__cause__ = error
             self._fail(live, wrapped, "node-error", None)
             return
@@ -707,8 +729,8 @@ class Runtime:
             else:
                 if job.result is not None:
                     raise ContractError(f"node {pn.id!r}: slot {job.handler!r} returned "
-                                        f"{job.result!r}; a slot sends by events, not by "
-                                        f"returning", node=pn.id, port=job.handler)
+                                        f"{describe(job.result)}; a slot sends by events, not "
+                                        f"by returning", node=pn.id, port=job.handler)
                 end = ("done", job.key)
             closing = self._closing(live, job)
         except ContractError as error:
@@ -745,37 +767,15 @@ class Runtime:
             port = pn.port
             return {port.name: job.result} if port is not None and port.kind == "*O" else {}
         data = live.data_outputs
-        result = job.result
-        if job.published:
-            if result is not None:
-                raise ContractError(f"node {pn.id!r} both published outputs and returned "
-                                    f"{result!r}; do one or the other", node=pn.id,
-                                    port=next(iter(job.published)))
-            outputs = dict(job.published)
-        elif not data:
-            if result is not None:
-                raise ContractError(f"node {pn.id!r} returned {result!r} but declares no "
-                                    f"outputs", node=pn.id)
-            outputs = {}
-        elif len(data) == 1:
-            outputs = {data[0].name: result}
-        elif isinstance(result, Mapping):
-            outputs = dict(result)
-        elif isinstance(result, tuple) and len(result) == len(data):
-            outputs = {o.name: v for o, v in zip(data, result, strict=True)}
-        elif result is None:
-            outputs = {}
-        else:
-            raise ContractError(f"node {pn.id!r} returned {result!r}; with outputs "
-                                f"{', '.join(o.name for o in data)} return a tuple of "
-                                f"{len(data)} or a dict", node=pn.id, port=data[0].name)
-        known = {o.name for o in data}
-        wrong = [k for k in outputs if k not in known] if len(outputs) > 1 or job.published \
-            else ()
-        if wrong:
-            raise ContractError(f"node {pn.id!r} has no output {wrong[0]!r}; its outputs are: "
-                                f"{', '.join(sorted(known)) or 'none'}", node=pn.id,
-                                port=wrong[0])
+        try:
+            outputs = _returned(pn.id, data, job.result, job.published)
+        except ContractError:
+            raise
+        except Exception as error:  # the returned object's own methods raised while read
+            raise ContractError(f"node {pn.id!r}: process returned {describe(job.result)}, "
+                                f"which raised {describe_error(error)} when read as its "
+                                f"outputs {', '.join(o.name for o in data)}",
+                                node=pn.id) from error
         for o in data:
             _check_emits(pn.id, o, outputs.get(o.name))
             _check_type(pn.id, "output", o.name, o.type, outputs.get(o.name))
@@ -907,8 +907,8 @@ class Runtime:
             value = [] if bottom else self._vals[place]
             if not isinstance(value, list | tuple):
                 self._stop_run(RunError(f"node {pn.id!r} iterates over input {port!r}, which "
-                                        f"received {value!r}; an iterating sub-graph takes "
-                                        f"lists", node=pn.id))
+                                        f"received {describe(value)}; an iterating sub-graph "
+                                        f"takes lists", node=pn.id))
                 return
             lists[port] = list(value)
         lengths = {len(v) for v in lists.values()}
@@ -921,7 +921,10 @@ class Runtime:
         self._iteration_arm(pn)
 
     def _stop_run(self, error: RunError) -> None:
-        """Stop the run for a failure outside node code; :meth:`run` raises ``error``."""
+        """Stop the run for a breach outside node code (an iterating sub-graph node fed
+        what it cannot iterate); it is an incident like any, and :meth:`run` raises it."""
+        self._incidents.append(Incident(self._steps, error.node or "", None, "contract",
+                                        str(error), "stopped"))
         self._error = error
         self._stop = True
 
@@ -962,9 +965,10 @@ class Runtime:
             tap._see(message)
 
     def _fail(self, live: _Live, error: PetriflowError, kind: Literal["node-error", "contract"],
-              port: str | None) -> None:
+              port: str | None, *, stop: bool = False) -> None:
+        """Record a node failure and apply the policy (``stop``: whatever the policy)."""
         live.errors += 1
-        action: Literal["stopped", "disabled"] = "stopped" if self.on_error == "stop" \
+        action: Literal["stopped", "disabled"] = "stopped" if stop or self.on_error == "stop" \
             else "disabled"
         self._incidents.append(Incident(self._steps, live.plan.id, port, kind, str(error),
                                         action))
@@ -980,13 +984,47 @@ class Runtime:
 
     # -- what node code calls ----------------------------------------------------------
 
+    def _caller(self, k: str) -> _Live:
+        live = self._live.get(k)
+        if live is None:
+            raise RunError(f"node {k!r} is no longer in graph {self.graph.name!r}: it was "
+                           f"removed by a change", node=k)
+        return live
+
+    def _breach(self, live: _Live, error: ContractError) -> None:
+        """Keep a breach of node code, so that code catching the raised error cannot hide
+        it: the running handler's breach ends its run; one outside any handler (from a
+        thread of the node's own) reaches the token game through the inbox."""
+        job = live.job
+        if job is not None and job.running:
+            if job.breach is None:
+                job.breach = error
+            return
+        with self._wake:
+            self._inbox.append(("breach", live.plan.id, error))
+            self._wake.notify_all()
+
     def _trigger(self, k: str, event: str, value: Any = None) -> None:
-        live = self._live[k]
+        live = self._caller(k)
+        try:
+            self._check_trigger(live, event, value)
+        except ContractError as error:
+            self._breach(live, error)
+            raise
+        if live.job is None:
+            raise AssertionError(f"node {k!r} triggered without a job")
+        live.job.events.append((event, value))
+
+    def _check_trigger(self, live: _Live, event: str, value: Any) -> None:
         pn, job = live.plan, live.job
-        spec = pn.spec
+        k, spec = pn.id, pn.spec
+        events = ", ".join(e.name for e in spec.events) if spec else ""
+        if not isinstance(event, str):
+            raise ContractError(f"node {k!r} triggered {describe(event)}, which is no event "
+                                f"name; its events are: {events or 'none'}", node=k,
+                                port=describe(event))
         decl = spec.port(event) if spec is not None else None
         if spec is None or decl is None or decl.kind != "event":
-            events = ", ".join(e.name for e in spec.events) if spec else ""
             raise ContractError(f"node {k!r} has no event {event!r}; its events are: "
                                 f"{events or 'none'}", node=k, port=event)
         if job is None or not job.running:
@@ -1011,14 +1049,24 @@ class Runtime:
                                 f"in one run; its contract (always=True) says exactly once",
                                 node=k, port=event)
         _check_type(k, "event", event, decl.type, value)
-        job.events.append((event, value))
 
     def _publish(self, k: str, port: str, value: Any) -> None:
-        live = self._live[k]
+        live = self._caller(k)
         job = live.job
-        if job is None or job.handler != "process" or not job.running:
-            raise ContractError(f"node {k!r} published on {port!r} outside process",
-                                node=k, port=port)
+        outputs = [o.name for o in live.data_outputs]
+        error = None
+        if not isinstance(port, str) or port not in outputs:
+            error = ContractError(f"node {k!r} has no output {describe(port)}; its outputs "
+                                  f"are: {', '.join(outputs) or 'none'}", node=k,
+                                  port=port if isinstance(port, str) else describe(port))
+        elif job is None or job.handler != "process" or not job.running:
+            error = ContractError(f"node {k!r} published on {port!r} outside process",
+                                  node=k, port=port)
+        if error is not None:
+            self._breach(live, error)
+            raise error
+        if job is None:
+            raise AssertionError(f"node {k!r} published without a job")
         job.published[port] = value
 
     # -- parameters --------------------------------------------------------------------
@@ -1068,6 +1116,11 @@ class Runtime:
             self._wake.notify_all()
 
     def _deliver(self, what: str, port: str, value: Any) -> None:
+        if what == "breach":  # node code broke its contract outside its handlers
+            node = self._live.get(port)
+            if node is not None and not node.disabled:
+                self._fail(node, value, "contract", value.port)
+            return
         live = self._live["*" + port]
         live.queue.append(value)
         pn = live.plan
@@ -1272,21 +1325,66 @@ class Runtime:
                         net.describe_marking(marks))
 
 
+def _returned(k: str, data: tuple[Output, ...], result: Any,
+              published: Mapping[str, Any]) -> dict[str, Any]:
+    """``{output: message}`` from what ``process`` returned or published; a value of the
+    wrong shape, or naming an output the node does not have, breaks its contract."""
+    names = [o.name for o in data]
+    if published:
+        if result is not None:
+            raise ContractError(f"node {k!r} both published outputs and returned "
+                                f"{describe(result)}; do one or the other", node=k,
+                                port=next(iter(published)))
+        return dict(published)
+    if not data:
+        if result is not None:
+            raise ContractError(f"node {k!r} returned {describe(result)} but declares no "
+                                f"outputs", node=k)
+        return {}
+    if len(data) == 1:
+        return {names[0]: result}
+    if result is None:
+        return {}
+    if isinstance(result, Mapping):
+        outputs = dict(result)
+        wrong = next((key for key in outputs if not isinstance(key, str) or key not in names),
+                     None)
+        if wrong is not None:
+            raise ContractError(f"node {k!r} returned a message for output {describe(wrong)}, "
+                                f"which it does not have; its outputs are: {', '.join(names)}",
+                                node=k, port=wrong if isinstance(wrong, str) else describe(wrong))
+        return outputs
+    if isinstance(result, tuple) and len(result) == len(data):
+        return dict(zip(names, result, strict=True))
+    shape = f"a tuple of {len(result)}" if isinstance(result, tuple) else \
+        f"{describe(result)} ({type(result).__name__})"
+    raise ContractError(f"node {k!r} returned {shape}; with outputs {', '.join(names)} return "
+                        f"a tuple of {len(data)}, a dict of some of them, or None", node=k)
+
+
 def _check_emits(k: str, output: Output, value: Any) -> None:
     if value is None and output.emits == "always":
         raise ContractError(f"node {k!r} sent no message on output {output.name!r}, which its "
                             f"contract declares emits='always'", node=k, port=output.name)
     if value is not None and output.emits == "never":
-        raise ContractError(f"node {k!r} sent {value!r} on output {output.name!r}, which its "
-                            f"contract declares emits='never'", node=k, port=output.name)
+        raise ContractError(f"node {k!r} sent {describe(value)} on output {output.name!r}, "
+                            f"which its contract declares emits='never'", node=k,
+                            port=output.name)
 
 
 def _check_type(k: str, kind: str, port: str, tp: Any, value: Any) -> None:
     """A message must be of its port's declared type; ``None`` is ``⊥`` (or an event
     without a value) and always fits."""
-    if value is not None and not conforms(value, tp):
-        raise ContractError(f"node {k!r} sent {value!r} ({type(value).__name__}) on {kind} "
-                            f"{port!r}, which is declared {type_name(tp)}", node=k, port=port)
+    if value is None:
+        return
+    try:
+        fits = conforms(value, tp)
+    except Exception:  # a value whose class lookup raises fits no type
+        fits = False
+    if not fits:
+        raise ContractError(f"node {k!r} sent {describe(value)} ({type(value).__name__}) on "
+                            f"{kind} {port!r}, which is declared {type_name(tp)}", node=k,
+                            port=port)
 
 
 def _gate_closed(pn: PlanNode, act: int) -> bool:

@@ -860,3 +860,5 @@ def test_an_iterating_subgraph_needs_a_list() -> None:
                                        "iterating sub-graph takes lists") as info:
         rt.run(steps=300)
     assert info.value.node == "v"
+    assert [(i.node, i.kind, i.action) for i in rt.incidents] == [("v", "contract", "stopped")]
+    assert replay(rt.net, rt.record) == rt.marking
