@@ -313,7 +313,7 @@ place 'p' holds 0 tokens, it needs 1
         raise RecordError(f"replay needs a Net or a sequence of Nets, got {_kind(net)}")
     if len(nets) != count:
         raise ReplayError(f"the record has {count} segments but {len(nets)} nets were given; "
-                          f"give one net, or one per segment", file=file)
+                          f"give one net, or one per segment", file=file, element="segments")
     step = 0
     marking = Marking()
     for index, (n, segment) in enumerate(zip(nets, record.segments, strict=True)):
