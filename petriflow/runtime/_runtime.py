@@ -905,25 +905,31 @@ class Runtime:
         lists: dict[str, list[Any]] = {}
         for port, place, bottom in pn.iter_ti[t]:
             value = [] if bottom else self._vals[place]
-            if not isinstance(value, list | tuple):
-                self._stop_run(RunError(f"node {pn.id!r} iterates over input {port!r}, which "
-                                        f"received {describe(value)}; an iterating sub-graph "
-                                        f"takes lists", node=pn.id))
+            try:
+                # a list subclass of the sender's may fail to be read: no list either
+                items = list(value) if isinstance(value, list | tuple) else None
+            except Exception:
+                items = None
+            if items is None:
+                self._stop_run(ContractError(f"node {pn.id!r} iterates over input {port!r}, "
+                                             f"which received {describe(value)}; an iterating "
+                                             f"sub-graph takes lists", node=pn.id, port=port))
                 return
-            lists[port] = list(value)
+            lists[port] = items
         lengths = {len(v) for v in lists.values()}
         if len(lengths) > 1:
-            self._stop_run(RunError(f"node {pn.id!r} iterates over lists of different lengths "
-                                    f"({', '.join(f'{p}: {len(v)}' for p, v in lists.items())}"
-                                    f"); its inputs must be lists of one length", node=pn.id))
+            sizes = ", ".join(f"{p}: {len(v)}" for p, v in lists.items())
+            self._stop_run(ContractError(f"node {pn.id!r} iterates over lists of different "
+                                         f"lengths ({sizes}); its inputs must be lists of one "
+                                         f"length", node=pn.id))
             return
         self._iterations[pn.id] = _Iteration(lists, lengths.pop() if lengths else 0)
         self._iteration_arm(pn)
 
-    def _stop_run(self, error: RunError) -> None:
+    def _stop_run(self, error: ContractError) -> None:
         """Stop the run for a breach outside node code (an iterating sub-graph node fed
         what it cannot iterate); it is an incident like any, and :meth:`run` raises it."""
-        self._incidents.append(Incident(self._steps, error.node or "", None, "contract",
+        self._incidents.append(Incident(self._steps, error.node or "", error.port, "contract",
                                         str(error), "stopped"))
         self._error = error
         self._stop = True

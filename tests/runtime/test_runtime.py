@@ -859,6 +859,7 @@ def test_an_iterating_subgraph_needs_a_list() -> None:
     with pytest.raises(RunError, match="iterates over input 'x', which received 7; an "
                                        "iterating sub-graph takes lists") as info:
         rt.run(steps=300)
-    assert info.value.node == "v"
+    assert isinstance(info.value, ContractError) and (info.value.node, info.value.port) == \
+        ("v", "x")
     assert [(i.node, i.kind, i.action) for i in rt.incidents] == [("v", "contract", "stopped")]
     assert replay(rt.net, rt.record) == rt.marking
