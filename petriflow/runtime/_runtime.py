@@ -18,13 +18,15 @@ the places each firing touched; markings are one mutable list, never copied per 
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import math
 import random
+import signal
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any, Literal
@@ -234,6 +236,7 @@ class Runtime:
         self._rng = random.Random(seed)
         self._param_lock = threading.Lock()
         self._stop = False
+        self._interrupted = False
         self._error: PetriflowError | None = None
         self._incidents: list[Incident] = []
         self._segments: list[Segment] = []
@@ -458,14 +461,44 @@ class Runtime:
         limit = -1 if steps is None else steps
         base = self._steps
         try:
-            fired, reason = self._loop(limit, until)
-            self._steps = base + fired
-            self._settle()
+            with self._graceful_interrupt():
+                fired, reason = self._loop(limit, until)
+                self._steps = base + fired
+                self._settle()
         finally:
             self._running = False
+        if self._interrupted:
+            self._interrupted = False
+            raise KeyboardInterrupt
         if self._error is not None:
             raise self._error
         return RunReport(fired, reason, clock.now() - began, time.perf_counter() - wall)
+
+    @contextlib.contextmanager
+    def _graceful_interrupt(self) -> Iterator[None]:
+        """Let a Ctrl-C end the run between two firings, not inside one.
+
+        An interrupt landing in the middle of a firing would leave a marking and a record
+        that disagree (the record would not replay).  While a run goes on in the main
+        thread, the first SIGINT asks the run to stop after the firing and handler under
+        way and :meth:`run` then raises ``KeyboardInterrupt``; a second one raises at once,
+        for a handler that does not return.  A program's own SIGINT handler is left alone.
+        """
+        if threading.current_thread() is not threading.main_thread() or \
+                signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+            yield
+            return
+
+        def interrupt(signum: int, frame: object) -> None:
+            if self._interrupted:
+                raise KeyboardInterrupt
+            self._interrupted = self._stop = True
+
+        signal.signal(signal.SIGINT, interrupt)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
 
     def _loop(self, limit: int, until: float | None,
               ) -> tuple[int, Literal["steps", "duration", "dead", "stopped", "error"]]:

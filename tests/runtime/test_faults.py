@@ -4,6 +4,7 @@ the node's code raises, returns or catches, and the record replays up to it."""
 from __future__ import annotations
 
 import contextlib
+import signal
 import threading
 from collections.abc import Iterator, Mapping
 from typing import Any
@@ -371,3 +372,93 @@ def test_a_slot_returning_an_unprintable_value_breaks_its_contract() -> None:
                                             r"sends by events") as info:
         rt.run(steps=100)
     assert (info.value.node, info.value.port) == ("ans", "hear")
+
+
+# -- Ctrl-C ---------------------------------------------------------------------------------
+
+class Interrupting(Node):
+    """Sends itself SIGINT ``times`` times on its fifth run, as a user's Ctrl-C would."""
+
+    x = Input(int)
+    times = 1
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.runs = 0
+
+    def process(self, x: int) -> None:
+        self.runs += 1
+        if self.runs == 5:
+            for _ in range(self.times):
+                signal.raise_signal(signal.SIGINT)
+
+
+@pytest.fixture
+def default_sigint() -> Iterator[None]:
+    """Python's own SIGINT handler, as a program has it (a test runner may install its own)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _interrupting(times: int) -> Runtime:
+    g = Graph("ctrlc")
+    mid = g.add(type("Interrupting", (Interrupting,), {"times": times}), "mid")
+    g.connect(g.add(Counter, "src").out, mid.x)
+    return Runtime(g)
+
+
+@pytest.mark.usefixtures("default_sigint")
+def test_a_ctrl_c_ends_the_run_between_firings_so_the_record_replays_and_it_can_go_on() -> None:
+    rt = _interrupting(1)
+    with pytest.raises(KeyboardInterrupt):
+        rt.run(steps=10_000)
+    assert rt.incidents == () and rt.node("mid").runs == 5  # the handler under way finished
+    assert replay(rt.net, rt.record) == rt.marking
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    rt.run(steps=200)
+    assert rt.node("mid").runs > 5 and replay(rt.net, rt.record) == rt.marking
+
+
+@pytest.mark.usefixtures("default_sigint")
+def test_a_second_ctrl_c_interrupts_the_handler_that_does_not_return() -> None:
+    rt = _interrupting(2)
+    with pytest.raises(KeyboardInterrupt):
+        rt.run(steps=10_000)
+    assert [(i.node, i.action) for i in rt.incidents] == [("mid", "stopped")]
+    assert "node 'mid' was interrupted in process" in rt.incidents[0].message
+    assert replay(rt.net, rt.record) == rt.marking
+
+
+class Alarm(Node):
+    """A source that, on its first run, has another thread send SIGINT after ``delay``."""
+
+    out = Output(int)
+    delay = 0.0
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.timer: threading.Timer | None = None
+
+    def process(self) -> int:
+        if self.timer is None:
+            self.timer = threading.Timer(self.delay, signal.raise_signal, (signal.SIGINT,))
+            self.timer.start()
+        return 1
+
+
+@pytest.mark.parametrize("scheduler", SCHEDULERS)
+@pytest.mark.usefixtures("default_sigint")
+def test_a_ctrl_c_from_outside_at_any_moment_leaves_a_record_that_replays(
+        scheduler: str) -> None:
+    for delay in (0.0, 0.001, 0.003, 0.007, 0.015):
+        g = Graph("ctrlc")
+        alarm = type("Alarm", (Alarm,), {"delay": delay})
+        g.connect(g.add(alarm, "src").out, g.add(Collect, "col").x)
+        with Runtime(g, scheduler=scheduler) as rt:  # type: ignore[arg-type]
+            with pytest.raises(KeyboardInterrupt):
+                rt.run(steps=10**9)
+            rt.node("src").timer.join()
+            assert rt.incidents == () and replay(rt.net, rt.record) == rt.marking
