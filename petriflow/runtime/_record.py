@@ -7,7 +7,11 @@ outside the token game has one segment starting at the net's initial marking; a 
 
 :func:`replay` checks a record against the nets with :func:`petriflow.nets.fire` only, so
 it is independent of the runtime's own firing code: a record that replays is a run the
-model allows.
+model allows.  What is not a record (a file that is not UTF-8 JSON, nested too deeply, a
+key missing, unknown or of the wrong type, no segments) and a record that is not a run of
+its nets (a segment of another net, a transition or place the net lacks, a firing it does
+not enable, another end marking) are refused with a
+:class:`~petriflow.errors.RecordError` naming the file and the part at fault.
 """
 
 from __future__ import annotations

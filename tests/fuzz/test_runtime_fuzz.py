@@ -90,6 +90,8 @@ class Call:
 
     ops: tuple[tuple[Any, ...], ...]
     kind: str | None
+    #: how it breaks the contract, for the statistics of a campaign
+    label: str = ""
 
 
 def _good_value() -> st.SearchStrategy[Any]:
@@ -118,7 +120,8 @@ def process_calls(draw: st.DrawFn) -> Call:
     if breach is None:
         return Call((*prefix, *finish), None)
     if breach == "miss-tick":
-        return Call((*[op for op in prefix if op[1] != "tick"], *finish), "contract")
+        return Call((*[op for op in prefix if op[1] != "tick"], *finish), "contract",
+                    "missed an always event")
     if breach == "trigger":
         name, value = draw(st.sampled_from([
             ("nope", 1), (3, 1), (None, 1), ("back", 1), ("tick", None), ("e1", "loud"),
@@ -126,20 +129,25 @@ def process_calls(draw: st.DrawFn) -> Call:
         if name in ("e1", "e2"):  # a wrong value type: no group member before it
             prefix = [op for op in prefix if op[1] not in ("e1", "e2")]
         op = ("trigger", name, value, swallow)
-        return Call((*prefix, op, *finish), "contract")
+        return Call((*prefix, op, *finish), "contract",
+                    f"bad trigger{' (caught)' if swallow else ''}")
     if breach == "group":
         prefix = [op for op in prefix if op[1] not in ("e1", "e2")]
         first, second = draw(st.sampled_from([("e1", "e2"), ("e2", "e1"), ("e1", "e1")]))
         return Call((*prefix, ("trigger", first, 1, False), ("trigger", second, 2, swallow),
-                     *finish), "contract")
+                     *finish), "contract", f"group breach{' (caught)' if swallow else ''}")
     if breach == "publish":
         name = draw(st.sampled_from(["nope", 3, ("a",), "tick"]))
-        return Call((*prefix, ("publish", name, 1, swallow), *finish), "contract")
+        return Call((*prefix, ("publish", name, 1, swallow), *finish), "contract",
+                    f"bad publish{' (caught)' if swallow else ''}")
     if breach == "both":
-        return Call((*prefix, ("publish", "b", b, False), ("return", (a, b))), "contract")
+        return Call((*prefix, ("publish", "b", b, False), ("return", (a, b))), "contract",
+                    "published and returned")
     if breach == "return":
-        return Call((*prefix, ("return", draw(st.sampled_from(BAD_RETURNS))())), "contract")
-    return Call((*prefix, ("raise", draw(st.sampled_from(EXCEPTIONS)))), "node-error")
+        return Call((*prefix, ("return", draw(st.sampled_from(BAD_RETURNS))())), "contract",
+                    "bad return value")
+    return Call((*prefix, ("raise", draw(st.sampled_from(EXCEPTIONS)))), "node-error",
+                "raised")
 
 
 @st.composite
@@ -150,12 +158,14 @@ def slot_calls(draw: st.DrawFn) -> Call:
         return Call((*good, ("return", None)), None)
     if breach == "trigger":
         name = draw(st.sampled_from(["tick", "e1", "nope", "b"]))
-        return Call((*good, ("trigger", name, 1, draw(st.booleans())), ("return", None)),
-                    "contract")
+        swallow = draw(st.booleans())
+        return Call((*good, ("trigger", name, 1, swallow), ("return", None)), "contract",
+                    f"slot: bad trigger{' (caught)' if swallow else ''}")
     if breach == "return":
         value = draw(st.one_of(st.integers(), st.builds(Shy), st.just(False)))
-        return Call((*good, ("return", value)), "contract")
-    return Call((*good, ("raise", draw(st.sampled_from(EXCEPTIONS)))), "node-error")
+        return Call((*good, ("return", value)), "contract", "slot: returned a value")
+    return Call((*good, ("raise", draw(st.sampled_from(EXCEPTIONS)))), "node-error",
+                "slot: raised")
 
 
 # -- the graph ------------------------------------------------------------------------------
@@ -277,7 +287,7 @@ def test_every_breach_of_random_node_code_is_a_reported_incident(
             assert rt.incidents == () and raised is None
         else:
             kind = log[bad].kind
-            event(f"{kind}, {policy}")
+            event(f"{log[bad].label}, {policy}")
             assert bad == len(log) - 1, "the node ran again after its breach"
             assert [(i.node, i.kind) for i in rt.incidents] == [("chaos", kind)], rt.incidents
             incident = rt.incidents[0]
