@@ -147,7 +147,8 @@ def _assert_one_incident(rt: Runtime, raised: BaseException | None, policy: str,
     (ValueError("x" * 10_000), "ValueError: " + "x" * 500 + "..."),
     (SystemExit(3), "SystemExit: 3"),
     (GeneratorExit(), "GeneratorExit"),
-])
+], ids=["str-raises", "arg-unprintable", "args-unprintable", "long-text", "SystemExit",
+        "GeneratorExit"])
 def test_an_exception_of_node_code_that_cannot_be_printed_is_an_incident(
         error: BaseException, shown: str, policy: str, scheduler: str) -> None:
     rt, raised = _run(_raise(error), policy, scheduler)
