@@ -9,8 +9,12 @@ For every node ``k`` of the flat graph:
   (figure 3.17).  A diamond that splits and joins below ``k`` is no join of streams.
 
 Down-stream follows output-to-input connections only: ``⊥`` never travels on events, and
-a slot notifies at once whatever it receives.  A node that is neither required nor has
-siblings may drop a ``⊥`` it receives.
+a slot notifies at once whatever it receives.  But every connection *into an input* is a
+stream the joining node waits for, an event-to-input connection of an HFG included: the
+joining node waits for the event's message, so dropping the ``⊥`` on the other stream
+deadlocks it exactly as in figure 3.17.  Every essential node down-stream makes ``k``
+required, not only the first one found.  A node that is neither required nor has siblings
+may drop a ``⊥`` it receives.
 """
 
 from __future__ import annotations
@@ -42,9 +46,12 @@ def pruning_of(flat: FlatGraph) -> dict[str, PruningInfo]:
     succ: dict[str, set[str]] = {n: set() for n in flat.nodes}
     preds: dict[str, set[str]] = {n: set() for n in flat.nodes}
     for c in flat.conns:
-        if c.src_kind == "output" and c.dst_kind == "input":
+        if c.dst_kind != "input":
+            continue
+        # the join waits for an event's message as for an output's (SEMANTICS.md section 6)
+        preds[c.dst.owner].add(c.src.owner)
+        if c.src_kind == "output":
             succ[c.src.owner].add(c.dst.owner)
-            preds[c.dst.owner].add(c.src.owner)
     result = {}
     for k, node in flat.nodes.items():
         if node.kind != "node":

@@ -1,6 +1,11 @@
 from __future__ import annotations
 
-from petriflow.compile import PruningInfo, analyse_pruning
+from itertools import pairwise
+
+import pytest
+
+from petriflow.check import check_deadlock
+from petriflow.compile import PruningInfo, analyse_pruning, compile_graph
 from petriflow.graph import Event, Graph, Input, Node, Output, node
 
 
@@ -93,3 +98,82 @@ def test_subgraph_nodes_are_analysed_with_prefixed_ids() -> None:
     v = g.add(inner, "v")
     g.connect(g.add(src, "s").out, v.x)
     assert set(analyse_pruning(g)) == {"s", "v:k"}
+
+
+class MaybeSplit(Node):
+    """Figure 3.17's split with the second stream an event: ``a`` may carry ``⊥``, ``e``
+    always carries a message."""
+
+    x = Input(int)
+    a = Output(int, emits="maybe")
+    e = Event(int, triggered_by="process", always=True)
+
+    def process(self, x): ...
+
+
+def _hybrid_figure_3_17() -> Graph:
+    g = Graph("fig_hybrid", level="hfg")
+    s, r, j = g.add(MaybeSplit, "split"), g.add(f, "relay"), g.add(join, "join")
+    g.connect(g.add(src, "camera").out, s.x)
+    g.connect(s.a, r.x)
+    g.connect(r.out, j.x)
+    g.connect(s.e, j.y)
+    return g
+
+
+def test_an_event_into_an_input_is_a_stream_the_join_waits_for() -> None:
+    g = _hybrid_figure_3_17()
+    info = analyse_pruning(g)
+    assert info["relay"] == PruningInfo(False, False, True) and not info["relay"].may_prune
+    # the event comes from split itself: below split nothing joins another stream
+    assert info["split"].may_prune
+
+
+@pytest.mark.parametrize("colours, pruning", [(True, True), (True, False), (False, True)])
+def test_the_hybrid_figure_3_17_is_deadlock_free_as_compiled(colours: bool,
+                                                            pruning: bool) -> None:
+    net = compile_graph(_hybrid_figure_3_17(), colours=colours, pruning=pruning)
+    assert check_deadlock(net).holds
+
+
+def test_forcing_pruning_on_the_hybrid_relay_deadlocks_as_figure_3_17_says() -> None:
+    net = compile_graph(_hybrid_figure_3_17(), colours=True, pruning={"relay": True})
+    result = check_deadlock(net)
+    assert result.violated and "relay/to[⊥:pruned]" in result.trace.names
+
+
+class Essential(Node):
+    essential = True
+    x = Input(int)
+    out = Output(int, emits="maybe")
+
+    def process(self, x): ...
+
+
+def test_every_essential_node_down_stream_counts_not_only_the_first() -> None:
+    # s -> a -> e1 -> b -> e2 and a fan-out s -> c -> e3: each of a, b, c reaches one
+    g = Graph("two_essentials")
+    s, a, b, c = g.add(Split, "s"), g.add(f, "a"), g.add(f, "b"), g.add(f, "c")
+    e1, e2, e3 = g.add(Essential, "e1"), g.add(Judge, "e2"), g.add(Judge, "e3")
+    g.connect(g.add(src, "root").out, s.x)
+    g.connect(s.a, a.x)
+    g.connect(a.out, e1.x)
+    g.connect(e1.out, b.x)
+    g.connect(b.out, e2.x)
+    g.connect(s.b, c.x)
+    g.connect(c.out, e3.x)
+    info = analyse_pruning(g)
+    assert {k for k, i in info.items() if i.required} == {"root", "s", "a", "e1", "b", "c"}
+    assert {k for k, i in info.items() if i.essential} == {"e1", "e2", "e3"}
+    assert [k for k, i in info.items() if i.may_prune] == []
+
+
+def test_an_essential_node_behind_another_one_keeps_the_whole_chain_required() -> None:
+    g = Graph("behind")
+    nodes = [g.add(src, "root"), g.add(f, "a"), g.add(Essential, "e1"),
+             g.add(Essential, "e2"), g.add(f, "b"), g.add(Judge, "e3")]
+    for up, down in pairwise(nodes):
+        g.connect(up.out, down.x)
+    info = analyse_pruning(g)
+    assert [k for k, i in info.items() if i.required] == ["root", "a", "e1", "e2", "b"]
+    assert not info["e3"].required and not info["e3"].may_prune

@@ -301,6 +301,65 @@ def test_a_graph_that_cannot_go_on_ends_dead() -> None:
     assert rt.node("ear").heard == [None]
 
 
+class Frames(Node):
+    out = Output(int)
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.n = 0
+
+    def process(self) -> int:
+        self.n += 1
+        return self.n
+
+
+class OddSplit(Node):
+    """Figure 3.17's split, the second stream an event: ``⊥`` on ``a`` for odd frames."""
+
+    x = Input(int)
+    a = Output(int, emits="maybe")
+    e = Event(int, triggered_by="process", always=True)
+
+    def process(self, x: int) -> int | None:
+        self.trigger("e", x)
+        return None if x % 2 else x
+
+
+class Joined(Node):
+    x = Input(int)
+    y = Input(int)
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.seen: list[tuple[int | None, int]] = []
+
+    def process(self, x: int | None, y: int) -> None:
+        self.seen.append((x, y))
+
+
+@node
+def forward(x: int) -> int:
+    return x
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_runtime_never_drops_a_bottom_that_a_join_waits_for(seed: int) -> None:
+    # pruning relay here used to reach the dead marking of figure 3.17 within 30 steps
+    g = Graph("fig_hybrid", level="hfg")
+    cam, split = g.add(Frames, "camera"), g.add(OddSplit, "split")
+    relay, join = g.add(forward, "relay"), g.add(Joined, "join")
+    g.connect(cam.out, split.x)
+    g.connect(split.a, relay.x)
+    g.connect(relay.out, join.x)
+    g.connect(split.e, join.y)
+    rt = Runtime(g, seed=seed)
+    report = rt.run(steps=400)
+    assert report.reason == "steps"
+    seen = rt.node("join").seen
+    # a ⊥ on x skips join's processing; the even frames arrive on both streams together
+    assert len(seen) > 5 and all(x == y and x % 2 == 0 for x, y in seen)
+
+
 class Scaled(Node):
     x = Input(int)
     out = Output(int)
