@@ -55,9 +55,11 @@ def run(args: argparse.Namespace) -> int:
         from petriflow.graph.render import render
 
         graphs = load_graphs(args.file)
-        for (_, graph), path in zip(graphs, _outputs(Path(args.output), [n for n, _ in graphs]),
-                                    strict=True):
-            print(f"wrote {write_drawing(render(graph), path)}")
+        # every graph is validated (and drawn) before the first file is written
+        drawings = [render(graph) for _, graph in graphs]
+        for drawing, path in zip(drawings, _outputs(Path(args.output), [n for n, _ in graphs]),
+                                 strict=True):
+            print(f"wrote {write_drawing(drawing, path)}")
         return 0
     nets = load_nets(args.file)
     for (_, net), path in zip(nets, _outputs(Path(args.output), [n for n, _ in nets]),

@@ -463,21 +463,48 @@ class Graph:
     def validate(self) -> None:
         """Check the rules that need the whole graph, sub-graphs included.
 
-        Every rule is also checked as the graph is built; this re-checks sub-graphs that
-        were changed after being added (a sub-graph is used by reference).
+        Most rules are checked as the graph is built; this re-checks sub-graphs that were
+        changed after being added (a sub-graph is used by reference), and checks what only
+        a finished graph can show: every non-optional input (and every graph output port)
+        has a connection.  :func:`~petriflow.compile.compile_graph`, the runtime and
+        :func:`~petriflow.graph.render` call it.
         """
         for inst in self._nodes.values():
             if isinstance(inst.type, Graph):
-                inst.type.validate()
                 fresh = _graph_spec(inst.type, inst.iterate)
                 if fresh != inst.spec:
                     raise _err(f"node {inst.id!r}: sub-graph {inst.type.name!r} changed its "
                                f"ports after it was added", inst.id, None, "subgraph-changed")
+                inst.type.validate()
         cycle = find_sync_cycle(self)
         if cycle is not None:
             raise _err(f"graph {self.name!r} has a synchronous cycle {' -> '.join(cycle)}; a "
                        f"cycle must pass through at least one slot", cycle[0].split(".")[0],
                        None, "sync-cycle")
+        self._check_inputs_connected()
+
+    def _check_inputs_connected(self) -> None:
+        # Unconnected, a required input vanishes from the net: the node would run as a free
+        # source and its code would get nothing (SEMANTICS.md section 5).
+        for inst in self._nodes.values():
+            for decl in inst.spec.inputs:
+                if decl.optional or self._into.get(self.port(inst.id, decl.name)):
+                    continue
+                how = ("add a connection into it" if inst.is_subgraph else
+                       "or declare it optional (Input(..., optional=True), or give the "
+                       "function node's argument a default)")
+                raise _err(f"graph {self.name!r}: input {inst.id}.{decl.name} is not optional "
+                           f"and has no connection, so node {inst.id!r} would run as a free "
+                           f"source and get nothing on it; connect an output or event to it "
+                           f"({self.name}.connect(<node>.<output>, {inst.id}.{decl.name})) "
+                           f"{how}", inst.id, decl.name, "unconnected-input")
+        for gp in self._ports.values():
+            if gp.kind == "*I" and not self._into.get(self.port("*" + gp.name)):
+                raise _err(f"graph {self.name!r}: its output port *{gp.name} has no "
+                           f"connection inside, so it would hand out nothing; connect an "
+                           f"output to it ({self.name}.connect(<node>.<output>, "
+                           f"'*{gp.name}')) or remove the port", None, "*" + gp.name,
+                           "unconnected-input")
 
 
 def _node_edges(inst: NodeInstance) -> list[tuple[str, str]]:

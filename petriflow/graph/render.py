@@ -42,6 +42,9 @@ def _style(conn: Connection) -> dict[str, str]:
 def render(graph: Graph) -> graphviz.Digraph:
     """The simplified drawing of ``graph`` as a :class:`graphviz.Digraph`.
 
+    The graph is validated first (:meth:`Graph.validate`): an invalid graph is refused with
+    the :class:`~petriflow.errors.GraphError` that compiling it would raise.
+
     Examples
     --------
     >>> from petriflow.graph import Graph, node
@@ -54,6 +57,7 @@ def render(graph: Graph) -> graphviz.Digraph:
     >>> "cam -> show [color=black]" in render(g).source
     True
     """
+    graph.validate()
     dot = graphviz.Digraph(name=graph.name)
     dot.attr(rankdir="LR", fontname="Helvetica", fontsize="11", label=graphviz.escape(
         f"{graph.name} ({graph.level})"), labelloc="t")

@@ -112,3 +112,31 @@ def test_a_new_format_plugs_in_at_one_place(tmp_path: Path,
     assert load_nets(tmp_path / "graph.py") == [("g", net), ("h", net)]
     with pytest.raises(PetriflowError, match=r"petriflow reads \.pnml, \.py files"):
         load_nets("x.txt")
+
+
+OPEN_INPUT = '''
+from petriflow import Graph, node
+
+@node
+def frames() -> int: ...
+
+@node
+def pair(x: int, y: int) -> None: ...
+
+graph = Graph("open")
+graph.connect(graph.add(frames, "cam").out, graph.add(pair, "join").x)
+'''
+
+
+@pytest.mark.parametrize("command", [["check"], ["render", "-o", "{out}"], ["run", "--steps",
+                                     "10"], ["info"]], ids=["check", "render", "run", "info"])
+def test_every_command_refuses_a_graph_with_an_unconnected_input(
+        command: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "open.py"
+    path.write_text(OPEN_INPUT)
+    out = tmp_path / "open.dot"
+    argv = [command[0], str(path), *(a.format(out=out) for a in command[1:])]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "input join.y is not optional and has no connection" in err
+    assert "[rule: unconnected-input]" in err and not out.exists()

@@ -242,6 +242,7 @@ def test_level_parameter_refuses_features_above_it() -> None:
     g = Graph("h", level="hfg")
     e, k = g.add(Ev, "e"), g.add(Two, "k")
     g.connect(e.e, k.a)
+    g.connect(g.add(src, "s").out, k.b)
     with pytest.raises(CompileError, match="hybrid"):
         compile_graph(g, level="sdf+")
     assert compile_graph(g, level="afg").name == "h"

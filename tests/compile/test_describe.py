@@ -33,7 +33,7 @@ def _graph() -> Graph:
     g.connect(s.out, k.x)
     g.connect(k.out, v.i)
     g.connect(k.said, k.hear)
-    g.add_output("o", int)
+    g.connect(g.add(src, "r").out, g.add_output("o", int))
     return g
 
 
@@ -70,7 +70,7 @@ def test_node_slot_event_group_and_connection_terms() -> None:
     inner = describe(net, "v:t/to[B]")
     assert (inner.node, inner.handler) == ("v:t", "process")
     assert describe(net, "v/ti[B]").node == "v"
-    assert describe(net, "*o/ti").node == "*o"
+    assert describe(net, "*o/ti[B]").node == "*o"
 
 
 def test_fsm_terms_carry_their_argument() -> None:

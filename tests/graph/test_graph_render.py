@@ -6,6 +6,7 @@ import shutil
 
 import pytest
 
+from petriflow.errors import GraphError
 from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node
 from petriflow.graph.render import render
 
@@ -66,7 +67,17 @@ def test_several_connections_between_two_nodes_are_one_arc() -> None:
     g.connect(g.add(src, "y").out, s.b)
     g.connect(s.out, k.a)
     g.connect(s.e, k.s)
+    g.connect(g.add(src, "z").out, k.b)
     assert render(g).source.count("s -> k") == 2
+
+
+def test_an_invalid_graph_is_refused_not_drawn() -> None:
+    g = Graph("open")
+    g.connect(g.add(src, "x").out, g.add(Two, "k").a)
+    with pytest.raises(GraphError, match=r"input k\.b is not optional") as info:
+        render(g)
+    assert (info.value.node, info.value.port, info.value.rule) == ("k", "b",
+                                                                  "unconnected-input")
 
 
 def test_fsm_states_and_transitions() -> None:
@@ -77,6 +88,8 @@ def test_fsm_states_and_transitions() -> None:
 
     g = Graph("m")
     d, t = g.add(Det, "det"), g.add(Two, "t")
+    g.connect(g.add(src, "x").out, t.a)
+    g.connect(g.add(src, "y").out, t.b)
     fsm = g.fsm("ctl", ["a", "b"], "a", final=["b"])
     fsm.transition("a", "b", on=d.found)
     fsm.on_entry("b", t.s)

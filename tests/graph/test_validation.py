@@ -279,3 +279,95 @@ def test_node_type_declarations_are_checked_when_the_class_is_made(
     with pytest.raises(GraphError) as info:
         make()
     assert info.value.rule == rule
+
+
+# -- a non-optional input with no connection (section 5) -------------------------------
+
+
+@node
+def frames() -> int: ...
+
+
+@node
+def pair(x: int, y: int) -> None: ...
+
+
+@node
+def maybe_pair(x: int, y: int = 0) -> None: ...
+
+
+def _open_join() -> Graph:
+    g = Graph("open")
+    g.connect(g.add(frames, "cam").out, g.add(pair, "join").x)
+    return g
+
+
+def test_an_unconnected_input_is_refused_naming_node_port_rule_and_fix() -> None:
+    from petriflow.compile import compile_graph
+
+    with pytest.raises(GraphError) as info:
+        compile_graph(_open_join())
+    error = info.value
+    assert (error.node, error.port, error.rule) == ("join", "y", "unconnected-input")
+    assert "input join.y is not optional and has no connection" in str(error)
+    assert "connect" in str(error) and "optional" in str(error)
+
+
+def test_the_runtime_and_validate_refuse_it_too() -> None:
+    from petriflow.runtime import Runtime
+
+    g = _open_join()
+    for call in (g.validate, lambda: Runtime(g)):
+        with pytest.raises(GraphError, match=r"join\.y") as info:
+            call()
+        assert info.value.rule == "unconnected-input"
+
+
+def test_an_optional_input_or_a_connected_one_needs_nothing_more() -> None:
+    from petriflow.compile import compile_graph
+
+    g = Graph("ok")
+    g.connect(g.add(frames, "cam").out, g.add(maybe_pair, "join").x)
+    compile_graph(g)
+    g = _open_join()
+    g.connect(g.add(frames, "cam2").out, g.handle("join").y)
+    compile_graph(g)
+
+
+def test_a_graph_port_feeding_an_inner_input_counts_as_its_connection() -> None:
+    from petriflow.compile import compile_graph
+
+    inner = Graph("inner", level="hfg")
+    inner.connect(inner.add_input("x", int), inner.add(pair, "k").x)
+    inner.connect(inner.add_input("y", int), inner.handle("k").y)
+    g = Graph("g", level="hfg")
+    v = g.add(inner, "v")
+    g.connect(g.add(frames, "a").out, v.x)
+    with pytest.raises(GraphError) as info:  # the sub-graph node's own input is unfed
+        compile_graph(g)
+    assert (info.value.node, info.value.port) == ("v", "y")
+    g.connect(g.add(frames, "b").out, v.y)
+    compile_graph(g)
+
+
+def test_an_inner_input_left_open_is_refused_in_its_own_graph() -> None:
+    from petriflow.compile import compile_graph
+
+    inner = Graph("inner", level="hfg")
+    inner.connect(inner.add_input("x", int), inner.add(pair, "k").x)
+    g = Graph("g", level="hfg")
+    g.connect(g.add(frames, "a").out, g.add(inner, "v").x)
+    with pytest.raises(GraphError, match=r"graph 'inner': input k\.y") as info:
+        compile_graph(g)
+    assert (info.value.node, info.value.port) == ("k", "y")
+
+
+def test_a_graph_output_with_nothing_inside_is_refused() -> None:
+    from petriflow.compile import compile_graph
+
+    g = Graph("g", level="hfg")
+    g.add(frames, "a")
+    g.add_output("result", int)
+    with pytest.raises(GraphError, match=r"output port \*result has no connection") as info:
+        compile_graph(g)
+    assert (info.value.port, info.value.rule) == ("*result", "unconnected-input")

@@ -5,9 +5,10 @@ from __future__ import annotations
 import random
 from typing import Any
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+from petriflow.check import check_deadlock
 from petriflow.compile import compile_graph
 from petriflow.errors import GraphError
 from petriflow.graph import Event, Graph, Input, Node, Output, PortRef, Slot
@@ -80,6 +81,16 @@ def _ports(g: Graph) -> tuple[list[PortRef], list[PortRef]]:
     return srcs, dsts
 
 
+def connect_inputs(g: Graph, source: type[Node]) -> None:
+    """Feed every non-optional input left unconnected from a ``source`` node of its own:
+    a graph with such an input is refused (SEMANTICS.md section 5)."""
+    for nid, inst in list(g.nodes.items()):
+        for decl in inst.spec.inputs:
+            ref = g.port(nid, decl.name)
+            if not decl.optional and not g.incoming(ref):
+                g.connect(g.add(source, f"feed_{nid}_{decl.name}").out, ref)
+
+
 def _snapshot(g: Graph) -> tuple[Any, ...]:
     return (tuple(g.nodes), g.connections, tuple(g.ports))
 
@@ -109,6 +120,7 @@ def graphs(draw: st.DrawFn, colours: bool = False) -> tuple[Graph, int]:
         except GraphError as error:
             refused += 1
             assert error.rule and _snapshot(g) == before
+    connect_inputs(g, Src)
     return g, refused
 
 
@@ -201,3 +213,71 @@ def test_a_rule_breaking_request_is_refused_and_never_compiled(
         raise AssertionError("a rule-breaking request was accepted")
     assert _snapshot(g) == before
     compile_graph(g)
+
+
+class Tell(Node):
+    """Passes on a message or ``⊥`` and always tells a message on an event: the event
+    reaches an input as a second stream (an HFG hybrid connection)."""
+
+    x = Input(int)
+    out = Output(int, emits="maybe")
+    e = Event(int, triggered_by="process", always=True)
+
+    def process(self, x): ...
+
+
+class Cam(Node):
+    out = Output(int)
+
+    def process(self): ...
+
+
+class Both(Node):
+    x = Input(int)
+    y = Input(int)
+    out = Output(int)
+
+    def process(self, x, y): ...
+
+
+@st.composite
+def hybrid_graphs(draw: st.DrawFn) -> Graph:
+    """Small HFGs where ``⊥`` flows and events feed inputs: where pruning can go wrong.
+
+    Nodes are added in order and each input is fed from an output or event of an earlier
+    node, so streams split and join again often (figure 3.17 and its variants).
+    """
+    g = Graph("rnd", level="hfg")
+    sources: list[PortRef] = []
+    for i in range(draw(st.integers(3, 6))):
+        kinds = [Cam, Src, Tell, Pass, Both, Both, Sink]
+        kind = draw(st.sampled_from(kinds[:2] if i == 0 else kinds[2:]))
+        handle = g.add(kind, f"n{i}")
+        for decl in kind.spec.inputs:
+            g.connect(draw(st.sampled_from(sources)), handle[decl.name])
+        sources += [handle[p.name] for p in (*kind.spec.outputs, *kind.spec.events)]
+    return g
+
+
+def _figure_3_17_hybrid() -> Graph:
+    g = Graph("fig", level="hfg")
+    cam, tell, relay, join = (g.add(Cam, "n0"), g.add(Tell, "n1"), g.add(Pass, "n2"),
+                              g.add(Both, "n3"))
+    g.connect(cam.out, tell.x)
+    g.connect(tell.out, relay.x)
+    g.connect(relay.out, join.x)
+    g.connect(tell.e, join.y)
+    return g
+
+
+# about one in a hundred drawn graphs deadlocked under the old analysis; the example pins
+# the smallest one (figure 3.17 with the second stream an event)
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(hybrid_graphs())
+@example(_figure_3_17_hybrid())
+def test_default_pruning_never_deadlocks_a_graph_that_is_deadlock_free_without(
+        g: Graph) -> None:
+    plain = check_deadlock(compile_graph(g, colours=True, pruning=False), max_states=20_000)
+    pruned = check_deadlock(compile_graph(g, colours=True), max_states=20_000)
+    if plain.holds:
+        assert not pruned.violated, pruned.trace

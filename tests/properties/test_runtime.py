@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from petriflow.errors import GraphError
 from petriflow.graph import Event, Graph, Input, Node, Output, slot
 from petriflow.runtime import Runtime, SimClock, replay
-from tests.properties.test_compile import _ports
+from tests.properties.test_compile import _ports, connect_inputs
 from tests.properties.test_compile import graphs as compile_graphs
 
 
@@ -31,9 +31,8 @@ class Pass(Node):
     x = Input(int)
     out = Output(int)
 
-    def process(self, x: int | None) -> int:
-        # an input left unconnected does not exist for the net: the node gets None
-        return (x or 0) + 1
+    def process(self, x: int) -> int:
+        return x + 1
 
 
 class Join(Node):
@@ -90,6 +89,7 @@ def graphs(draw: st.DrawFn) -> Graph:
         with contextlib.suppress(GraphError):
             g.connect(draw(st.sampled_from(srcs)), draw(st.sampled_from(dsts)),
                       active=level == "afg" and draw(st.booleans()))
+    connect_inputs(g, Src)
     return g
 
 
