@@ -333,6 +333,8 @@ class Graph:
                 raise _err(f"node {id!r}: type {spec.name!r} has no parameter {unknown[0]!r}; "
                            f"its parameters are: {', '.join(known) or 'none'}", id, None,
                            "unknown-param")
+            for name, value in params.items():
+                spec.check_param(id, name, value)
             values = {p.name: params.get(p.name, p.default) for p in spec.params
                       if p.name in params}
         else:

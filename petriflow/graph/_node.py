@@ -15,6 +15,7 @@ from typing import Any, ClassVar, Literal, Protocol
 
 from petriflow.errors import GraphError, RunError
 from petriflow.graph._ports import Emits, Event, Input, Output, Param, Port, Slot
+from petriflow.graph._types import conforms, type_name
 
 __all__ = ["Node", "NodeContext", "NodeSpec", "node"]
 
@@ -76,6 +77,32 @@ class NodeSpec:
             if event.group is not None:
                 found.setdefault(event.group, []).append(event)
         return {g: tuple(members) for g, members in found.items()}
+
+    def check_param(self, node: str, name: str, value: Any) -> None:
+        """Refuse ``value`` for parameter ``name`` of node ``node`` unless it conforms to the
+        parameter's declared type (:func:`~petriflow.graph.conforms`, the check the runtime
+        applies to every message); an untyped parameter takes anything.
+
+        >>> spec = node(lambda x, *, level=0.5: x).spec
+        >>> spec.check_param("k", "level", "high")
+        >>> typed = NodeSpec("T", params=(Param(0.5, float, name="level"),))
+        >>> typed.check_param("k", "level", "high")
+        Traceback (most recent call last):
+        ...
+        petriflow.errors.GraphError: node 'k': parameter 'level' is declared float, got \
+'high' (str); give a float [rule: param-type]
+        """
+        decl = next((p for p in self.params if p.name == name), None)
+        if decl is None:
+            known = ", ".join(p.name for p in self.params) or "none"
+            raise GraphError(f"node {node!r} has no parameter {name!r}; its parameters are: "
+                             f"{known} [rule: unknown-param]", node=node, port=name,
+                             rule="unknown-param")
+        if not conforms(value, decl.type):
+            wanted = type_name(decl.type)
+            raise GraphError(f"node {node!r}: parameter {name!r} is declared {wanted}, got "
+                             f"{value!r} ({type(value).__name__}); give a {wanted} "
+                             f"[rule: param-type]", node=node, port=name, rule="param-type")
 
     def describe_ports(self) -> str:
         """``its inputs are: a, b; its outputs are: out`` for error messages."""

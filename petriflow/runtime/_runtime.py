@@ -1047,8 +1047,11 @@ class Runtime:
 
     def set_param(self, node: str, name: str, value: Any) -> None:
         """Set parameter ``name`` of ``node``; the node's next handler sees it
-        (thread-safe)."""
-        self._set_param(self._param_owner(node, name), name, value)
+        (thread-safe).  A value that does not conform to the parameter's declared type is
+        refused with a :class:`~petriflow.errors.GraphError` and changes nothing."""
+        live = self._param_owner(node, name)
+        live.obj.spec.check_param(node, name, value)
+        self._set_param(live, name, value)
 
     # -- the environment: top-level graph ports ----------------------------------------
 

@@ -371,3 +371,40 @@ def test_a_graph_output_with_nothing_inside_is_refused() -> None:
     with pytest.raises(GraphError, match=r"output port \*result has no connection") as info:
         compile_graph(g)
     assert (info.value.port, info.value.rule) == ("*result", "unconnected-input")
+
+
+# -- parameter values against their declared types (section 5) -------------------------
+
+
+class Threshold(Node):
+    x = Input(float)
+    out = Output(bool)
+    threshold = Param(0.5, float)
+    label = Param("edge")
+
+    def process(self, x): ...
+
+
+@node
+def scaled(x: int, *, factor: int = 2) -> int: ...
+
+
+@pytest.mark.parametrize(("make", "param"), [
+    (lambda g: g.add(Threshold, "t", threshold="high"), "threshold"),
+    (lambda g: g.add(scaled, "t", factor=2.5), "factor"),
+], ids=["class", "function"])
+def test_a_parameter_value_of_the_wrong_type_is_refused_where_it_is_given(
+        make: Callable[[Graph], object], param: str) -> None:
+    g = Graph("p")
+    with pytest.raises(GraphError) as info:
+        make(g)
+    assert (info.value.node, info.value.port, info.value.rule) == ("t", param, "param-type")
+    assert f"parameter {param!r} is declared" in str(info.value)
+    assert dict(g.nodes) == {}
+
+
+def test_conforming_and_untyped_parameter_values_are_taken() -> None:
+    g = Graph("p")
+    # an int is a float along the numeric tower; an untyped parameter takes anything
+    g.add(Threshold, "t", threshold=1, label=3)
+    assert dict(g.nodes["t"].params) == {"threshold": 1, "label": 3}

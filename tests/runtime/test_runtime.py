@@ -919,3 +919,30 @@ def test_an_iterating_subgraph_needs_a_list() -> None:
                                        "iterating sub-graph takes lists") as info:
         rt.run(steps=300)
     assert info.value.node == "v"
+
+
+class Gate(Node):
+    x = Input(float)
+    out = Output(bool)
+    threshold = Param(0.5, float)
+
+    def process(self, x: float) -> bool:
+        return x > self.params["threshold"]
+
+
+@node
+def level() -> float:
+    return 0.7
+
+
+def test_set_param_refuses_a_value_of_the_wrong_type_and_changes_nothing() -> None:
+    g = Graph("gate")
+    g.connect(g.add(level, "src").out, g.add(Gate, "gate").x)
+    rt = Runtime(g)
+    with pytest.raises(GraphError) as info:
+        rt.set_param("gate", "threshold", "high")
+    assert (info.value.node, info.value.port, info.value.rule) == ("gate", "threshold",
+                                                                  "param-type")
+    assert rt.get_param("gate", "threshold") == 0.5
+    rt.set_param("gate", "threshold", 0.9)
+    assert rt.run(steps=50).reason == "steps" and rt.get_param("gate", "threshold") == 0.9
