@@ -6,6 +6,9 @@ who do not know petriflow.  Each class keeps the offending element on attributes
 (``.node``, ``.port``, ``.place`` ...) and its message names the element, the rule and,
 where there is a short list of them, the valid alternatives.
 
+Warnings have a root of their own, :class:`PetriflowWarning`: something valid that
+deserves a look (``warnings.simplefilter("error", PetriflowWarning)`` makes them errors).
+
 Broken *internal* invariants are not part of this tree: they raise ``AssertionError``
 explicitly (never a bare ``assert``, which ``python -O`` removes).
 """
@@ -20,10 +23,12 @@ __all__ = [
     "FiringError",
     "GraphError",
     "GraphFileError",
+    "GraphWarning",
     "NetError",
     "NodeError",
     "ParameterError",
     "PetriflowError",
+    "PetriflowWarning",
     "PnmlError",
     "ReplayError",
     "RunError",
@@ -99,6 +104,22 @@ class GraphError(PetriflowError, ValueError):
         self.node = node
         self.port = port
         self.rule = rule
+
+
+class PetriflowWarning(Warning):
+    """Root of every warning petriflow emits."""
+
+
+class GraphWarning(PetriflowWarning, UserWarning):
+    """A valid graph whose wiring can deadlock by its contracts alone (SEMANTICS.md
+    section 5); ``connection`` names the connection, ``node`` and ``port`` its target."""
+
+    def __init__(self, message: str, *, connection: str | None = None,
+                 node: str | None = None, port: str | None = None) -> None:
+        super().__init__(message)
+        self.connection = connection
+        self.node = node
+        self.port = port
 
 
 class GraphFileError(PetriflowError, ValueError):

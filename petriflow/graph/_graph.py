@@ -8,12 +8,13 @@ the graph as it was.  The rules are those of SEMANTICS.md section 5; each refusa
 from __future__ import annotations
 
 import re
+import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Literal
 
-from petriflow.errors import GraphError
+from petriflow.errors import GraphError, GraphWarning
 from petriflow.graph._fsm import FSM
 from petriflow.graph._node import Node, NodeSpec
 from petriflow.graph._ports import Event, Input, Output, Slot
@@ -484,6 +485,21 @@ class Graph:
                        f"cycle must pass through at least one slot", cycle[0].split(".")[0],
                        None, "sync-cycle")
         self._check_inputs_connected()
+        self._warn_contract_deadlocks()
+
+    def _warn_contract_deadlocks(self) -> None:
+        # Valid, but each run of the event's node that does not trigger the event leaves
+        # the joining node waiting on one input while the other holds a token.
+        for c, other in _maybe_event_joins(self):
+            k, d = c.src.owner, c.dst.owner
+            warnings.warn(GraphWarning(
+                f"graph {self.name!r}: connection {c.id} can deadlock by its contracts "
+                f"alone: event {c.src.label} is maybe (not always=True) and feeds the "
+                f"synchronous input {c.dst.label}, whose node {d!r} also takes {other.id}; "
+                f"a run of {k!r} that does not trigger {c.src.port!r} leaves {d!r} waiting "
+                f"on {c.dst.port!r} for ever.  Declare the event always=True, connect it to "
+                f"a slot instead, or run petriflow check to decide it",
+                connection=c.id, node=d, port=c.dst.port), stacklevel=3)
 
     def _check_inputs_connected(self) -> None:
         # Unconnected, a required input vanishes from the net: the node would run as a free
@@ -507,6 +523,23 @@ class Graph:
                            f"output to it ({self.name}.connect(<node>.<output>, "
                            f"'*{gp.name}')) or remove the port", None, "*" + gp.name,
                            "unconnected-input")
+
+
+def _maybe_event_joins(graph: Graph) -> Iterable[tuple[Connection, Connection]]:
+    """Each maybe event into an input, with one other input connection of the same target
+    from the event's node (SEMANTICS.md section 5, the contract-only deadlock)."""
+    for c in graph.connections:
+        if c.src.kind != "event" or c.dst.kind != "input" or c.src.is_graph_port:
+            continue
+        decl = graph.nodes[c.src.owner].spec.port(c.src.port)
+        if getattr(decl, "always", False):
+            continue
+        others = (o for p in graph.nodes[c.dst.owner].spec.inputs if p.name != c.dst.port
+                  for o in graph.incoming(graph.port(c.dst.owner, p.name))
+                  if o.src.owner == c.src.owner)
+        other = next(others, None)
+        if other is not None:
+            yield c, other
 
 
 def _node_edges(inst: NodeInstance) -> list[tuple[str, str]]:

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import shutil
 
+import graphviz
 import pytest
 
-from petriflow.errors import GraphError
+from petriflow.errors import GraphError, GraphWarning
 from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node
 from petriflow.graph.render import render
 
@@ -23,6 +24,13 @@ class Two(Node):
     e = Event(triggered_by="process")
 
     def process(self, a, b): ...
+
+
+def _drawn(graph: Graph) -> graphviz.Digraph:
+    # k.e -> j.b next to k.out -> j.a is the contract-only deadlock of section 5: drawing
+    # validates the graph, which warns about it
+    with pytest.warns(GraphWarning, match=r"connection k\.e->j\.b"):
+        return render(graph)
 
 
 def _graph() -> Graph:
@@ -42,7 +50,7 @@ def _graph() -> Graph:
 
 
 def test_nodes_are_boxes_without_ports() -> None:
-    source = render(_graph()).source
+    source = _drawn(_graph()).source
     assert 's [label="s\\nsrc" fillcolor=lightyellow shape=box style="rounded,filled"]' in source
     assert 'k [label="k\\nTwo" shape=box style=rounded]' in source
     assert "peripheries=2" in source  # the sub-graph node
@@ -51,7 +59,7 @@ def test_nodes_are_boxes_without_ports() -> None:
 
 
 def test_arcs_by_kind_active_doubled_and_merged() -> None:
-    source = render(_graph()).source
+    source = _drawn(_graph()).source
     assert 's -> k [color="black:invis:black"]' in source  # active
     assert "s -> k [color=black]" in source  # the inactive one is an arc of its own
     assert "k -> j [color=black]" in source
@@ -103,4 +111,4 @@ def test_fsm_states_and_transitions() -> None:
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz's dot program is absent")
 def test_dot_accepts_the_source() -> None:
-    assert render(_graph()).pipe(format="svg").startswith(b"<?xml")
+    assert _drawn(_graph()).pipe(format="svg").startswith(b"<?xml")

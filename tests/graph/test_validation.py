@@ -408,3 +408,54 @@ def test_conforming_and_untyped_parameter_values_are_taken() -> None:
     # an int is a float along the numeric tower; an untyped parameter takes anything
     g.add(Threshold, "t", threshold=1, label=3)
     assert dict(g.nodes["t"].params) == {"threshold": 1, "label": 3}
+
+
+# -- wiring that can deadlock by its contracts alone (section 5, a warning) --------------
+
+
+class Finder(Node):
+    x = Input(int)
+    a = Output(int)
+    found = Event(int, triggered_by="process")
+    sure = Event(int, triggered_by="process", always=True)
+
+    def process(self, x): ...
+
+
+def _maybe_event_join(event: str = "found") -> Graph:
+    g = Graph("contract", level="hfg")
+    f, j = g.add(Finder, "finder"), g.add(pair, "join")
+    g.connect(g.add(frames, "cam").out, f.x)
+    g.connect(f.a, j.x)
+    g.connect(f[event], j.y)
+    return g
+
+
+def test_a_maybe_event_joined_with_its_own_node_is_warned_about_naming_the_connection() -> None:
+    from petriflow.compile import compile_graph
+    from petriflow.errors import GraphWarning, PetriflowWarning
+
+    g = _maybe_event_join()
+    with pytest.warns(GraphWarning, match=r"connection finder\.found->join\.y can deadlock "
+                      r"by its contracts alone") as caught:
+        compile_graph(g)
+    warning = caught[0].message
+    assert isinstance(warning, PetriflowWarning) and isinstance(warning, UserWarning)
+    assert (warning.connection, warning.node, warning.port) == ("finder.found->join.y",  # type: ignore[attr-defined]
+                                                                "join", "y")
+
+
+def test_an_always_event_or_a_join_of_other_nodes_is_not_warned_about() -> None:
+    import warnings
+
+    from petriflow.compile import compile_graph
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        compile_graph(_maybe_event_join("sure"))
+        g = Graph("other", level="hfg")
+        f, j = g.add(Finder, "finder"), g.add(pair, "join")
+        g.connect(g.add(frames, "cam").out, f.x)
+        g.connect(g.add(frames, "cam2").out, j.x)
+        g.connect(f.found, j.y)
+        compile_graph(g)

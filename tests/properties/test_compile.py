@@ -5,6 +5,7 @@ from __future__ import annotations
 import random
 from typing import Any
 
+import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
@@ -14,6 +15,10 @@ from petriflow.errors import GraphError
 from petriflow.graph import Event, Graph, Input, Node, Output, PortRef, Slot
 from petriflow.nets import Marking, Net, enabled, fire
 
+# Random wiring often joins a maybe event with an output of the same node, which validation
+# reports (SEMANTICS.md section 5); tests/graph/test_validation.py pins that warning, here
+# it is no failure.
+pytestmark = pytest.mark.filterwarnings("ignore::petriflow.errors.GraphWarning")
 
 class Src(Node):
     out = Output(int, emits="maybe")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 from typing import Any
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -14,6 +15,10 @@ from petriflow.runtime import Runtime, SimClock, replay
 from tests.properties.test_compile import _ports, connect_inputs
 from tests.properties.test_compile import graphs as compile_graphs
 
+# Random wiring often joins a maybe event with an output of the same node, which validation
+# reports (SEMANTICS.md section 5); tests/graph/test_validation.py pins that warning, here
+# it is no failure.
+pytestmark = pytest.mark.filterwarnings("ignore::petriflow.errors.GraphWarning")
 
 class Src(Node):
     out = Output(int, emits="maybe")
@@ -31,8 +36,9 @@ class Pass(Node):
     x = Input(int)
     out = Output(int)
 
-    def process(self, x: int) -> int:
-        return x + 1
+    def process(self, x: int | None) -> int:
+        # an event wired into the input may carry no value (the init port's carries None)
+        return (x or 0) + 1
 
 
 class Join(Node):
