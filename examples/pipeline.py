@@ -8,7 +8,11 @@ its activity on with each track it publishes.  Events go to slots: ``detect``'s 
 and ``track``'s ``lost`` reach the ``logger``'s slots, so the logger never holds the
 pipeline up.
 
-    petriflow check examples/pipeline.py --property deadlock,safe,live
+    petriflow check examples/pipeline.py --property deadlock,safe,no-dead-transitions
+
+It is not *live* in the strict sense (``--property live`` says which transitions stop):
+activity passes once from ``track`` to ``follow``, so the variants of ``follow`` that need
+it inactive after a track can never fire again once it has moved.
 """
 
 from petriflow import Event, Graph, Input, Node, Output, Slot, node

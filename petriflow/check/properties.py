@@ -9,7 +9,8 @@ every property but boundedness, which it violates.
 
 The properties are those SEMANTICS.md section 8 asks of compiled nets: deadlock freedom
 (with terminal markings allowed, e.g. an FSM in a final state), 1-safety and k-boundedness,
-dead transitions, home markings and reversibility, and invariants over places such as
+dead transitions, liveness (every transition can always fire again), home markings and
+reversibility, and invariants over places such as
 "exactly one active node" (:func:`exactly_one`, :func:`at_most_one`, :func:`never_both`).
 """
 
@@ -22,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from petriflow.check._explore import Budget, Search, lookup, search, sorted_unique
+from petriflow.check._explore import Budget, Search, graph_of, lookup, search, sorted_unique
 from petriflow.check._result import Result, Stats, Trace, Verdict
 from petriflow.errors import CheckError
 from petriflow.nets import Marking, Net, fire, fire_sequence
@@ -34,6 +35,7 @@ __all__ = [
     "check_deadlock",
     "check_home_marking",
     "check_invariant",
+    "check_live",
     "check_reversible",
     "check_safe",
     "exactly_one",
@@ -413,6 +415,79 @@ def find_dead_transitions(
         return Result("no-dead-transitions", Verdict.VIOLATED, _stats(s),
                       details={"dead": unseen})
     return _inconclusive("no-dead-transitions", s, not_seen=unseen)
+
+
+def check_live(
+    net: Net,
+    *,
+    max_states: int | None = None,
+    timeout: float | None = None,
+    max_memory: int | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Whether every transition is live: from every reachable marking it can fire again.
+
+    This is liveness as Petri net theory uses the word (L4 liveness; Murata 1989, section
+    IV-C), much stronger than the absence of dead transitions
+    (:func:`find_dead_transitions`, which a net that deadlocks after firing everything once
+    passes).  A transition is live exactly when every terminal strongly connected component
+    of the reachability graph (one no firing leaves) fires it: from anywhere the run can
+    enter such a component and never leave it.  A dead marking is such a component firing
+    nothing, so a net that can deadlock, or end in a final marking, is not live.  The whole
+    reachability graph is built, with its edges.
+
+    Returns
+    -------
+    Result
+        Property ``"live"``; ``violated`` with a shortest trace into a terminal component
+        that misses some transitions, named in ``details["not_live"]`` (from the trace's
+        final marking they can never fire again).  ``inconclusive`` when a budget runs
+        out: liveness needs the complete graph.
+
+    Examples
+    --------
+    >>> loop = Net.from_arcs(pre={"go": ["a"], "back": ["b"]}, post={"go": ["b"], "back": ["a"]},
+    ...                      initial={"a": 1})
+    >>> check_live(loop).verdict
+    Verdict.HOLDS
+    >>> once = Net.from_arcs(pre={"start": ["s"], "go": ["a"], "back": ["b"]},
+    ...                      post={"start": ["a"], "go": ["b"], "back": ["a"]}, initial={"s": 1})
+    >>> r = check_live(once)
+    >>> r.verdict, r.trace.names, r.details["not_live"]
+    (Verdict.VIOLATED, ('start',), ['start'])
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    budget = Budget.of(max_states, timeout, max_memory)
+    s = search(net, budget, progress=progress, cover=True)
+    if not s.complete:
+        return _inconclusive("live", s)
+    try:
+        graph = graph_of(s)
+    except CheckError as error:  # the edges would not fit in max_memory
+        return Result("live", Verdict.INCONCLUSIVE, _stats(s), reason=str(error))
+    n, n_trans = len(graph), len(net.transitions)
+    edges = csr_matrix((np.ones(len(graph.sources), dtype=np.int8),
+                        (graph.sources, graph.targets)), shape=(n, n))
+    _, component = connected_components(edges, directed=True, connection="strong")
+    src, dst = component[graph.sources], component[graph.targets]
+    left = np.zeros(int(component.max()) + 1, dtype=np.bool_)
+    left[src[src != dst]] = True
+    fired = np.zeros((len(left), n_trans), dtype=np.bool_)
+    fired[src, graph.transitions] = True
+    lacking = ~left & ~fired.all(axis=1)
+    if not lacking.any():
+        return Result("live", Verdict.HOLDS, _stats(s))
+    # the shallowest state of a lacking component: a shortest run after which some
+    # transition can never fire again
+    candidates = np.flatnonzero(lacking[component])
+    state = int(candidates[np.argmin(graph.depth[candidates])])
+    missing = [net.transitions[t].name for t in np.flatnonzero(~fired[component[state]])]
+    level, index = s.level_of(state)
+    return Result("live", Verdict.VIOLATED, _stats(s), trace=_trace(s, level, index),
+                  details={"not_live": missing,
+                           "terminal_components": int((~left).sum())})
 
 
 def check_invariant(

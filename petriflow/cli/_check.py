@@ -4,7 +4,10 @@ Per net and property the cheapest sound method goes first: a structural proof (s
 and traps, then the state equation, for deadlocks; siphons and traps for liveness of
 free-choice nets; place invariants for 1-safety), then the stubborn-set reduced
 search (deadlocks; dead transitions with the cycle proviso), then the full breadth-first
-search, which also gives the shortest trace of a violation.  Each answer says which one
+search, which also gives the shortest trace of a violation.  ``live`` is liveness as
+Petri net theory means it (every transition can fire again from every reachable marking,
+decided on the terminal components of the reachability graph); ``no-dead-transitions``
+asks only that each transition can fire once.  Each answer says which one
 decided it.  Exit status: 0 every property holds, 1 one is violated, 3 one is
 inconclusive and none violated, 2 bad input.
 """
@@ -23,6 +26,7 @@ from petriflow.check import (
     Stats,
     Verdict,
     check_deadlock,
+    check_live,
     check_reversible,
     check_safe,
     find_dead_transitions,
@@ -40,7 +44,7 @@ from petriflow.nets import Net
 
 __all__ = ["register"]
 
-PROPERTIES = ("deadlock", "safe", "live", "reversible", "fsm-equivalence")
+PROPERTIES = ("deadlock", "safe", "live", "no-dead-transitions", "reversible", "fsm-equivalence")
 DEFAULT_PROPERTIES = "deadlock,safe"
 
 
@@ -56,8 +60,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("file", metavar="FILE", help="a .pnml file")
     parser.add_argument(
         "--property", default=DEFAULT_PROPERTIES, metavar="LIST",
-        help=f"comma-separated properties among {', '.join(PROPERTIES)} (live: no dead "
-        f"transitions); default: {DEFAULT_PROPERTIES}",
+        help=f"comma-separated properties among {', '.join(PROPERTIES)} (live: every "
+        f"transition can always fire again, from every reachable marking; "
+        f"no-dead-transitions: every transition can fire at least once); default: "
+        f"{DEFAULT_PROPERTIES}",
     )
     parser.add_argument("--max-states", type=int, default=None, metavar="N",
                         help="stop a search after N states (answer: inconclusive)")
@@ -143,6 +149,14 @@ def _live(net: Net, args: argparse.Namespace) -> Result:
         proof = prove_live(net)
         if proof is not None:
             return proof
+    return check_live(net, progress=False, max_states=args.max_states, timeout=args.timeout)
+
+
+def _no_dead_transitions(net: Net, args: argparse.Namespace) -> Result:
+    if not args.no_structural:
+        proof = prove_live(net)  # a live transition is not dead
+        if proof is not None:
+            return proof
     timeout: float | None = args.timeout
     if not args.no_por:
         started = time.monotonic()
@@ -171,6 +185,7 @@ _CHECKS: dict[str, Callable[[Net, argparse.Namespace], Result]] = {
     "deadlock": _deadlock,
     "safe": _safe,
     "live": _live,
+    "no-dead-transitions": _no_dead_transitions,
     "reversible": _reversible,
     "fsm-equivalence": fsm_equivalence,
 }
@@ -197,6 +212,10 @@ def _human(name: str, prop: str, result: Result) -> list[str]:
     trace = result.trace
     place = result.details.get("place")
     extra = f": place {place} gets two tokens" if prop == "safe" and place else ""
+    not_live = result.details.get("not_live")
+    if prop == "live" and isinstance(not_live, list):
+        shown = ", ".join(map(str, not_live[:4])) + (", ..." if len(not_live) > 4 else "")
+        extra = f": then {shown} can never fire again"
     steps = f"{len(trace)} step" + ("" if len(trace) == 1 else "s")
     shorter = "; a shorter trace may exist" if result.details.get("shortest") is False else ""
     lines = [f"{head} violated after {steps}{extra}  ({_how(result.stats)}{shorter})"]

@@ -11,6 +11,7 @@ from petriflow.check import (
     check_deadlock,
     check_home_marking,
     check_invariant,
+    check_live,
     check_reversible,
     check_safe,
     exactly_one,
@@ -295,3 +296,40 @@ def test_an_empty_terminal_set_allows_no_dead_marking() -> None:
     r = check_deadlock(_fsm_to_final(), terminal=())
     assert r.verdict is Verdict.VIOLATED and r.trace is not None
     assert r.trace.names == ("m/delta[go]",)
+
+
+# -- liveness (L4): every transition can always fire again -----------------------------
+
+
+def test_a_cycle_is_live_and_a_net_that_deadlocks_after_firing_everything_is_not() -> None:
+    loop = Net.from_arcs(pre={"go": ["a"], "back": ["b"]}, post={"go": ["b"], "back": ["a"]},
+                         initial={"a": 1})
+    assert check_live(loop).holds
+    line = Net.from_arcs(pre={"a": ["p"], "b": ["q"]}, post={"a": ["q"]}, initial={"p": 1})
+    assert find_dead_transitions(line).holds  # each fires once: no dead transition
+    result = check_live(line)
+    assert result.violated and result.trace.names == ("a", "b")
+    assert result.details["not_live"] == ["a", "b"]
+
+
+def test_every_terminal_component_must_fire_every_transition() -> None:
+    # from p the run chooses one of two cycles for ever: each misses the other's steps
+    net = Net.from_arcs(pre={"l": ["p"], "l2": ["x"], "l3": ["y"], "r": ["p"], "r2": ["u"],
+                             "r3": ["v"]},
+                        post={"l": ["x"], "l2": ["y"], "l3": ["x"], "r": ["u"], "r2": ["v"],
+                              "r3": ["u"]}, initial={"p": 1})
+    result = check_live(net)
+    assert result.violated and result.details["terminal_components"] == 2
+    assert result.trace.names == ("l",) and result.details["not_live"] == ["l", "r", "r2", "r3"]
+    # joined into one cycle, every transition can always fire again
+    assert check_live(Net.from_arcs(pre={"go": ["a"], "on": ["b"], "back": ["c"]},
+                                    post={"go": ["b"], "on": ["c"], "back": ["a"]},
+                                    initial={"a": 1})).holds
+
+
+def test_liveness_is_inconclusive_when_a_budget_runs_out() -> None:
+    counter = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["p", "q"]}, initial={"p": 1})
+    result = check_live(counter, max_states=50)
+    assert result.verdict is Verdict.INCONCLUSIVE and result.reason
+    assert check_live(toggles(6), max_states=10).verdict is Verdict.INCONCLUSIVE
+    assert check_live(toggles(6)).holds

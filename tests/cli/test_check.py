@@ -56,18 +56,19 @@ def test_without_structural_proofs_the_searches_decide(
     cycle: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
     code, lines, _ = run(capsys, cycle, "--no-structural", "--property",
-                         "deadlock,safe,live,reversible")
+                         "deadlock,safe,live,no-dead-transitions,reversible")
     assert code == 0
     assert lines == ["cycle: deadlock   holds  (reduced search, 2 states)",
                      "cycle: safe       holds  (full search, 2 states)",
-                     "cycle: live       holds  (reduced search, 2 states)",
+                     "cycle: live       holds  (full search, 2 states)",
+                     "cycle: no-dead-transitions holds  (reduced search, 2 states)",
                      "cycle: reversible holds  (full search, 2 states)"]
     code, lines, _ = run(capsys, cycle, "--no-structural", "--no-por", "--property", "deadlock")
     assert lines == ["cycle: deadlock   holds  (full search, 2 states)"]
 
 
 def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFixture[str]) -> None:
-    code, lines, _ = run(capsys, stuck, "--property", "deadlock,live")
+    code, lines, _ = run(capsys, stuck, "--property", "deadlock,no-dead-transitions")
     assert code == 1
     assert lines == [
         "stuck: deadlock   violated after 2 steps  (full search, 3 states)",
@@ -75,23 +76,51 @@ def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFi
         "    2. b fired",
         "  dead marking:",
         "    place s holds 1 token",
-        "stuck: live       violated: dead transitions c  (reduced search, 3 states)",
+        "stuck: no-dead-transitions violated: dead transitions c  (reduced search, 3 states)",
     ]
 
 
+def test_live_means_every_transition_can_always_fire_again(
+    stuck: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, lines, _ = run(capsys, stuck, "--property", "live")
+    assert code == 1
+    assert lines == [
+        "stuck: live       violated after 2 steps: then a, b, c can never fire again  "
+        "(full search, 3 states)",
+        "    1. a fired",
+        "    2. b fired",
+        "  final marking:",
+        "    place s holds 1 token",
+    ]
+    # no transition is dead, yet the net is not live: 'start' fires once only
+    once = pnml(tmp_path, Net.from_arcs(pre={"start": ["s"], "go": ["a"], "back": ["b"]},
+                                        post={"start": ["a"], "go": ["b"], "back": ["a"]},
+                                        initial={"s": 1}, name="once"))
+    code, lines, _ = run(capsys, once, "--no-structural", "--property",
+                         "deadlock,no-dead-transitions,live")
+    assert code == 1 and lines[:3] == [
+        "once: deadlock   holds  (reduced search, 3 states)",
+        "once: no-dead-transitions holds  (reduced search, 3 states)",
+        "once: live       violated after 1 step: then start can never fire again  "
+        "(full search, 3 states)"]
+
+
 def test_json_gives_one_object_per_property(stuck: str, capsys: pytest.CaptureFixture[str]) -> None:
-    code, lines, _ = run(capsys, stuck, "--json", "--property", "deadlock,safe,live")
+    code, lines, _ = run(capsys, stuck, "--json", "--property",
+                         "deadlock,safe,no-dead-transitions,live")
     assert code == 1
     records = [json.loads(line) for line in lines]
     assert [(r["net"], r["property"], r["verdict"]) for r in records] == [
         ("stuck", "deadlock", "violated"), ("stuck", "safe", "holds"),
-        ("stuck", "live", "violated")]
-    deadlock, safe, live = records
+        ("stuck", "no-dead-transitions", "violated"), ("stuck", "live", "violated")]
+    deadlock, safe, dead, live = records
     assert deadlock["trace"] == ["a", "b"] and deadlock["method"] == "explicit"
     assert deadlock["final"] == ["place s holds 1 token"]
     assert deadlock["stats"]["states"] == 3
     assert safe["method"] == "structural:invariant"  # r: on no invariant; the state equation
-    assert live["details"]["dead"] == ["c"] and live["trace"] is None
+    assert dead["details"]["dead"] == ["c"] and dead["trace"] is None
+    assert live["trace"] == ["a", "b"] and live["details"]["not_live"] == ["a", "b", "c"]
 
 
 def test_a_budget_gives_inconclusive(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -177,12 +206,12 @@ def test_mcc_models_agree_with_the_known_answers(
     assert lines[0] == "ERK-PT-000001: deadlock   holds  (structural: siphon-trap)"
 
 
-def test_live_with_and_without_reduction_agree(
+def test_dead_transitions_with_and_without_reduction_agree(
     mcc_models: dict[str, MccModel], capsys: pytest.CaptureFixture[str]
 ) -> None:
     path = str(mcc_models["Angiogenesis-PT-01"].path)
-    _, reduced, _ = run(capsys, path, "--json", "--property", "live")
-    _, full, _ = run(capsys, path, "--json", "--property", "live", "--no-por")
+    _, reduced, _ = run(capsys, path, "--json", "--property", "no-dead-transitions")
+    _, full, _ = run(capsys, path, "--json", "--property", "no-dead-transitions", "--no-por")
     a, b = json.loads(reduced[0]), json.loads(full[0])
     assert a["method"] == "explicit+por" and b["method"] == "explicit"
     assert a["verdict"] == b["verdict"] == "violated"

@@ -83,7 +83,8 @@ def test_the_pipeline_has_no_dead_handler_outside_activity(
 ) -> None:
     # Activity passes once from track to follow, so only variants that need follow
     # inactive after it received a track (or a ⊥ track never sent) are dead.
-    code, lines, _ = run(capsys, str(EXAMPLES / "pipeline.py"), "--property", "live")
+    code, lines, _ = run(capsys, str(EXAMPLES / "pipeline.py"), "--property",
+                         "no-dead-transitions")
     assert code == 1
     dead = lines[0].split("dead transitions ", 1)[1].split("  (")[0].split(", ")
     assert all(t.startswith(("follow/", "track.track->follow.track/")) for t in dead)
@@ -147,3 +148,44 @@ def test_prune_needs_a_graph_file(tmp_path: Path, capsys: pytest.CaptureFixture[
     write_pnml(Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, initial={"p": 1}), path)
     code, _, err = run(capsys, str(path), "--prune", "t")
     assert code == 2 and "--prune applies to graph files (.py)" in err
+
+
+CONTRACT_DEADLOCK = '''
+from petriflow import Event, Graph, Input, Node, Output, node
+
+@node
+def frames() -> int: ...
+
+class Finder(Node):
+    x = Input(int)
+    a = Output(int)
+    found = Event(int, triggered_by="process")  # maybe: not on every run
+
+    def process(self, x): ...
+
+@node
+def join(x: int, y: int) -> None: ...
+
+graph = Graph("contract", level="hfg")
+finder, j = graph.add(Finder, "finder"), graph.add(join, "join")
+graph.connect(graph.add(frames, "cam").out, finder.x)
+graph.connect(finder.a, j.x)
+graph.connect(finder.found, j.y)
+'''
+
+
+def test_a_contract_only_deadlock_is_warned_about_and_live_does_not_hold(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from petriflow.errors import GraphWarning
+
+    path = tmp_path / "contract.py"
+    path.write_text(CONTRACT_DEADLOCK)
+    with pytest.warns(GraphWarning, match=r"finder\.found->join\.y"):
+        code, lines, _ = run(capsys, str(path), "--property",
+                             "no-dead-transitions,live,deadlock")
+    assert code == 1
+    heads = [line for line in lines if line.startswith("contract:")]
+    assert heads[0].startswith("contract: no-dead-transitions holds")
+    assert heads[1].startswith("contract: live       violated after ")
+    assert heads[2].startswith("contract: deadlock   violated after ")
