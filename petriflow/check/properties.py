@@ -466,7 +466,8 @@ def check_live(
     try:
         graph = graph_of(s)
     except CheckError as error:  # the edges would not fit in max_memory
-        return Result("live", Verdict.INCONCLUSIVE, _stats(s), reason=str(error))
+        return Result("live", Verdict.INCONCLUSIVE, _stats(s),
+                      reason=f"liveness needs the edges of the reachability graph: {error}")
     n, n_trans = len(graph), len(net.transitions)
     edges = csr_matrix((np.ones(len(graph.sources), dtype=np.int8),
                         (graph.sources, graph.targets)), shape=(n, n))

@@ -497,8 +497,8 @@ class Graph:
                 f"alone: event {c.src.label} is maybe (not always=True) and feeds the "
                 f"synchronous input {c.dst.label}, whose node {d!r} also takes {other.id}; "
                 f"a run of {k!r} that does not trigger {c.src.port!r} leaves {d!r} waiting "
-                f"on {c.dst.port!r} for ever.  Declare the event always=True, connect it to "
-                f"a slot instead, or run petriflow check to decide it",
+                f"on {c.dst.port!r} for ever.  Declare the event always=True or connect it "
+                f"to a slot; the deadlock check decides whether the graph deadlocks",
                 connection=c.id, node=d, port=c.dst.port), stacklevel=3)
 
     def _check_inputs_connected(self) -> None:

@@ -333,3 +333,7 @@ def test_liveness_is_inconclusive_when_a_budget_runs_out() -> None:
     assert result.verdict is Verdict.INCONCLUSIVE and result.reason
     assert check_live(toggles(6), max_states=10).verdict is Verdict.INCONCLUSIVE
     assert check_live(toggles(6)).holds
+    # the states fit, their edges do not: still an honest "cannot compute"
+    peak = check_live(toggles(10)).stats.peak_bytes
+    result = check_live(toggles(10), max_memory=peak + 1)
+    assert result.verdict is Verdict.INCONCLUSIVE and "edges" in str(result.reason)
