@@ -10,9 +10,9 @@ pipeline up.
 
     petriflow check examples/pipeline.py --property deadlock,safe,no-dead-transitions
 
-It is not *live* in the strict sense (``--property live`` says which transitions stop):
-activity passes once from ``track`` to ``follow``, so the variants of ``follow`` that need
-it inactive after a track can never fire again once it has moved.
+It is not *live* in the strict sense (``--property live`` names the transitions that
+stop): activity passes once from ``track`` to ``follow``, so the variants that move it
+(``track`` sending while active, ``follow`` taking the +1) never fire again once it has.
 """
 
 from petriflow import Event, Graph, Input, Node, Output, Slot, node
