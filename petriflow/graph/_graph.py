@@ -508,7 +508,7 @@ class Graph:
             for decl in inst.spec.inputs:
                 if decl.optional or self._into.get(self.port(inst.id, decl.name)):
                     continue
-                how = ("add a connection into it" if inst.is_subgraph else
+                how = ("(a sub-graph's inputs are never optional)" if inst.is_subgraph else
                        "or declare it optional (Input(..., optional=True), or give the "
                        "function node's argument a default)")
                 raise _err(f"graph {self.name!r}: input {inst.id}.{decl.name} is not optional "
@@ -529,7 +529,8 @@ def _maybe_event_joins(graph: Graph) -> Iterable[tuple[Connection, Connection]]:
     """Each maybe event into an input, with one other input connection of the same target
     from the event's node (SEMANTICS.md section 5, the contract-only deadlock)."""
     for c in graph.connections:
-        if c.src.kind != "event" or c.dst.kind != "input" or c.src.is_graph_port:
+        if (c.src.kind != "event" or c.dst.kind != "input" or c.src.is_graph_port
+                or c.dst.is_graph_port):
             continue
         decl = graph.nodes[c.src.owner].spec.port(c.src.port)
         if getattr(decl, "always", False):

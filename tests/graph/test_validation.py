@@ -459,3 +459,8 @@ def test_an_always_event_or_a_join_of_other_nodes_is_not_warned_about() -> None:
         g.connect(g.add(frames, "cam2").out, j.x)
         g.connect(f.found, j.y)
         compile_graph(g)
+        g = Graph("out", level="hfg")
+        f = g.add(Finder, "finder")
+        g.connect(g.add(frames, "cam").out, f.x)
+        g.connect(f.found, g.add_output("found", int))
+        compile_graph(g)
