@@ -8,12 +8,13 @@ the graph as it was.  The rules are those of SEMANTICS.md section 5; each refusa
 from __future__ import annotations
 
 import re
+import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Literal
 
-from petriflow.errors import GraphError
+from petriflow.errors import GraphError, GraphWarning
 from petriflow.graph._fsm import FSM
 from petriflow.graph._node import Node, NodeSpec
 from petriflow.graph._ports import Event, Input, Output, Slot
@@ -333,6 +334,8 @@ class Graph:
                 raise _err(f"node {id!r}: type {spec.name!r} has no parameter {unknown[0]!r}; "
                            f"its parameters are: {', '.join(known) or 'none'}", id, None,
                            "unknown-param")
+            for name, value in params.items():
+                spec.check_param(id, name, value)
             values = {p.name: params.get(p.name, p.default) for p in spec.params
                       if p.name in params}
         else:
@@ -463,21 +466,81 @@ class Graph:
     def validate(self) -> None:
         """Check the rules that need the whole graph, sub-graphs included.
 
-        Every rule is also checked as the graph is built; this re-checks sub-graphs that
-        were changed after being added (a sub-graph is used by reference).
+        Most rules are checked as the graph is built; this re-checks sub-graphs that were
+        changed after being added (a sub-graph is used by reference), and checks what only
+        a finished graph can show: every non-optional input (and every graph output port)
+        has a connection.  :func:`~petriflow.compile.compile_graph`, the runtime and
+        :func:`~petriflow.graph.render` call it.
         """
         for inst in self._nodes.values():
             if isinstance(inst.type, Graph):
-                inst.type.validate()
                 fresh = _graph_spec(inst.type, inst.iterate)
                 if fresh != inst.spec:
                     raise _err(f"node {inst.id!r}: sub-graph {inst.type.name!r} changed its "
                                f"ports after it was added", inst.id, None, "subgraph-changed")
+                inst.type.validate()
         cycle = find_sync_cycle(self)
         if cycle is not None:
             raise _err(f"graph {self.name!r} has a synchronous cycle {' -> '.join(cycle)}; a "
                        f"cycle must pass through at least one slot", cycle[0].split(".")[0],
                        None, "sync-cycle")
+        self._check_inputs_connected()
+        self._warn_contract_deadlocks()
+
+    def _warn_contract_deadlocks(self) -> None:
+        # Valid, but each run of the event's node that does not trigger the event leaves
+        # the joining node waiting on one input while the other holds a token.
+        for c, other in _maybe_event_joins(self):
+            k, d = c.src.owner, c.dst.owner
+            warnings.warn(GraphWarning(
+                f"graph {self.name!r}: connection {c.id} can deadlock by its contracts "
+                f"alone: event {c.src.label} is maybe (not always=True) and feeds the "
+                f"synchronous input {c.dst.label}, whose node {d!r} also takes {other.id}; "
+                f"a run of {k!r} that does not trigger {c.src.port!r} leaves {d!r} waiting "
+                f"on {c.dst.port!r} for ever.  Declare the event always=True or connect it "
+                f"to a slot; the deadlock check decides whether the graph deadlocks",
+                connection=c.id, node=d, port=c.dst.port), stacklevel=3)
+
+    def _check_inputs_connected(self) -> None:
+        # Unconnected, a required input vanishes from the net: the node would run as a free
+        # source and its code would get nothing (SEMANTICS.md section 5).
+        for inst in self._nodes.values():
+            for decl in inst.spec.inputs:
+                if decl.optional or self._into.get(self.port(inst.id, decl.name)):
+                    continue
+                how = ("(a sub-graph's inputs are never optional)" if inst.is_subgraph else
+                       "or declare it optional (Input(..., optional=True), or give the "
+                       "function node's argument a default)")
+                raise _err(f"graph {self.name!r}: input {inst.id}.{decl.name} is not optional "
+                           f"and has no connection, so node {inst.id!r} would run as a free "
+                           f"source and get nothing on it; connect an output or event to it "
+                           f"({self.name}.connect(<node>.<output>, {inst.id}.{decl.name})) "
+                           f"{how}", inst.id, decl.name, "unconnected-input")
+        for gp in self._ports.values():
+            if gp.kind == "*I" and not self._into.get(self.port("*" + gp.name)):
+                raise _err(f"graph {self.name!r}: its output port *{gp.name} has no "
+                           f"connection inside, so it would hand out nothing; connect an "
+                           f"output to it ({self.name}.connect(<node>.<output>, "
+                           f"'*{gp.name}')) or remove the port", None, "*" + gp.name,
+                           "unconnected-input")
+
+
+def _maybe_event_joins(graph: Graph) -> Iterable[tuple[Connection, Connection]]:
+    """Each maybe event into an input, with one other input connection of the same target
+    from the event's node (SEMANTICS.md section 5, the contract-only deadlock)."""
+    for c in graph.connections:
+        if (c.src.kind != "event" or c.dst.kind != "input" or c.src.is_graph_port
+                or c.dst.is_graph_port):
+            continue
+        decl = graph.nodes[c.src.owner].spec.port(c.src.port)
+        if getattr(decl, "always", False):
+            continue
+        others = (o for p in graph.nodes[c.dst.owner].spec.inputs if p.name != c.dst.port
+                  for o in graph.incoming(graph.port(c.dst.owner, p.name))
+                  if o.src.owner == c.src.owner)
+        other = next(others, None)
+        if other is not None:
+            yield c, other
 
 
 def _node_edges(inst: NodeInstance) -> list[tuple[str, str]]:

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import shutil
 
+import graphviz
 import pytest
 
+from petriflow.errors import GraphError, GraphWarning
 from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node
 from petriflow.graph.render import render
 
@@ -22,6 +24,13 @@ class Two(Node):
     e = Event(triggered_by="process")
 
     def process(self, a, b): ...
+
+
+def _drawn(graph: Graph) -> graphviz.Digraph:
+    # k.e -> j.b next to k.out -> j.a is the contract-only deadlock of section 5: drawing
+    # validates the graph, which warns about it
+    with pytest.warns(GraphWarning, match=r"connection k\.e->j\.b"):
+        return render(graph)
 
 
 def _graph() -> Graph:
@@ -41,7 +50,7 @@ def _graph() -> Graph:
 
 
 def test_nodes_are_boxes_without_ports() -> None:
-    source = render(_graph()).source
+    source = _drawn(_graph()).source
     assert 's [label="s\\nsrc" fillcolor=lightyellow shape=box style="rounded,filled"]' in source
     assert 'k [label="k\\nTwo" shape=box style=rounded]' in source
     assert "peripheries=2" in source  # the sub-graph node
@@ -50,7 +59,7 @@ def test_nodes_are_boxes_without_ports() -> None:
 
 
 def test_arcs_by_kind_active_doubled_and_merged() -> None:
-    source = render(_graph()).source
+    source = _drawn(_graph()).source
     assert 's -> k [color="black:invis:black"]' in source  # active
     assert "s -> k [color=black]" in source  # the inactive one is an arc of its own
     assert "k -> j [color=black]" in source
@@ -66,7 +75,17 @@ def test_several_connections_between_two_nodes_are_one_arc() -> None:
     g.connect(g.add(src, "y").out, s.b)
     g.connect(s.out, k.a)
     g.connect(s.e, k.s)
+    g.connect(g.add(src, "z").out, k.b)
     assert render(g).source.count("s -> k") == 2
+
+
+def test_an_invalid_graph_is_refused_not_drawn() -> None:
+    g = Graph("open")
+    g.connect(g.add(src, "x").out, g.add(Two, "k").a)
+    with pytest.raises(GraphError, match=r"input k\.b is not optional") as info:
+        render(g)
+    assert (info.value.node, info.value.port, info.value.rule) == ("k", "b",
+                                                                  "unconnected-input")
 
 
 def test_fsm_states_and_transitions() -> None:
@@ -77,6 +96,8 @@ def test_fsm_states_and_transitions() -> None:
 
     g = Graph("m")
     d, t = g.add(Det, "det"), g.add(Two, "t")
+    g.connect(g.add(src, "x").out, t.a)
+    g.connect(g.add(src, "y").out, t.b)
     fsm = g.fsm("ctl", ["a", "b"], "a", final=["b"])
     fsm.transition("a", "b", on=d.found)
     fsm.on_entry("b", t.s)
@@ -90,4 +111,4 @@ def test_fsm_states_and_transitions() -> None:
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz's dot program is absent")
 def test_dot_accepts_the_source() -> None:
-    assert render(_graph()).pipe(format="svg").startswith(b"<?xml")
+    assert _drawn(_graph()).pipe(format="svg").startswith(b"<?xml")

@@ -279,3 +279,188 @@ def test_node_type_declarations_are_checked_when_the_class_is_made(
     with pytest.raises(GraphError) as info:
         make()
     assert info.value.rule == rule
+
+
+# -- a non-optional input with no connection (section 5) -------------------------------
+
+
+@node
+def frames() -> int: ...
+
+
+@node
+def pair(x: int, y: int) -> None: ...
+
+
+@node
+def maybe_pair(x: int, y: int = 0) -> None: ...
+
+
+def _open_join() -> Graph:
+    g = Graph("open")
+    g.connect(g.add(frames, "cam").out, g.add(pair, "join").x)
+    return g
+
+
+def test_an_unconnected_input_is_refused_naming_node_port_rule_and_fix() -> None:
+    from petriflow.compile import compile_graph
+
+    with pytest.raises(GraphError) as info:
+        compile_graph(_open_join())
+    error = info.value
+    assert (error.node, error.port, error.rule) == ("join", "y", "unconnected-input")
+    assert "input join.y is not optional and has no connection" in str(error)
+    assert "connect" in str(error) and "optional" in str(error)
+
+
+def test_the_runtime_and_validate_refuse_it_too() -> None:
+    from petriflow.runtime import Runtime
+
+    g = _open_join()
+    for call in (g.validate, lambda: Runtime(g)):
+        with pytest.raises(GraphError, match=r"join\.y") as info:
+            call()
+        assert info.value.rule == "unconnected-input"
+
+
+def test_an_optional_input_or_a_connected_one_needs_nothing_more() -> None:
+    from petriflow.compile import compile_graph
+
+    g = Graph("ok")
+    g.connect(g.add(frames, "cam").out, g.add(maybe_pair, "join").x)
+    compile_graph(g)
+    g = _open_join()
+    g.connect(g.add(frames, "cam2").out, g.handle("join").y)
+    compile_graph(g)
+
+
+def test_a_graph_port_feeding_an_inner_input_counts_as_its_connection() -> None:
+    from petriflow.compile import compile_graph
+
+    inner = Graph("inner", level="hfg")
+    inner.connect(inner.add_input("x", int), inner.add(pair, "k").x)
+    inner.connect(inner.add_input("y", int), inner.handle("k").y)
+    g = Graph("g", level="hfg")
+    v = g.add(inner, "v")
+    g.connect(g.add(frames, "a").out, v.x)
+    with pytest.raises(GraphError) as info:  # the sub-graph node's own input is unfed
+        compile_graph(g)
+    assert (info.value.node, info.value.port) == ("v", "y")
+    g.connect(g.add(frames, "b").out, v.y)
+    compile_graph(g)
+
+
+def test_an_inner_input_left_open_is_refused_in_its_own_graph() -> None:
+    from petriflow.compile import compile_graph
+
+    inner = Graph("inner", level="hfg")
+    inner.connect(inner.add_input("x", int), inner.add(pair, "k").x)
+    g = Graph("g", level="hfg")
+    g.connect(g.add(frames, "a").out, g.add(inner, "v").x)
+    with pytest.raises(GraphError, match=r"graph 'inner': input k\.y") as info:
+        compile_graph(g)
+    assert (info.value.node, info.value.port) == ("k", "y")
+
+
+def test_a_graph_output_with_nothing_inside_is_refused() -> None:
+    from petriflow.compile import compile_graph
+
+    g = Graph("g", level="hfg")
+    g.add(frames, "a")
+    g.add_output("result", int)
+    with pytest.raises(GraphError, match=r"output port \*result has no connection") as info:
+        compile_graph(g)
+    assert (info.value.port, info.value.rule) == ("*result", "unconnected-input")
+
+
+# -- parameter values against their declared types (section 5) -------------------------
+
+
+class Threshold(Node):
+    x = Input(float)
+    out = Output(bool)
+    threshold = Param(0.5, float)
+    label = Param("edge")
+
+    def process(self, x): ...
+
+
+@node
+def scaled(x: int, *, factor: int = 2) -> int: ...
+
+
+@pytest.mark.parametrize(("make", "param"), [
+    (lambda g: g.add(Threshold, "t", threshold="high"), "threshold"),
+    (lambda g: g.add(scaled, "t", factor=2.5), "factor"),
+], ids=["class", "function"])
+def test_a_parameter_value_of_the_wrong_type_is_refused_where_it_is_given(
+        make: Callable[[Graph], object], param: str) -> None:
+    g = Graph("p")
+    with pytest.raises(GraphError) as info:
+        make(g)
+    assert (info.value.node, info.value.port, info.value.rule) == ("t", param, "param-type")
+    assert f"parameter {param!r} is declared" in str(info.value)
+    assert dict(g.nodes) == {}
+
+
+def test_conforming_and_untyped_parameter_values_are_taken() -> None:
+    g = Graph("p")
+    # an int is a float along the numeric tower; an untyped parameter takes anything
+    g.add(Threshold, "t", threshold=1, label=3)
+    assert dict(g.nodes["t"].params) == {"threshold": 1, "label": 3}
+
+
+# -- wiring that can deadlock by its contracts alone (section 5, a warning) --------------
+
+
+class Finder(Node):
+    x = Input(int)
+    a = Output(int)
+    found = Event(int, triggered_by="process")
+    sure = Event(int, triggered_by="process", always=True)
+
+    def process(self, x): ...
+
+
+def _maybe_event_join(event: str = "found") -> Graph:
+    g = Graph("contract", level="hfg")
+    f, j = g.add(Finder, "finder"), g.add(pair, "join")
+    g.connect(g.add(frames, "cam").out, f.x)
+    g.connect(f.a, j.x)
+    g.connect(f[event], j.y)
+    return g
+
+
+def test_a_maybe_event_joined_with_its_own_node_is_warned_about_naming_the_connection() -> None:
+    from petriflow.compile import compile_graph
+    from petriflow.errors import GraphWarning, PetriflowWarning
+
+    g = _maybe_event_join()
+    with pytest.warns(GraphWarning, match=r"connection finder\.found->join\.y can deadlock "
+                      r"by its contracts alone") as caught:
+        compile_graph(g)
+    warning = caught[0].message
+    assert isinstance(warning, PetriflowWarning) and isinstance(warning, UserWarning)
+    assert (warning.connection, warning.node, warning.port) == ("finder.found->join.y",  # type: ignore[attr-defined]
+                                                                "join", "y")
+
+
+def test_an_always_event_or_a_join_of_other_nodes_is_not_warned_about() -> None:
+    import warnings
+
+    from petriflow.compile import compile_graph
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        compile_graph(_maybe_event_join("sure"))
+        g = Graph("other", level="hfg")
+        f, j = g.add(Finder, "finder"), g.add(pair, "join")
+        g.connect(g.add(frames, "cam").out, f.x)
+        g.connect(g.add(frames, "cam2").out, j.x)
+        g.connect(f.found, j.y)
+        compile_graph(g)
+        g = Graph("out", level="hfg")
+        f = g.add(Finder, "finder")
+        g.connect(g.add(frames, "cam").out, f.x)
+        g.connect(f.found, g.add_output("found", int))
+        compile_graph(g)

@@ -5,15 +5,20 @@ from __future__ import annotations
 import contextlib
 from typing import Any
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from petriflow.errors import GraphError
 from petriflow.graph import Event, Graph, Input, Node, Output, slot
 from petriflow.runtime import Runtime, SimClock, replay
-from tests.properties.test_compile import _ports
+from tests.properties.test_compile import _ports, connect_inputs
 from tests.properties.test_compile import graphs as compile_graphs
 
+# Random wiring often joins a maybe event with an output of the same node, which validation
+# reports (SEMANTICS.md section 5); tests/graph/test_validation.py pins that warning, here
+# it is no failure.
+pytestmark = pytest.mark.filterwarnings("ignore::petriflow.errors.GraphWarning")
 
 class Src(Node):
     out = Output(int, emits="maybe")
@@ -32,7 +37,7 @@ class Pass(Node):
     out = Output(int)
 
     def process(self, x: int | None) -> int:
-        # an input left unconnected does not exist for the net: the node gets None
+        # an event wired into the input may carry no value (the init port's carries None)
         return (x or 0) + 1
 
 
@@ -90,6 +95,7 @@ def graphs(draw: st.DrawFn) -> Graph:
         with contextlib.suppress(GraphError):
             g.connect(draw(st.sampled_from(srcs)), draw(st.sampled_from(dsts)),
                       active=level == "afg" and draw(st.booleans()))
+    connect_inputs(g, Src)
     return g
 
 
