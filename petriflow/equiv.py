@@ -724,6 +724,12 @@ def check_equivalent(graph_a: Graph, graph_b: Graph, mapping: Observation, *,
                   trace=trace_a if who == "a" else trace_b, details=details)
 
 
+def _short(value: object) -> str:
+    """``repr(value)`` of a value read from a file, cut to one readable piece."""
+    shown = repr(value)
+    return shown if len(shown) <= 80 else f"{shown[:70]}... ({len(shown)} characters)"
+
+
 def load_mapping(path: str | Path) -> tuple[dict[str, tuple[list[str], list[str]]],
                                             Equivalence | None]:
     """Read a mapping file of ``petriflow equiv``: ``(mapping, equivalence or None)``.
@@ -738,21 +744,30 @@ def load_mapping(path: str | Path) -> tuple[dict[str, tuple[list[str], list[str]
         b = ["activate:deliver"]
     """
     path = Path(path)
+    if path.suffix.lower() not in (".json", ".toml"):
+        raise CheckError(f"mapping file {str(path)!r}: unknown suffix {path.suffix!r}; "
+                         f"give a .json or .toml file")
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except OSError as error:
         raise CheckError(f"cannot read mapping file {str(path)!r}: {error.strerror}") from error
     try:
-        if path.suffix.lower() == ".json":
-            data = json.loads(text)
-        elif path.suffix.lower() == ".toml":
-            data = tomllib.loads(text)
-        else:
-            raise CheckError(f"mapping file {str(path)!r}: unknown suffix {path.suffix!r}; "
-                             f"give a .json or .toml file")
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as error:
+        text = raw.decode("utf-8-sig")  # a byte-order mark, as some editors write, is fine
+    except UnicodeDecodeError as error:
+        raise CheckError(f"mapping file {str(path)!r} is not UTF-8 text: byte "
+                         f"{raw[error.start]:#04x} at offset {error.start} cannot be decoded; "
+                         f"save the file as UTF-8") from None
+    try:
+        data = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
+    except (ValueError, RecursionError) as error:
+        # ValueError: the decoders' own errors, and ints beyond Python's 4300 digits
+        reason = str(error).partition("\n")[0]
+        if isinstance(error, RecursionError):
+            reason = "it nests too deeply"
+        elif "integer string conversion" in reason:
+            reason = "it holds a number of more than 4300 digits"
         raise CheckError(f"mapping file {str(path)!r} is not valid "
-                         f"{path.suffix[1:].upper()}: {error}") from error
+                         f"{path.suffix[1:].upper()}: {reason}") from None
     if not isinstance(data, dict) or not isinstance(data.get("labels"), dict):
         raise CheckError(f"mapping file {str(path)!r} needs a table 'labels': "
                          f"{{label: {{a: observation, b: observation}}}}")
@@ -762,13 +777,13 @@ def load_mapping(path: str | Path) -> tuple[dict[str, tuple[list[str], list[str]
                          f"labels, equivalence")
     equivalence = data.get("equivalence")
     if equivalence is not None and equivalence not in EQUIVALENCES:
-        raise CheckError(f"mapping file {str(path)!r}: equivalence {equivalence!r} is unknown; "
-                         f"choose one of: {', '.join(EQUIVALENCES)}")
+        raise CheckError(f"mapping file {str(path)!r}: equivalence {_short(equivalence)} is "
+                         f"unknown; choose one of: {', '.join(EQUIVALENCES)}")
     mapping: dict[str, tuple[list[str], list[str]]] = {}
     for label, entry in data["labels"].items():
         if not isinstance(entry, dict) or set(entry) != {"a", "b"}:
             raise CheckError(f"mapping file {str(path)!r}: label {label!r} needs exactly the "
-                             f"keys a and b; got {entry!r}")
+                             f"keys a and b; got {_short(entry)}")
         pair = []
         for side in ("a", "b"):
             given = entry[side]
@@ -776,7 +791,8 @@ def load_mapping(path: str | Path) -> tuple[dict[str, tuple[list[str], list[str]
             if not isinstance(group, list) or not group or not all(
                     isinstance(x, str) for x in group):
                 raise CheckError(f"mapping file {str(path)!r}: label {label!r}, {side}: give "
-                                 f"an observation string or a list of them; got {given!r}")
+                                 f"an observation string or a list of them; got "
+                                 f"{_short(given)}")
             pair.append(group)
         mapping[label] = (pair[0], pair[1])
     return mapping, equivalence

@@ -102,11 +102,19 @@ class GraphError(PetriflowError, ValueError):
 
 
 class GraphFileError(PetriflowError, ValueError):
-    """A graph file (``graph.py``) fails to import or defines no graph; ``file`` names it."""
+    """A graph file (``graph.py``) fails to import or defines no graph; ``file`` names it.
 
-    def __init__(self, message: str, *, file: str | None = None) -> None:
+    ``element`` names what failed (``"import"``, a factory ``"name()"``, a module-level
+    name) or is ``None``; ``source_traceback`` is the file's own exception as Python
+    prints it, with the file's frames only (``None`` when no code of the file raised).
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, element: str | None = None,
+                 source_traceback: str | None = None) -> None:
         super().__init__(message)
         self.file = file
+        self.element = element
+        self.source_traceback = source_traceback
 
 
 class CompileError(PetriflowError, ValueError):

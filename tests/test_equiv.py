@@ -114,6 +114,33 @@ def test_mapping_files_in_toml_and_json(tmp_path: Path) -> None:
     assert load_mapping(js) == ({"up": (["x:y"], ["x:z"])}, None)
 
 
+@pytest.mark.parametrize(("name", "data", "message"), [
+    ("m.toml", b"\xff\xfe[labels]\n", "is not UTF-8 text: byte 0xff at offset 0"),
+    ("m.json", '{"labels": {"é": 1}}'.encode("latin-1"), "is not UTF-8 text: byte 0xe9"),
+    ("m.json", b"[" * 100_000, "is not valid JSON: it nests too deeply"),
+    ("m.toml", b"a = " + b"[" * 100_000, "is not valid TOML: it nests too deeply"),
+    ("m.json", b'{"labels": ' + b"9" * 5000 + b"}", "a number of more than 4300 digits"),
+    ("m.toml", b"[labels.up]\na = 'x:y'\nb = " + b"7" * 5000 + b"\n",
+     "a number of more than 4300 digits"),
+    ("m.toml", b"[labels.up]\na = 'x:y'\nb = {x = '" + b"z" * 5000 + b"'}\n",
+     r"got \{'x': 'zzz+\.\.\. \(5009 characters\)$"),
+], ids=["utf-16 toml", "latin-1 json", "deep json", "deep toml", "long int json",
+        "long int toml", "long value"])
+def test_unreadable_mapping_files_are_refused_in_one_line(tmp_path: Path, name: str,
+                                                          data: bytes, message: str) -> None:
+    path = tmp_path / name
+    path.write_bytes(data)
+    with pytest.raises(CheckError, match=message) as info:
+        load_mapping(path)
+    assert "\n" not in str(info.value) and len(str(info.value)) < 300
+
+
+def test_a_byte_order_mark_is_fine(tmp_path: Path) -> None:
+    path = tmp_path / "m.toml"
+    path.write_bytes(b"\xef\xbb\xbf[labels.up]\na = 'x:y'\nb = 'x:z'\n")
+    assert load_mapping(path) == ({"up": (["x:y"], ["x:z"])}, None)
+
+
 @pytest.mark.parametrize(("name", "text", "message"), [
     ("m.yaml", "", "unknown suffix '.yaml'"),
     ("m.json", "{", "is not valid JSON"),

@@ -75,6 +75,8 @@ _SPARSE_ROWS = 512
 #: Bitset successor keys of one level held before they are deduplicated and looked up in
 #: the visited set: one lookup per level is cheapest, this bounds the memory of a wide one.
 _PENDING_KEYS = 1 << 22
+#: The largest token count of the count representation (its rows are ``int64``).
+_MAX_COUNT = 2**63 - 1
 #: Progress appears on stderr once a run has lasted this long (``progress=None``).
 _PROGRESS_AFTER = 3.0
 _PROGRESS_EVERY = 2.0
@@ -546,12 +548,23 @@ class _Counts(_Rep):
     kind = "counts"
 
     def __init__(self, net: Net, hashed: bool = True) -> None:
+        for t, tables in enumerate(zip(net.pre, net.post, net.read, strict=True)):
+            for p, w in (arc for arcs in tables for arc in arcs):
+                if w > _MAX_COUNT:
+                    raise CheckError(f"the arc between place {net.places[p].name!r} and "
+                                     f"transition {net.transitions[t].name!r} weighs {w}; the "
+                                     f"explorer counts tokens up to {_MAX_COUNT} (2**63 - 1)")
+        self.places = tuple(p.name for p in net.places)
         self.width = max(1, len(net.places))
         self.need = np.asarray(net.need_matrix, dtype=np.int64).reshape(-1, self.width)
         self.delta = np.asarray(net.incidence.T, dtype=np.int64).reshape(-1, self.width)
         self.keying = (_Hashed if hashed else _Bytes)(np.int64, self.width)
 
     def initial(self, net: Net) -> Array:
+        for place, n in zip(net.places, net.initial, strict=True):
+            if n > _MAX_COUNT:
+                raise CheckError(f"place {place.name!r} starts with {n} tokens; the explorer "
+                                 f"counts tokens up to {_MAX_COUNT} (2**63 - 1)")
         row = np.zeros((1, self.width), dtype=np.int64)
         row[0, : len(net.places)] = net.initial
         return self.keys(row)
@@ -560,6 +573,12 @@ class _Counts(_Rep):
         enabled = np.asarray((rows[:, None, :] >= self.need).all(axis=2), dtype=np.bool_)
         source, transition = np.nonzero(enabled)
         successors = np.take(rows, source, axis=0) + np.take(self.delta, transition, axis=0)
+        # a firing only takes what is there, so a negative count is a sum that wrapped
+        if successors.size and int(successors.min()) < 0:
+            p = int(np.argwhere(successors < 0)[0][1])
+            raise CheckError(f"place {self.places[p]!r} would hold more than {_MAX_COUNT} "
+                             f"tokens (2**63 - 1), the most the explorer counts; the search "
+                             f"cannot go on")
         fired = np.asarray(enabled.any(axis=0), dtype=np.bool_)
         dead = np.asarray(~enabled.any(axis=1), dtype=np.bool_)
         return _Expansion(source.astype(np.int64), transition.astype(np.int64),

@@ -1,8 +1,15 @@
 """The ``petriflow`` command.
 
 Each sub-command lives in a module of its own (``_info.py``, ``_render.py`` ...) that
-defines ``register(subparsers)``; :func:`main` wires them and turns every petriflow error
-into a one-line message with exit status 2, so CI logs show the cause, not a traceback.
+defines ``register(subparsers)``; :func:`main` wires them and decides what every ending of
+a command looks like, so CI logs show the cause, not a traceback:
+
+* bad input (a petriflow error, a file that cannot be read, a refused argument): one line
+  ``petriflow COMMAND: error: ...`` and exit status 2; a graph file whose own code raised
+  adds that code's traceback, as Python prints it, after the line;
+* Ctrl-C: exit status 130;
+* anything else is a bug of petriflow: an ``internal error`` line, the traceback and a
+  request to report it, exit status 70 (``EX_SOFTWARE`` of BSD's ``sysexits.h``).
 """
 
 from __future__ import annotations
@@ -10,24 +17,29 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import traceback
 from collections.abc import Sequence
 
 from petriflow import __version__
-from petriflow.errors import PetriflowError
+from petriflow.cli._args import Parser
+from petriflow.errors import GraphFileError, PetriflowError
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_HOLDS", "EXIT_INCONCLUSIVE", "EXIT_VIOLATED", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_HOLDS", "EXIT_INCONCLUSIVE", "EXIT_INTERNAL_ERROR",
+           "EXIT_INTERRUPTED", "EXIT_VIOLATED", "main"]
 
 EXIT_HOLDS = 0
 EXIT_VIOLATED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INCONCLUSIVE = 3
+EXIT_INTERNAL_ERROR = 70
+EXIT_INTERRUPTED = 130
 
 #: Sub-command modules, in the order ``petriflow --help`` lists them.
 _COMMANDS: tuple[str, ...] = ("info", "render", "export", "check", "equiv", "run")
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="petriflow",
         description="Compile robot dataflow graphs to Petri nets, prove them, render and run them.",
     )
@@ -39,20 +51,59 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status."""
-    parser = _parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help(sys.stderr)
-        return EXIT_BAD_INPUT
+    """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status.
+
+    Nothing escapes: 0, 1 and 3 are the answers of ``check`` and ``equiv`` (holds,
+    violated, inconclusive), 2 is bad input, 130 an interrupt, 70 a bug of petriflow.
+
+    >>> main(["check", "--timeout", "inf", "net.pnml"])
+    2
+    """
+    try:
+        parser = _parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as stop:  # --help, --version, or an argument refused
+            return stop.code if isinstance(stop.code, int) else EXIT_BAD_INPUT
+        if args.command is None:
+            parser.print_help(sys.stderr)
+            return EXIT_BAD_INPUT
+        return _command(args)
+    except KeyboardInterrupt:
+        print("petriflow: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _command(args: argparse.Namespace) -> int:
+    command = f"petriflow {args.command}"
     try:
         return int(args.func(args))
+    except GraphFileError as error:
+        print(f"{command}: error: {error}", file=sys.stderr)
+        if error.source_traceback:
+            sys.stderr.write(error.source_traceback)
+        return EXIT_BAD_INPUT
     except (PetriflowError, OSError) as error:
-        print(f"petriflow {args.command}: error: {error}", file=sys.stderr)
+        print(f"{command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"petriflow {args.command}: interrupted", file=sys.stderr)
-        return 130
+        print(f"{command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except MemoryError:
+        print(f"{command}: cannot compute: ran out of memory; give a budget (--max-states, "
+              f"--timeout) or more memory", file=sys.stderr)
+        return EXIT_INCONCLUSIVE
+    except SystemExit as stop:
+        # petriflow itself never exits inside a command: the user's code (a node) did
+        print(f"{command}: error: the graph's code exits (sys.exit({stop.code!r})) while the "
+              f"command runs it", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception:
+        print(f"{command}: internal error (a bug of petriflow {__version__}):", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+        print(f"{command}: please report it, with the command line and its input files, at "
+              f"the project's issue tracker", file=sys.stderr)
+        return EXIT_INTERNAL_ERROR
 
 
 if __name__ == "__main__":

@@ -33,8 +33,10 @@ from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
 from petriflow.check.structural import prove_deadlock_free, prove_live, prove_safe
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
+from petriflow.cli._args import positive_count, positive_seconds
 from petriflow.cli._equiv import detail_lines, fsm_equivalence
 from petriflow.cli._load import load_nets
+from petriflow.cli._output import output_paths
 from petriflow.errors import CheckError
 from petriflow.nets import Net
 
@@ -59,9 +61,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help=f"comma-separated properties among {', '.join(PROPERTIES)} (live: no dead "
         f"transitions); default: {DEFAULT_PROPERTIES}",
     )
-    parser.add_argument("--max-states", type=int, default=None, metavar="N",
+    parser.add_argument("--max-states", type=positive_count, default=None, metavar="N",
                         help="stop a search after N states (answer: inconclusive)")
-    parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
+    parser.add_argument("--timeout", type=positive_seconds, default=None, metavar="SECONDS",
                         help="stop each property's search after SECONDS (answer: inconclusive)")
     parser.add_argument("--no-por", action="store_true",
                         help="skip the stubborn-set reduced search (fsm-equivalence: explore "
@@ -90,13 +92,6 @@ def _properties(spec: str) -> list[str]:
         raise CheckError(f"--property {spec!r}: unknown property {', '.join(unknown) or '(none)'}"
                          f"; choose from: {', '.join(PROPERTIES)}")
     return list(dict.fromkeys(chosen))
-
-
-def _check_budget(args: argparse.Namespace) -> None:
-    if args.max_states is not None and args.max_states < 1:
-        raise CheckError(f"--max-states {args.max_states}: give a number of states >= 1")
-    if args.timeout is not None and not args.timeout > 0:
-        raise CheckError(f"--timeout {args.timeout}: give seconds > 0")
 
 
 def _load(args: argparse.Namespace) -> list[tuple[str, Net]]:
@@ -235,14 +230,11 @@ def _jsonable(value: object) -> object:
     return str(value)
 
 
-def _render(net: Net, name: str, result: Result, out: str, several: bool) -> None:
+def _render(net: Net, name: str, result: Result, path: Path) -> None:
     from petriflow.nets.render import render_to_file
 
     if result.trace is None:
         raise AssertionError("only violations with a trace are rendered")
-    path = Path(out)
-    if several:
-        path = path.with_name(f"{path.stem}-{name}{path.suffix}")
     written = render_to_file(net, path, marking=result.trace.final)
     print(f"petriflow check: drew the final marking of net {name!r} into {written}",
           file=sys.stderr)
@@ -251,10 +243,11 @@ def _render(net: Net, name: str, result: Result, out: str, several: bool) -> Non
 def run(args: argparse.Namespace) -> int:
     """Check every chosen property of every net in ``args.file``; the exit status."""
     properties = _properties(args.property)
-    _check_budget(args)
     nets = _load(args)
+    outputs = ([None] * len(nets) if args.render_trace is None else
+               output_paths(args.render_trace, [name for name, _ in nets], "--render-trace"))
     verdicts: set[Verdict] = set()
-    for name, net in nets:
+    for (name, net), out in zip(nets, outputs, strict=True):
         drawn = False
         for prop in properties:
             result = _CHECKS[prop](net, args)
@@ -263,10 +256,10 @@ def run(args: argparse.Namespace) -> int:
                 print(_json(name, args.file, prop, result))
             else:
                 print("\n".join(_human(name, prop, result)))
-            if args.render_trace and not drawn and result.violated and result.trace is not None:
-                _render(net, name, result, args.render_trace, len(nets) > 1)
+            if out is not None and not drawn and result.violated and result.trace is not None:
+                _render(net, name, result, out)
                 drawn = True
-        if args.render_trace and not drawn:
+        if out is not None and not drawn:
             print(f"petriflow check: net {name!r} has no violation with a trace to draw",
                   file=sys.stderr)
     if Verdict.VIOLATED in verdicts:

@@ -22,6 +22,7 @@ import json
 
 from petriflow.check import Result, Verdict
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
+from petriflow.cli._args import positive_count, positive_seconds
 from petriflow.compile import FsmMapping
 from petriflow.equiv import EQUIVALENCES, check_equivalent, check_fsm_equivalence, load_mapping
 from petriflow.errors import CheckError
@@ -49,9 +50,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                         help="the mapping file (.json or .toml)")
     parser.add_argument("--equivalence", choices=EQUIVALENCES, default=None,
                         help="overrides the mapping file's (default: branching)")
-    parser.add_argument("--max-states", type=int, default=None, metavar="N",
+    parser.add_argument("--max-states", type=positive_count, default=None, metavar="N",
                         help="stop each exploration after N states (answer: inconclusive)")
-    parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
+    parser.add_argument("--timeout", type=positive_seconds, default=None, metavar="SECONDS",
                         help="stop each exploration after SECONDS (answer: inconclusive)")
     parser.add_argument("--no-por", action="store_true",
                         help="explore the full state spaces instead of the reduced ones")
@@ -97,10 +98,6 @@ def _jsonable(value: object) -> object:
 
 def run(args: argparse.Namespace) -> int:
     """Compare the two models; the exit status."""
-    if args.max_states is not None and args.max_states < 1:
-        raise CheckError(f"--max-states {args.max_states}: give a number of states >= 1")
-    if args.timeout is not None and not args.timeout > 0:
-        raise CheckError(f"--timeout {args.timeout}: give seconds > 0")
     mapping, chosen = load_mapping(args.map)
     equivalence = args.equivalence or chosen or "branching"
     a, b = _graph(args.a), _graph(args.b)

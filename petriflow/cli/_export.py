@@ -3,20 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import re
 import sys
-from pathlib import Path
 
+from petriflow.cli._args import count
 from petriflow.cli._load import load_nets
+from petriflow.cli._output import output_paths
 from petriflow.errors import ExportError
 from petriflow.nets import Net
 from petriflow.nets.pnml import to_pnml
 from petriflow.nets.promela import to_promela
 
 __all__ = ["register"]
-
-_UNSAFE = re.compile(r"[^\w.-]+", re.ASCII)
-
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``export`` sub-command."""
@@ -35,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                          help="write a Promela model: one d_step per transition")
     parser.add_argument("-o", "--output", metavar="OUT", required=True,
                         help="where to write, or '-' for standard output")
-    parser.add_argument("--max-tokens", type=int, metavar="N",
+    parser.add_argument("--max-tokens", type=count, metavar="N",
                         help="Promela: the largest count a place needs (picks byte, short or "
                         "int; default: the largest initial count)")
     parser.set_defaults(func=run)
@@ -47,21 +44,8 @@ def _text(net: Net, args: argparse.Namespace) -> str:
     return to_promela(net, max_tokens=args.max_tokens)
 
 
-def _outputs(out: Path, names: list[str]) -> list[Path]:
-    if len(names) == 1:
-        return [out]
-    # Net names may hold '/', '[' or '⊥'; keep file names portable, and apart.
-    paths = [out.with_name(f"{out.stem}-{_UNSAFE.sub('_', n)}{out.suffix}") for n in names]
-    if len(set(paths)) != len(paths):
-        raise ExportError(f"the nets {', '.join(map(repr, names))} would share output files; "
-                          f"rename them")
-    return paths
-
-
 def run(args: argparse.Namespace) -> int:
     """Write every net of ``args.file`` in the chosen format; exit status 0."""
-    if args.max_tokens is not None and args.max_tokens < 0:
-        raise ExportError(f"--max-tokens {args.max_tokens} is negative; give a count >= 0")
     nets = load_nets(args.file)
     if args.output == "-":
         if len(nets) != 1:
@@ -71,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write(_text(nets[0][1], args))
         return 0
     texts = [_text(net, args) for _, net in nets]
-    for text, path in zip(texts, _outputs(Path(args.output), [n for n, _ in nets]), strict=True):
+    for text, path in zip(texts, output_paths(args.output, [n for n, _ in nets]), strict=True):
         path.write_text(text, encoding="utf-8")
         print(f"wrote {path}")
     return 0

@@ -7,12 +7,12 @@ draws its compiled net instead.  A ``.pnml`` file is always a net.
 from __future__ import annotations
 
 import argparse
-import re
 from pathlib import Path
 
 from petriflow.cli._load import load_nets
-from petriflow.errors import ExportError
-from petriflow.nets.render import render_to_file, write_drawing
+from petriflow.cli._output import output_paths
+from petriflow.nets.render import drawing_data
+from petriflow.nets.render import render as render_net
 
 __all__ = ["register"]
 
@@ -36,32 +36,20 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.set_defaults(func=run)
 
 
-def _outputs(out: Path, names: list[str]) -> list[Path]:
-    if len(names) == 1:
-        return [out]
-    # Net names may hold '/', '[' or '⊥'; keep file names portable, and apart.
-    safe = [re.sub(r"[^\w.-]+", "_", name, flags=re.ASCII) for name in names]
-    paths = [out.with_name(f"{out.stem}-{name}{out.suffix}") for name in safe]
-    if len(set(paths)) != len(paths):
-        raise ExportError(f"the nets {', '.join(map(repr, names))} would share output files; "
-                          f"rename them")
-    return paths
-
-
 def run(args: argparse.Namespace) -> int:
     """Write the drawing of every graph or net in ``args.file``; exit status 0."""
     if Path(args.file).suffix.lower() == ".py" and not args.net:
         from petriflow.graph import load_graphs
         from petriflow.graph.render import render
 
-        graphs = load_graphs(args.file)
-        for (_, graph), path in zip(graphs, _outputs(Path(args.output), [n for n, _ in graphs]),
-                                    strict=True):
-            print(f"wrote {write_drawing(render(graph), path)}")
-        return 0
-    nets = load_nets(args.file)
-    for (_, net), path in zip(nets, _outputs(Path(args.output), [n for n, _ in nets]),
-                              strict=True):
-        render_to_file(net, path, highlight_enabled=args.enabled)
+        named = [(name, render(graph)) for name, graph in load_graphs(args.file)]
+    else:
+        named = [(name, render_net(net, highlight_enabled=args.enabled))
+                 for name, net in load_nets(args.file)]
+    paths = output_paths(args.output, [name for name, _ in named])
+    # every drawing is made before the first is written: a failing one writes nothing
+    data = [drawing_data(drawing, path) for (_, drawing), path in zip(named, paths, strict=True)]
+    for blob, path in zip(data, paths, strict=True):
+        path.write_bytes(blob)
         print(f"wrote {path}")
     return 0

@@ -29,10 +29,13 @@ import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from petriflow.cli._args import Parser, count, seconds
 from petriflow.errors import ContractError, GraphFileError, NodeError, PetriflowError
 from petriflow.graph import Graph, GraphFile, load_graph_file
+from petriflow.graph._load import run_user_code
 from petriflow.runtime import RealClock, RunReport, Runtime, SimClock, save_record
 
 if TYPE_CHECKING:
@@ -61,14 +64,11 @@ class Mission:
         # imported here: the simulator is no concern of the commands that never run one
         from petriflow.nodes.sim_nodes import SimLink
 
-        try:
-            built = self.build(echo=echo)
-        except PetriflowError:
-            raise
-        except Exception as error:
-            # as for a failing import of the file: one line naming the file, no traceback
-            raise GraphFileError(f"{self.file!r}: build(echo) failed: {type(error).__name__}: "
-                                 f"{error}", file=self.file) from error
+        # as for a failing import of the file: one line naming the file, then the file's
+        # own traceback
+        built = run_user_code(Path(self.file).resolve(), self.file, "build(echo)",
+                              f"{self.file!r}: build(echo) failed",
+                              lambda: self.build(echo=echo))
         if not (isinstance(built, tuple) and len(built) == 2 and isinstance(built[0], Graph)
                 and isinstance(built[1], SimLink)):
             raise GraphFileError(f"{self.file!r}: build(echo) returned {built!r:.80}; a mission's "
@@ -114,8 +114,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 def _options(parser: argparse.ArgumentParser) -> None:
     """The options of a run, shared by ``petriflow run`` and :func:`run_mission_main`."""
-    parser.add_argument("--steps", type=int, metavar="N", help="stop after N firings")
-    parser.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    parser.add_argument("--steps", type=count, metavar="N", help="stop after N firings")
+    parser.add_argument("--duration", type=seconds, metavar="S", help="stop after S seconds")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sequential choice")
     parser.add_argument("--scheduler", choices=("sequential", "threaded"), default="sequential")
     parser.add_argument("--sim-clock", action="store_true",
@@ -158,7 +158,6 @@ def _table(rt: Runtime) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the graph (or the mission) of ``args.file``; the exit status."""
-    _check_budget(args)
     loaded = load_graph_file(args.file)
     mission = find_mission(loaded.namespace, args.file)
     if mission is not None:
@@ -182,24 +181,19 @@ def run_mission_main(mission: Mission, description: str = "",
     For a mission file run as a script, where ``FILE`` is the running module itself;
     ``description`` (its docstring) heads the ``--help`` text.
     """
-    parser = argparse.ArgumentParser(description=description.strip().split("\n")[0] or None)
+    parser = Parser(description=description.strip().split("\n")[0] or None)
     _options(parser)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:  # --help, or an argument refused
+        return stop.code if isinstance(stop.code, int) else 2
     args.sim_clock = True
     try:
-        _check_budget(args)
         graph, link = mission.start()
         return _execute(graph, args, link, mission.time)
     except (PetriflowError, OSError) as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
         return 2
-
-
-def _check_budget(args: argparse.Namespace) -> None:
-    if args.steps is not None and args.steps < 0:
-        raise PetriflowError(f"--steps {args.steps}: give a count >= 0")
-    if args.duration is not None and not args.duration >= 0:
-        raise PetriflowError(f"--duration {args.duration}: give seconds >= 0")
 
 
 def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,

@@ -19,11 +19,15 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import inspect
+import signal
 import sys
+import threading
+import traceback
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from types import MappingProxyType, ModuleType
+from types import FrameType, MappingProxyType, ModuleType
 from typing import Any, TypeVar
 
 from petriflow.errors import GraphFileError, PetriflowError
@@ -32,6 +36,7 @@ from petriflow.graph._graph import Graph
 __all__ = ["GraphFile", "graph_factory", "load_graph_file", "load_graphs"]
 
 F = TypeVar("F", bound=Callable[[], Graph])
+T = TypeVar("T")
 _MARK = "__petriflow_graph_factory__"
 
 
@@ -48,32 +53,112 @@ def graph_factory(fn: F) -> F:
     return fn
 
 
-def _import(path: Path) -> ModuleType:
+class _Interrupts:
+    """Tells a real Ctrl-C from a ``KeyboardInterrupt`` the graph file raises itself.
+
+    While active (in the main thread, where Python's own SIGINT handler is installed) a
+    SIGINT is recorded before it raises, so the loader passes a real interrupt on (the
+    command exits 130) and reports a raised one as the file's error.  Elsewhere every
+    ``KeyboardInterrupt`` counts as real.
+    """
+
+    def __init__(self) -> None:
+        self.real = True
+        self.previous: Any = None
+
+    def _handler(self, signum: int, frame: FrameType | None) -> None:
+        self.real = True
+        raise KeyboardInterrupt
+
+    def __enter__(self) -> _Interrupts:
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            self.previous = signal.signal(signal.SIGINT, self._handler)
+            self.real = False
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+
+
+def _text(error: BaseException) -> str:
+    """The first line of ``str(error)``, even when its ``__str__`` fails."""
+    try:
+        text = str(error)
+    except Exception:
+        return "(its message cannot be printed)"
+    first, _, rest = text.strip().partition("\n")
+    return first + (" ..." if rest.strip() else "")
+
+
+def _own_traceback(error: BaseException, path: Path) -> str:
+    """``error`` as Python prints it, without the leading frames of petriflow's loader and
+    of importlib (the user's frames start where the file's code starts)."""
+    tb = error.__traceback__
+    while tb is not None and (tb.tb_frame.f_code.co_filename == __file__
+                              or tb.tb_frame.f_code.co_filename.startswith("<frozen ")):
+        tb = tb.tb_next
+    try:
+        return "".join(traceback.format_exception(type(error), error, tb))
+    except Exception:
+        return f"{type(error).__name__}: {_text(error)}\n"
+
+
+def run_user_code(path: Path, shown: str, element: str, what: str,
+                   code: Callable[[], T]) -> T:
+    """``code()``, the graph file's own code; whatever it raises but a petriflow error or a
+    real Ctrl-C becomes one :class:`GraphFileError` naming the file, ``element`` and the
+    line, with the file's traceback on ``source_traceback``."""
+    with _Interrupts() as interrupts:
+        try:
+            return code()
+        except PetriflowError:
+            raise
+        except BaseException as error:
+            if isinstance(error, KeyboardInterrupt) and interrupts.real:
+                raise
+            if isinstance(error, SystemExit):
+                cause = (f"SystemExit: the file exits (sys.exit({error.code!r})); a graph "
+                         f"file defines graphs, it must not exit")
+            else:
+                text = _text(error)
+                cause = type(error).__name__ + (f": {text}" if text else "")
+            raise GraphFileError(f"{what}{_line(error, path)}: {cause}", file=shown,
+                                 element=element,
+                                 source_traceback=_own_traceback(error, path)) from error
+
+
+def _import(path: Path, shown: str) -> ModuleType:
     digest = hashlib.sha1(str(path).encode()).hexdigest()[:10]
     name = f"petriflow_graphfile_{path.stem}_{digest}"
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:
-        raise GraphFileError(f"cannot import {str(path)!r}: not a Python file", file=str(path))
+        raise GraphFileError(f"cannot import {shown!r}: not a Python file", file=shown)
     module = importlib.util.module_from_spec(spec)
+    loader = spec.loader
     # Registered before running, so that annotations and dataclasses of the file resolve
-    # their module; the file's folder is importable so it can import its neighbours.
+    # their module; the file's folder is importable so it can import its neighbours.  No
+    # bytecode is cached: a command writes nothing but the output it is given, and a
+    # __pycache__ folder beside the user's file would be something else.
     sys.modules[name] = module
-    sys.path.insert(0, str(path.parent))
+    folder, bytecode = str(path.parent), sys.dont_write_bytecode
+    sys.path.insert(0, folder)
+    sys.dont_write_bytecode = True
     try:
-        spec.loader.exec_module(module)
-    except PetriflowError:
-        del sys.modules[name]
+        run_user_code(path, shown, "import", f"cannot import {shown!r}",
+                       lambda: loader.exec_module(module))
+    except BaseException:
+        sys.modules.pop(name, None)
         raise
-    except Exception as error:
-        del sys.modules[name]
-        raise GraphFileError(f"cannot import {str(path)!r}{_line(error, path)}: "
-                             f"{type(error).__name__}: {error}", file=str(path)) from error
     finally:
-        sys.path.remove(str(path.parent))
+        sys.dont_write_bytecode = bytecode
+        if folder in sys.path:
+            sys.path.remove(folder)
     return module
 
 
-def _line(error: Exception, path: Path) -> str:
+def _line(error: BaseException, path: Path) -> str:
     """`` (line N)`` of the innermost frame of the file in the traceback, if any."""
     line = None
     tb = error.__traceback__
@@ -84,6 +169,30 @@ def _line(error: Exception, path: Path) -> str:
     if line is None and isinstance(error, SyntaxError):
         line = error.lineno
     return "" if line is None else f" (line {line})"
+
+
+def _is_factory(value: object) -> bool:
+    # A module-level object of the file may answer getattr with anything or raise.
+    try:
+        return callable(value) and getattr(value, _MARK, False) is True
+    except Exception:
+        return False
+
+
+def _call_factory(attr: str, factory: Callable[..., object], path: Path, shown: str) -> object:
+    try:
+        signature = inspect.signature(factory)
+    except (TypeError, ValueError):
+        signature = None
+    if signature is not None:
+        try:
+            signature.bind()
+        except TypeError:
+            raise GraphFileError(f"{shown!r}: graph factory {attr}{signature} needs arguments; "
+                                 f"a graph factory is called with none (give its parameters "
+                                 f"defaults)", file=shown, element=f"{attr}()") from None
+    return run_user_code(path, shown, f"{attr}()",
+                          f"{shown!r}: graph factory {attr}() failed", factory)
 
 
 def _check(value: object, what: str, path: Path) -> Graph:
@@ -152,7 +261,8 @@ def load_graph_file(path: str | Path) -> GraphFile:
     path = Path(path)
     if not path.is_file():
         raise GraphFileError(f"cannot import {str(path)!r}: no such file", file=str(path))
-    module = _import(path.resolve())
+    shown, real = str(path), path.resolve()
+    module = _import(real, shown)
     found: list[tuple[str, Graph]] = []
     ns: dict[str, Any] = vars(module)
     if "graph" in ns:
@@ -161,16 +271,20 @@ def load_graph_file(path: str | Path) -> GraphFile:
     if "graphs" in ns:
         many = ns["graphs"]
         if isinstance(many, Mapping):
-            found += [(str(k), _check(v, f"graphs[{k!r}]", path)) for k, v in many.items()]
+            # a Mapping of the file's own making runs its code while it is read
+            found += run_user_code(real, shown, "graphs", f"{shown!r}: reading 'graphs' failed",
+                                    lambda: [(str(k), _check(v, f"graphs[{k!r}]", path))
+                                             for k, v in many.items()])
         elif isinstance(many, list | tuple):
             found += [(g.name, g) for g in (_check(v, f"graphs[{i}]", path)
                                             for i, v in enumerate(many))]
         else:
-            raise GraphFileError(f"{str(path)!r}: 'graphs' is {type(many).__name__}; give a "
-                                 f"list, tuple or dict of graphs", file=str(path))
-    for attr, value in ns.items():
-        if callable(value) and getattr(value, _MARK, False):
-            g = _check(value(), f"the result of {attr}()", path)
+            raise GraphFileError(f"{shown!r}: 'graphs' is {type(many).__name__}; give a "
+                                 f"list, tuple or dict of graphs", file=shown)
+    # a copy: a factory may assign module globals while it runs
+    for attr, value in list(ns.items()):
+        if _is_factory(value):
+            g = _check(_call_factory(attr, value, real, shown), f"the result of {attr}()", path)
             found.append((g.name, g))
     unique: list[tuple[str, Graph]] = []
     for name, g in found:
@@ -182,6 +296,8 @@ def load_graph_file(path: str | Path) -> GraphFile:
                              f"@petriflow.graph_factory", file=str(path))
     fsms = ns.get("fsms", {})
     if not isinstance(fsms, Mapping):
-        raise GraphFileError(f"{str(path)!r}: 'fsms' is {type(fsms).__name__}; give a dict "
-                             f"{{graph name: FSM}}", file=str(path))
-    return GraphFile(path, tuple(unique), MappingProxyType(dict(fsms)), MappingProxyType(ns))
+        raise GraphFileError(f"{shown!r}: 'fsms' is {type(fsms).__name__}; give a dict "
+                             f"{{graph name: FSM}}", file=shown)
+    copied = run_user_code(real, shown, "fsms", f"{shown!r}: reading 'fsms' failed",
+                            lambda: dict(fsms))
+    return GraphFile(path, tuple(unique), MappingProxyType(copied), MappingProxyType(ns))

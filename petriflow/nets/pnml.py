@@ -73,6 +73,9 @@ _TOOL = "petriflow"
 _TOOL_VERSION = "1"
 _ATTRIBUTES = ("role", "element", "logical", "colour")
 _NATURAL = re.compile(r"[0-9]+", re.ASCII)
+#: The largest token count or arc weight read: the explorer counts tokens in signed 64-bit
+#: integers, and a larger number would wrap, not be refused, deep inside a search.
+MAX_COUNT = 2**63 - 1
 _XML_ID = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*", re.ASCII)
 _NOT_ID_CHAR = re.compile(r"[^A-Za-z0-9_.-]", re.ASCII)
 # The characters XML 1.0 can carry at all (its production ``Char``).
@@ -127,6 +130,11 @@ def _parse_xml(data: str | bytes, file: str | None) -> _Element:
         message = expat.ErrorString(error.code)
         raise PnmlError(f"not well-formed XML: {message} (column {error.offset + 1})",
                         file=file, line=error.lineno) from None
+    except (LookupError, ValueError) as error:
+        # an encoding the XML declaration names that Python has no codec for, or whose
+        # codec cannot decode the bytes
+        raise PnmlError(f"cannot decode the document: {error}", file=file,
+                        line=parser.CurrentLineNumber) from None
     return roots[0]
 
 
@@ -176,10 +184,11 @@ class _Reader:
             raise self.error(f"the <{label}> of {owner} has no <text>", holder,
                              element.attrib.get("id"))
         value = text.text().strip()
-        if not _NATURAL.fullmatch(value) or int(value) < minimum:
-            raise self.error(f"the {what} of {owner} is {value!r}; expected a whole number "
-                             f">= {minimum}", text, element.attrib.get("id"))
-        return int(value)
+        number = _number(value, minimum)
+        if number is None:
+            raise self.error(f"the {what} of {owner} is {_shown(value)}; expected a whole "
+                             f"number >= {minimum}{_LIMIT}", text, element.attrib.get("id"))
+        return number
 
     def net(self) -> Net:
         root = self.root
@@ -207,23 +216,33 @@ class _Reader:
                 self.tool = child
         return self.build(ident, _label(net) or ident)
 
-    def collect(self, container: _Element) -> None:
-        for child in container.children:
-            if child.tag == "page":
+    def collect(self, net: _Element) -> None:
+        # Depth first through the pages, in document order, with a stack of its own: pages
+        # may nest deeper than Python's recursion limit.
+        pending = [iter(net.children)]
+        while pending:
+            child = next(pending[-1], None)
+            if child is None:
+                pending.pop()
+            elif child.tag == "page":
                 self.id_of(child)
-                self.collect(child)
-            elif child.tag in ("place", "transition"):
-                tokens = self.natural(child, "initialMarking", "initial marking", 0)
-                if child.tag == "transition" and tokens is not None:
-                    raise self.error(f"transition {child.attrib.get('id')!r} has an initial "
-                                     f"marking; only places hold tokens", child)
-                node = _Node("place" if child.tag == "place" else "transition", child, tokens or 0)
-                self.nodes[self.id_of(child)] = node
-            elif child.tag in ("referencePlace", "referenceTransition"):
-                self.references[self.id_of(child)] = child
-            elif child.tag == "arc":
-                self.id_of(child)
-                self.arcs.append(child)
+                pending.append(iter(child.children))
+            else:
+                self.collect_node(child)
+
+    def collect_node(self, child: _Element) -> None:
+        if child.tag in ("place", "transition"):
+            tokens = self.natural(child, "initialMarking", "initial marking", 0)
+            if child.tag == "transition" and tokens is not None:
+                raise self.error(f"transition {child.attrib.get('id')!r} has an initial "
+                                 f"marking; only places hold tokens", child)
+            node = _Node("place" if child.tag == "place" else "transition", child, tokens or 0)
+            self.nodes[self.id_of(child)] = node
+        elif child.tag in ("referencePlace", "referenceTransition"):
+            self.references[self.id_of(child)] = child
+        elif child.tag == "arc":
+            self.id_of(child)
+            self.arcs.append(child)
 
     def resolve(self, ident: str, user: _Element, role: str) -> tuple[str, _Node]:
         """The node that ``ident`` denotes, following references."""
@@ -280,11 +299,14 @@ class _Reader:
             weight = self.natural(arc, "inscription", "inscription", 1)
             weight = 1 if weight is None else weight
             if s_node.kind == "place":
-                key = (t_index[target], p_index[source])
-                pre[key] = pre.get(key, 0) + weight
+                key, weights = (t_index[target], p_index[source]), pre
             else:
-                key = (t_index[source], p_index[target])
-                post[key] = post.get(key, 0) + weight
+                key, weights = (t_index[source], p_index[target]), post
+            weights[key] = weights.get(key, 0) + weight
+            if weights[key] > MAX_COUNT:
+                raise self.error(f"the arcs from {source!r} to {target!r} weigh "
+                                 f"{weights[key]} together; petriflow reads weights up to "
+                                 f"{MAX_COUNT} (2**63 - 1)", arc)
         places = [Place(self.node_name(k)) for k in place_ids]
         transitions = [Transition(self.node_name(k)) for k in transition_ids]
         read: dict[tuple[int, int], int] = {}
@@ -378,10 +400,11 @@ class _Reader:
 
     def weight_of(self, record: _Element, attribute: str, minimum: int) -> int:
         value = self.required(record, attribute)
-        if not _NATURAL.fullmatch(value) or int(value) < minimum:
-            raise self.error(f"petriflow <read> has {attribute}={value!r}; expected a whole "
-                             f"number >= {minimum}", record, record.tag)
-        return int(value)
+        number = _number(value, minimum)
+        if number is None:
+            raise self.error(f"petriflow <read> has {attribute}={_shown(value)}; expected a "
+                             f"whole number >= {minimum}{_LIMIT}", record, record.tag)
+        return number
 
     def apply_read(
         self,
@@ -413,6 +436,26 @@ class _Reader:
                 weights[key] = value
             else:
                 weights.pop(key, None)
+
+
+_LIMIT = f" and <= {MAX_COUNT} (2**63 - 1, the largest count petriflow represents)"
+
+
+def _number(text: str, minimum: int) -> int | None:
+    """``text`` as a whole number in ``minimum..MAX_COUNT``, or ``None``."""
+    digits = text.lstrip("0")
+    # checked before int(): Python refuses to convert strings of over 4300 digits
+    if not _NATURAL.fullmatch(text) or len(digits) > len(str(MAX_COUNT)):
+        return None
+    number = int(digits or "0")
+    return number if minimum <= number <= MAX_COUNT else None
+
+
+def _shown(value: str) -> str:
+    """``repr(value)``, shortened in the middle when long (a number of 5,000 digits)."""
+    if len(value) <= 40:
+        return repr(value)
+    return f"{value[:16]!r}...{value[-8:]!r} ({len(value)} characters)"
 
 
 def _label(element: _Element) -> str | None:

@@ -39,6 +39,7 @@ from petriflow.nets._net import Marking, Net, Place, Transition
 __all__ = [
     "CATEGORY_STYLES",
     "ROLE_CATEGORIES",
+    "drawing_data",
     "place_category",
     "render",
     "render_to_file",
@@ -365,7 +366,21 @@ def write_drawing(drawing: graphviz.Digraph, path: str | Path) -> Path:
 
     ``.dot``/``.gv`` write the DOT source and need nothing else; ``.svg``, ``.pdf`` and
     ``.png`` need Graphviz's ``dot``.  Raises :class:`~petriflow.errors.ExportError` for
-    an unknown suffix, a missing ``dot`` or a failing one.  Returns the path written.
+    an unknown suffix, a missing ``dot`` or a failing one.  Returns the path written,
+    the only file written (``dot`` runs on a pipe, with no temporary files).
+    """
+    path = Path(path)
+    path.write_bytes(drawing_data(drawing, path))
+    return path
+
+
+def drawing_data(drawing: graphviz.Digraph, path: str | Path) -> bytes:
+    """The bytes :func:`write_drawing` would write to ``path`` (so that a command drawing
+    several files can fail before it writes any).
+
+    >>> from petriflow.nets import Net
+    >>> drawing_data(render(Net.from_arcs(pre={"t": ["p"]})), "n.dot")[:11]
+    b'digraph net'
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -376,10 +391,10 @@ def write_drawing(drawing: graphviz.Digraph, path: str | Path) -> Path:
             f"use one of {accepted}"
         )
     if suffix in _DOT_FORMATS:
-        path.write_text(drawing.source, encoding="utf-8")
-        return path
+        source: str = drawing.source
+        return source.encode("utf-8")
     try:
-        data = drawing.pipe(format=suffix[1:])
+        data: bytes = drawing.pipe(format=suffix[1:])
     except graphviz.ExecutableNotFound:
         raise ExportError(
             f"cannot render to {str(path)!r}: {suffix[1:].upper()} needs Graphviz's 'dot' "
@@ -387,5 +402,4 @@ def write_drawing(drawing: graphviz.Digraph, path: str | Path) -> Path:
         ) from None
     except graphviz.CalledProcessError as error:
         raise ExportError(f"cannot render to {str(path)!r}: dot failed: {error}") from None
-    path.write_bytes(data)
-    return path
+    return data

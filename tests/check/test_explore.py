@@ -308,3 +308,23 @@ def test_bounding_the_pending_keys_changes_no_count(monkeypatch: pytest.MonkeyPa
     assert (after.states, after.edges, after.deadlocks, after.levels) == (
         before.states, before.edges, before.deadlocks, before.levels)
     assert before.states == 4823
+
+
+# -- counts beyond int64: refused, never wrapped -----------------------------------------------
+
+
+def test_counts_beyond_int64_are_refused_with_the_limit() -> None:
+    big = Net.from_arcs(pre={"t": ["p"]}, initial={"p": 2**64})
+    with pytest.raises(CheckError, match=r"place 'p' starts with 18446744073709551616 tokens; "
+                                         r"the explorer counts tokens up to 9223372036854775807"):
+        explore(big)
+    heavy = Net.from_arcs(pre={"t": {"p": 2**63}}, initial={"p": 2})
+    with pytest.raises(CheckError, match=r"weighs 9223372036854775808; the explorer counts"):
+        explore(heavy)
+
+
+def test_a_count_that_would_pass_int64_stops_the_search() -> None:
+    grow = Net.from_arcs(pre={"t": ["p"]}, post={"t": {"p": 2}}, initial={"p": 2**63 - 1})
+    with pytest.raises(CheckError, match=r"place 'p' would hold more than 9223372036854775807 "
+                                         r"tokens \(2\*\*63 - 1\), the most the explorer"):
+        explore(grow)

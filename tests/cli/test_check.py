@@ -146,8 +146,14 @@ def test_render_trace_without_a_violation_says_so(
 
 @pytest.mark.parametrize("argv, message", [
     (["--property", "deadlock,fast"], "unknown property fast; choose from: deadlock"),
-    (["--max-states", "0"], "--max-states 0"),
-    (["--timeout", "-1"], "--timeout -1"),
+    (["--max-states", "0"], "argument --max-states: '0' is not a number of states"),
+    (["--max-states", "many"], "argument --max-states: 'many' is not a number of states"),
+    (["--timeout", "-1"], "argument --timeout: '-1' is not a number of seconds"),
+    (["--timeout", "0"], "argument --timeout: '0' is not a number of seconds"),
+    (["--timeout", "inf"], "argument --timeout: 'inf' is not a number of seconds; give a "
+                           "finite number > 0"),
+    (["--timeout", "nan"], "argument --timeout: 'nan' is not a number of seconds"),
+    (["--timeout", "1e400"], "argument --timeout: '1e400' is not a number of seconds"),
 ])
 def test_bad_input_exits_2(cycle: str, argv: list[str], message: str,
                            capsys: pytest.CaptureFixture[str]) -> None:

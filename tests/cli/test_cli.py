@@ -44,9 +44,9 @@ def test_no_command_prints_help_and_exits_2(capsys: pytest.CaptureFixture[str]) 
 
 
 def test_unknown_command_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as info:
-        main(["frobnicate"])
-    assert info.value.code == 2
+    assert main(["frobnicate"]) == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'frobnicate'" in err and err.count("\n") == 1
 
 
 def test_a_subprocess_run(pnml: Path, tmp_path: Path) -> None:
@@ -112,3 +112,84 @@ def test_a_new_format_plugs_in_at_one_place(tmp_path: Path,
     assert load_nets(tmp_path / "graph.py") == [("g", net), ("h", net)]
     with pytest.raises(PetriflowError, match=r"petriflow reads \.pnml, \.py files"):
         load_nets("x.txt")
+
+
+# -- how a command ends: nothing escapes main ---------------------------------------------------
+
+
+def test_a_graph_files_error_is_one_line_then_its_own_traceback(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "broken.py"
+    path.write_text("import petriflow\n\n@petriflow.graph_factory\ndef g():\n"
+                    "    return helper()\n\ndef helper():\n    raise RuntimeError('boom')\n")
+    assert main(["check", str(path)]) == 2
+    first, *rest = capsys.readouterr().err.splitlines()
+    assert first == (f"petriflow check: error: {str(path)!r}: graph factory g() failed "
+                     f"(line 8): RuntimeError: boom")
+    assert rest == ["Traceback (most recent call last):",
+                    f'  File "{path}", line 5, in g',
+                    "    return helper()",
+                    "           ^^^^^^^^",
+                    f'  File "{path}", line 8, in helper',
+                    "    raise RuntimeError('boom')",
+                    "RuntimeError: boom"]
+
+
+@pytest.mark.parametrize("body", ["import sys\nsys.exit()\n", "raise SystemExit(0)\n",
+                                  "raise KeyboardInterrupt\n", "raise BaseException('x')\n"])
+@pytest.mark.parametrize("command", [["check"], ["info"], ["render", "-o", "{out}"],
+                                     ["export", "--pnml", "-o", "-"], ["run"]])
+def test_a_graph_file_that_exits_or_interrupts_is_bad_input(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], body: str,
+        command: list[str]) -> None:
+    path = tmp_path / "exits.py"
+    path.write_text(body)
+    out = tmp_path / "x.dot"
+    assert main([command[0], str(path), *(a.format(out=out) for a in command[1:])]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"petriflow {command[0]}: error: cannot import {str(path)!r} (line ")
+    assert "petriflow/" not in err and not out.exists()
+
+
+def _failing(error: BaseException) -> object:
+    def run(args: object) -> int:
+        raise error
+    return run
+
+
+@pytest.mark.parametrize(("error", "status", "message"), [
+    (ZeroDivisionError("oops"), 70, "petriflow info: internal error (a bug of petriflow"),
+    (KeyboardInterrupt(), 130, "petriflow info: interrupted"),
+    (MemoryError(), 3, "petriflow info: cannot compute: ran out of memory"),
+    (SystemExit(4), 2, "petriflow info: error: the graph's code exits (sys.exit(4))"),
+    (PetriflowError("named"), 2, "petriflow info: error: named"),
+    (IsADirectoryError(21, "Is a directory"), 2, "petriflow info: error: [Errno 21]"),
+])
+def test_every_ending_of_a_command_has_its_status(
+        pnml: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+        error: BaseException, status: int, message: str) -> None:
+    import petriflow.cli._info as info
+
+    monkeypatch.setattr(info, "run", _failing(error))
+    assert main(["info", str(pnml)]) == status
+    err = capsys.readouterr().err
+    assert err.startswith(message)
+    if status == 70:
+        assert "Traceback (most recent call last):" in err and "ZeroDivisionError: oops" in err
+        assert err.rstrip().endswith("please report it, with the command line and its input "
+                                     "files, at the project's issue tracker")
+    else:
+        assert "Traceback" not in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["check", "--help"], ["--version"]])
+def test_help_and_version_return_0(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(argv) == 0
+    assert capsys.readouterr().out
+
+
+def test_refused_arguments_are_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "g.py", "--duration", "nan"]) == 2
+    assert capsys.readouterr().err == (
+        "petriflow run: error: argument --duration: 'nan' is not a number of seconds; give a "
+        "finite number >= 0 and <= 9223372036 (see 'petriflow run --help')\n")

@@ -44,7 +44,7 @@ def test_max_tokens_picks_the_promela_type(source: Path,
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--promela", "--max-tokens", "-1"], "--max-tokens -1 is negative"),
+        (["--promela", "--max-tokens", "-1"], "argument --max-tokens: '-1' is not a count"),
         (["--pnml"], None),
     ],
     ids=["negative max tokens", "unreadable input"],
@@ -73,9 +73,7 @@ def test_unknown_suffixes_are_refused_by_the_shared_loader(
 
 @pytest.mark.parametrize("formats", [[], ["--pnml", "--promela"]], ids=["none", "both"])
 def test_exactly_one_format_is_required(formats: list[str], source: Path) -> None:
-    with pytest.raises(SystemExit) as caught:
-        main(["export", str(source), *formats, "-o", "-"])
-    assert caught.value.code == 2
+    assert main(["export", str(source), *formats, "-o", "-"]) == 2
 
 
 def test_several_nets_go_to_one_file_each_and_not_to_stdout(

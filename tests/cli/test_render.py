@@ -8,8 +8,6 @@ from typing import TYPE_CHECKING
 import pytest
 
 from petriflow.cli import main
-from petriflow.cli._render import _outputs
-from petriflow.errors import ExportError
 from petriflow.nets import NetBuilder
 from petriflow.nets.pnml import read_pnml, write_pnml
 from petriflow.nets.render import render
@@ -83,15 +81,7 @@ def test_without_dot_a_drawing_is_refused_in_one_line(node: Path, tmp_path: Path
 
 
 def test_the_output_is_required(node: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as info:
-        main(["render", str(node)])
-    assert info.value.code == 2
+    assert main(["render", str(node)]) == 2
     assert "-o/--output" in capsys.readouterr().err
 
 
-def test_several_nets_get_one_file_each() -> None:
-    assert _outputs(Path("d/out.svg"), ["only"]) == [Path("d/out.svg")]
-    assert _outputs(Path("d/out.svg"), ["a/b", "c[⊥]"]) == [Path("d/out-a_b.svg"),
-                                                             Path("d/out-c_.svg")]
-    with pytest.raises(ExportError, match="would share output files"):
-        _outputs(Path("out.svg"), ["a/b", "a_b"])

@@ -160,7 +160,7 @@ def test_the_script_runner_is_the_same_run(tmp_path: Path,
     assert "over at t=1." in printed and "(the mission finished)" in printed
     assert out.read_bytes()[:8] == PNG
     assert run_mission_main(mission, "", ["--steps", "-1"]) == 2
-    assert "--steps -1" in capsys.readouterr().err
+    assert "argument --steps: '-1' is not a count" in capsys.readouterr().err
 
 
 def test_the_person_following_mission_runs_to_the_corridors_end(

@@ -176,6 +176,14 @@ BAD = [
      + arc("a", "r", "t"), "r", "expected a place"),
     ("reference to nothing", '<transition id="t"/>\n<referencePlace id="r" ref="x"/>'
      + arc("a", "r", "t"), "r", "no place or transition"),
+    ("marking of 2**64", "\n" + marked("p", 2**64), "p",
+     "expected a whole number >= 0 and <= 9223372036854775807 (2**63 - 1"),
+    ("marking of 2**63", "\n" + marked("p", 2**63), "p", "is '9223372036854775808'; expected"),
+    ("inscription of 5,000 digits", '<place id="p"/><transition id="t"/>\n'
+     + arc("a", "p", "t", "9" * 5000), "a", "is '9999999999999999'...'99999999' (5000 characters)"),
+    ("parallel arcs beyond 2**63 - 1", '<place id="p"/><transition id="t"/>\n'
+     + arc("a", "p", "t", 2**62) + arc("b", "p", "t", 2**62), "b",
+     "the arcs from 'p' to 't' weigh 9223372036854775808 together"),
     ("reference to a reference of the other kind",
      '<place id="p"/><referencePlace id="rp" ref="p"/>\n'
      '<referenceTransition id="rt" ref="rp"/>' + arc("a", "p", "rt"), "rt",
@@ -193,6 +201,19 @@ def test_malformed_nets_name_file_line_and_element(body: str, element: str, mess
     assert error.file == "model.pnml" and error.element == element
     assert error.line is not None and error.line >= 4
     assert str(error).startswith(f"model.pnml:{error.line}: ")
+
+
+def test_the_largest_count_is_read_and_zeros_lead_harmlessly() -> None:
+    net = parse_pnml(doc(marked("p", 2**63 - 1) + marked("q", "0" * 5000 + "7")))
+    assert net.initial == (2**63 - 1, 7)
+
+
+def test_pages_nested_beyond_the_recursion_limit_flatten_in_order() -> None:
+    depth = 5000
+    body = ("".join(f'<page id="g{i}"><place id="p{i}"/>' for i in range(depth))
+            + "</page>" * depth + '<place id="last"/>')
+    net = parse_pnml(doc(body))
+    assert [p.name for p in net.places] == [f"p{i}" for i in range(depth)] + ["last"]
 
 
 def test_the_line_is_the_offending_elements() -> None:
