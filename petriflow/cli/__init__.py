@@ -7,7 +7,7 @@ a command looks like, so CI logs show the cause, not a traceback:
 * bad input (a petriflow error, a file that cannot be read, a refused argument): one line
   ``petriflow COMMAND: error: ...`` and exit status 2; a graph file whose own code raised
   adds that code's traceback, as Python prints it, after the line;
-* Ctrl-C: exit status 130;
+* Ctrl-C: exit status 130; a closed output pipe (``| head``): 141, quietly;
 * anything else is a bug of petriflow: an ``internal error`` line, the traceback and a
   request to report it, exit status 70 (``EX_SOFTWARE`` of BSD's ``sysexits.h``).
 """
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import traceback
 from collections.abc import Sequence
@@ -24,8 +25,8 @@ from petriflow import __version__
 from petriflow.cli._args import Parser
 from petriflow.errors import GraphFileError, PetriflowError
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_HOLDS", "EXIT_INCONCLUSIVE", "EXIT_INTERNAL_ERROR",
-           "EXIT_INTERRUPTED", "EXIT_VIOLATED", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_HOLDS", "EXIT_INCONCLUSIVE",
+           "EXIT_INTERNAL_ERROR", "EXIT_INTERRUPTED", "EXIT_VIOLATED", "main"]
 
 EXIT_HOLDS = 0
 EXIT_VIOLATED = 1
@@ -33,6 +34,8 @@ EXIT_BAD_INPUT = 2
 EXIT_INCONCLUSIVE = 3
 EXIT_INTERNAL_ERROR = 70
 EXIT_INTERRUPTED = 130
+#: 128 + SIGPIPE, as a shell reports a command its pipe's reader left
+EXIT_BROKEN_PIPE = 141
 
 #: Sub-command modules, in the order ``petriflow --help`` lists them.
 _COMMANDS: tuple[str, ...] = ("info", "render", "export", "check", "equiv", "run")
@@ -78,6 +81,11 @@ def _command(args: argparse.Namespace) -> int:
     command = f"petriflow {args.command}"
     try:
         return int(args.func(args))
+    except BrokenPipeError:
+        # the reader of the output went away (petriflow check ... | head): end quietly,
+        # without the interpreter's complaint about flushing a closed stdout
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except GraphFileError as error:
         print(f"{command}: error: {error}", file=sys.stderr)
         if error.source_traceback:

@@ -37,8 +37,9 @@ from petriflow.cli._args import positive_count, positive_seconds
 from petriflow.cli._equiv import detail_lines, fsm_equivalence
 from petriflow.cli._load import load_nets
 from petriflow.cli._output import output_paths
-from petriflow.errors import CheckError
+from petriflow.errors import CheckError, ExportError
 from petriflow.nets import Net
+from petriflow.nets.render import DRAWING_SUFFIXES
 
 __all__ = ["register"]
 
@@ -243,6 +244,11 @@ def _render(net: Net, name: str, result: Result, path: Path) -> None:
 def run(args: argparse.Namespace) -> int:
     """Check every chosen property of every net in ``args.file``; the exit status."""
     properties = _properties(args.property)
+    if args.render_trace is not None and not args.render_trace.lower().endswith(
+            DRAWING_SUFFIXES):
+        # refused before the search, which may take long, not after it
+        raise ExportError(f"--render-trace {args.render_trace!r}: give a file ending in "
+                          f"{', '.join(DRAWING_SUFFIXES)}")
     nets = _load(args)
     outputs = ([None] * len(nets) if args.render_trace is None else
                output_paths(args.render_trace, [name for name, _ in nets], "--render-trace"))

@@ -38,6 +38,7 @@ from petriflow.nets._net import Marking, Net, Place, Transition
 
 __all__ = [
     "CATEGORY_STYLES",
+    "DRAWING_SUFFIXES",
     "ROLE_CATEGORIES",
     "drawing_data",
     "place_category",
@@ -80,6 +81,8 @@ CATEGORY_STYLES: Mapping[str, Mapping[str, str]] = MappingProxyType(
 _ENABLED_COLOUR = "#1e8449"
 _DOT_FORMATS = (".dot", ".gv")
 _BINARY_FORMATS = (".pdf", ".png", ".svg")
+#: The suffixes :func:`write_drawing` draws into (lower case).
+DRAWING_SUFFIXES = _BINARY_FORMATS + _DOT_FORMATS
 
 
 def place_category(place: Place) -> str:

@@ -193,3 +193,20 @@ def test_refused_arguments_are_one_line(capsys: pytest.CaptureFixture[str]) -> N
     assert capsys.readouterr().err == (
         "petriflow run: error: argument --duration: 'nan' is not a number of seconds; give a "
         "finite number >= 0 and <= 9223372036 (see 'petriflow run --help')\n")
+
+
+def test_a_closed_output_pipe_ends_quietly(pnml: Path) -> None:
+    # what `petriflow info net.pnml | head -0` does: the reader is gone before the output
+    code = ("import os, sys\nr, w = os.pipe()\nos.close(r)\nos.dup2(w, 1)\n"
+            "from petriflow.cli import main\nsys.exit(main(['info', sys.argv[1]]))\n")
+    done = subprocess.run([sys.executable, "-c", code, str(pnml)], capture_output=True,
+                          text=True, cwd=REPO_ROOT, timeout=60, check=False)
+    assert (done.returncode, done.stderr) == (141, "")
+
+
+def test_a_render_trace_that_cannot_be_drawn_is_refused_before_the_search(
+        pnml: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check", str(pnml), "--render-trace", "trace.txt"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err == ("petriflow check: error: --render-trace 'trace.txt': give a "
+                                 "file ending in .pdf, .png, .svg, .dot, .gv\n")

@@ -25,12 +25,15 @@ def main(argv: list[str]) -> int:
     started = time.monotonic()
     pytest.main(["-q", "-p", "no:cacheprovider", "--no-header", "-x",
                  os.path.join(os.path.dirname(__file__))])
-    from tests.fuzz.strategies import FAILURES, OUTCOMES, WITNESSES
+    from tests.fuzz.strategies import FAILURES, OUTCOMES, REASONS, WITNESSES
 
     total = sum(OUTCOMES.values())
     print(f"\n{total} inputs in {time.monotonic() - started:.0f} s")
     for key, n in sorted(OUTCOMES.items()):
         print(f"{n:8d}  {key}")
+    print("\nthe command's refusals, by reason (the 25 most common):")
+    for reason, n in REASONS.most_common(25):
+        print(f"{n:8d}  {reason}")
     failed = {k: v for k, v in OUTCOMES.items() if k.split(": ", 1)[1].startswith(FAILURES)}
     for key in failed:
         print(f"\nfirst input of {key}:\n  {WITNESSES.get(key)}")

@@ -28,8 +28,9 @@ from petriflow.nets import Net
 from petriflow.nets.pnml import PTNET_TYPE, to_pnml
 from tests.properties.strategies import nets
 
-__all__ = ["FAILURES", "OUTCOMES", "WITNESSES", "cli_arguments", "examples", "graph_file_sources",
-           "mapping_texts", "numbers", "outcome_of_main", "pnml_documents", "record"]
+__all__ = ["FAILURES", "OUTCOMES", "REASONS", "WITNESSES", "cli_arguments", "examples",
+           "graph_file_sources", "mapping_texts", "numbers", "outcome_of_main",
+           "pnml_documents", "record"]
 
 #: The folder of petriflow's own modules: a traceback line in it is an internal frame.
 PACKAGE = str(Path(petriflow.__file__).resolve().parent)
@@ -45,6 +46,8 @@ def examples(default: int) -> int:
     return int(os.environ.get("PETRIFLOW_FUZZ_EXAMPLES", default))
 
 
+#: The refusals of the command by their first line, quoted names and numbers elided.
+REASONS: Counter[str] = Counter()
 #: The first input of each failing outcome (the campaign shows them).
 WITNESSES: dict[str, str] = {}
 
@@ -237,7 +240,7 @@ def graph_file_sources(draw: st.DrawFn) -> bytes:
     and then not UTF-8."""
     body = draw(st.lists(st.sampled_from(_STATEMENTS), min_size=1, max_size=4))
     data = (_GOOD_GRAPH + "\n".join(body) + "\n").encode("utf-8")
-    if draw(st.integers(0, 9)) == 0:
+    if draw(st.sampled_from([False] * 9 + [True])):
         data = b"x = '\xff\xfe'\n" + data
     return data
 
@@ -324,7 +327,7 @@ def cli_arguments(draw: st.DrawFn, files: Sequence[str], outputs: Callable[[str]
         argv += [draw(st.sampled_from(files)), draw(st.sampled_from(files))]
     elif draw(st.integers(0, 19)):
         argv.append(draw(st.sampled_from(files)))
-    for _ in range(draw(st.integers(0, 4))):
+    for _ in range(draw(st.sampled_from([0, 0, 1, 1, 2, 3, 4]))):
         if flags and draw(st.booleans()):
             argv.append(draw(st.sampled_from(flags)))
         elif valued:
@@ -336,6 +339,8 @@ def cli_arguments(draw: st.DrawFn, files: Sequence[str], outputs: Callable[[str]
                 value = draw(st.sampled_from(files))
             elif option in _SPECIAL:
                 value = draw(st.sampled_from(_SPECIAL[option]))
+            elif draw(st.booleans()):
+                value = draw(st.sampled_from(["1", "2", "5", "30", "0.5"]))
             else:
                 value = draw(_VALUES)
             argv += [option, value] if draw(st.integers(0, 9)) else [option]
@@ -367,5 +372,6 @@ def outcome_of_main(argv: list[str]) -> str:
         first = text.splitlines()[0] if text else ""
         if not (first.startswith(("petriflow", "usage: petriflow"))):
             return "bad message"
+        REASONS[re.sub(r"'[^']*'|\"[^\"]*\"|\d+", "…", first)[:110]] += 1
         return "refused"
     return {0: "ok", 1: "violated", 3: "inconclusive"}[status]

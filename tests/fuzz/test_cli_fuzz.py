@@ -27,6 +27,36 @@ from tests.fuzz.strategies import (
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 _counter = itertools.count()
+#: Inputs that every command reads (so that the options, not the file, decide).
+_GOOD = {"toggle.pnml", "unbounded.pnml", "figure_3_17.py", "pipeline.py", "hybrid.py",
+         "map.toml", "flaky.py"}
+
+
+#: Graphs whose node code fails or exits, for ``run``.  (Node faults as such are the
+#: runtime's tests: tests/runtime.)
+FLAKY = """
+from petriflow import Graph, node
+
+@node
+def src() -> int:
+    return 1
+
+@node
+def fails(x: int) -> int:
+    raise ValueError("node fails")
+
+@node
+def exits(x: int) -> None:
+    import sys
+    sys.exit(3)
+
+graph = Graph("flaky")
+s = graph.add(src, "s")
+graph.connect(s.out, graph.add(fails, "f").x)
+graph2 = Graph("exiting")
+graphs = [graph2]
+graph2.connect(graph2.add(src, "s").out, graph2.add(exits, "e").x)
+"""
 
 
 @pytest.fixture(scope="module")
@@ -44,6 +74,7 @@ def inputs() -> Iterator[tuple[Path, list[str]]]:
     (folder / "map.toml").write_text("[labels.up]\na = 'x:y'\nb = 'x:z'\n", encoding="utf-8")
     (folder / "bad.toml").write_bytes(b"\xff\xfe[labels]")
     (folder / "exits.py").write_text("import sys\nsys.exit(0)\n", encoding="utf-8")
+    (folder / "flaky.py").write_text(FLAKY, encoding="utf-8")
     (folder / "folder.pnml").mkdir()
     files = [str(p) for p in sorted(folder.iterdir())] + [str(folder / "missing.py"),
                                                           str(folder / "x.txt"), "-", ""]
@@ -69,7 +100,9 @@ def _command_lines(draw: st.DrawFn, folder: Path, files: list[str]) -> list[str]
         path.write_bytes(data)
         fresh.append(str(path))
     out = folder / "out"
-    return draw(cli_arguments(fresh * 4 + files, lambda suffix: str(out / f"o{suffix}")))
+    good = [f for f in files if Path(f).name in _GOOD]
+    return draw(cli_arguments(fresh * 4 + good * 3 + files,
+                              lambda suffix: str(out / f"o{suffix}")))
 
 
 @settings(max_examples=examples(60), deadline=None,
