@@ -92,7 +92,9 @@ def _command(args: argparse.Namespace) -> int:
             sys.stderr.write(error.source_traceback)
         return EXIT_BAD_INPUT
     except (PetriflowError, OSError) as error:
-        print(f"{command}: error: {error}", file=sys.stderr)
+        # a note (the graph file's line that raised a GraphError) stays on the same line
+        notes = "".join(f" ({note})" for note in getattr(error, "__notes__", ()))
+        print(f"{command}: error: {error}{notes}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"{command}: interrupted", file=sys.stderr)

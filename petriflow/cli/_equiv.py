@@ -90,6 +90,15 @@ def detail_lines(result: Result, *, graph_follows: bool = False) -> list[str]:
     return lines
 
 
+def _short(value: object) -> str:
+    """``repr(value)`` of a value of the user's file, cut to one readable piece."""
+    try:
+        shown = repr(value)
+    except Exception:
+        return "(which cannot be shown)"
+    return shown if len(shown) <= 80 else f"{shown[:70]}... ({len(shown)} characters)"
+
+
 def _jsonable(value: object) -> object:
     if isinstance(value, tuple | set | frozenset):
         return list(value)
@@ -148,8 +157,8 @@ def fsm_equivalence(net: Net, args: argparse.Namespace) -> Result:
         raise CheckError(f"graph {graph.name!r} names no FSM: give an SDF+ graph its FSM "
                          f"(graph.fsm(...)), or name the FSM an AFG implements in the file's "
                          f"fsms = {{{graph.name!r}: fsm}}")
-    fsm, mapping = entry if isinstance(entry, tuple) else (entry, None)
+    fsm, mapping = entry if isinstance(entry, tuple) and len(entry) == 2 else (entry, None)
     if not isinstance(fsm, FSM) or not (mapping is None or isinstance(mapping, FsmMapping)):
         raise CheckError(f"fsms[{graph.name!r}] must be an FSM or (FSM, FsmMapping); got "
-                         f"{entry!r}")
+                         f"{type(entry).__name__} {_short(entry)}")
     return check_fsm_equivalence(fsm, graph, mapping, **budget)

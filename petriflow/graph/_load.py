@@ -83,12 +83,15 @@ class _Interrupts:
 
 
 def _text(error: BaseException) -> str:
-    """The first line of ``str(error)``, even when its ``__str__`` fails."""
+    """The first line of ``str(error)``, at most 200 characters (the traceback has it all),
+    even when its ``__str__`` fails."""
     try:
         text = str(error)
     except Exception:
         return "(its message cannot be printed)"
     first, _, rest = text.strip().partition("\n")
+    if len(first) > 200:
+        first, rest = first[:200], "cut"
     return first + (" ..." if rest.strip() else "")
 
 
@@ -113,7 +116,11 @@ def run_user_code(path: Path, shown: str, element: str, what: str,
     with _Interrupts() as interrupts:
         try:
             return code()
-        except PetriflowError:
+        except PetriflowError as error:
+            # the error names node, port and rule; the note says where the file made it
+            line = _lineno(error, path)
+            if line is not None and not isinstance(error, GraphFileError):
+                error.add_note(f"raised at {shown}:{line}")
             raise
         except BaseException as error:
             if isinstance(error, KeyboardInterrupt) and interrupts.real:
@@ -160,6 +167,11 @@ def _import(path: Path, shown: str) -> ModuleType:
 
 def _line(error: BaseException, path: Path) -> str:
     """`` (line N)`` of the innermost frame of the file in the traceback, if any."""
+    line = _lineno(error, path)
+    return "" if line is None else f" (line {line})"
+
+
+def _lineno(error: BaseException, path: Path) -> int | None:
     line = None
     tb = error.__traceback__
     while tb is not None:
@@ -168,7 +180,7 @@ def _line(error: BaseException, path: Path) -> str:
         tb = tb.tb_next
     if line is None and isinstance(error, SyntaxError):
         line = error.lineno
-    return "" if line is None else f" (line {line})"
+    return line
 
 
 def _is_factory(value: object) -> bool:

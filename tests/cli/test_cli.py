@@ -210,3 +210,13 @@ def test_a_render_trace_that_cannot_be_drawn_is_refused_before_the_search(
     out, err = capsys.readouterr()
     assert out == "" and err == ("petriflow check: error: --render-trace 'trace.txt': give a "
                                  "file ending in .pdf, .png, .svg, .dot, .gv\n")
+
+
+def test_a_graph_error_of_a_graph_file_says_where_the_file_made_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "wrong.py"
+    path.write_text("from petriflow import Graph\n\ngraph = Graph('g')\ngraph.add(3, 'x')\n")
+    assert main(["info", str(path)]) == 2
+    assert capsys.readouterr().err == (
+        f"petriflow info: error: node 'x': 3 is neither a Node subclass nor a Graph "
+        f"[rule: node-type] (raised at {path}:4)\n")

@@ -115,3 +115,18 @@ def test_check_fsm_equivalence_needs_a_named_fsm(capsys: pytest.CaptureFixture[s
     plain.write_text("from petriflow.graph import Graph\ngraph = Graph('lonely')\n")
     code, _, err = run(capsys, "check", str(plain), "--property", "fsm-equivalence")
     assert code == 2 and "graph 'lonely' names no FSM" in err
+
+
+@pytest.mark.parametrize("entry", ["(1, 2, 3)", "()", "'fsm'", "[1] * 1000"])
+def test_a_bad_fsms_entry_is_refused_in_one_line(tmp_path: Path, entry: str,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "afg.py"
+    path.write_text("from petriflow import Graph, node\n\n@node\ndef src() -> int:\n"
+                    "    return 1\n\n@node\ndef sink(x: int) -> None:\n    pass\n\n"
+                    "graph = Graph('g', level='afg')\n"
+                    "graph.connect(graph.add(src, 's').out, graph.add(sink, 'd').x)\n"
+                    f"fsms = {{'g': {entry}}}\n", encoding="utf-8")
+    assert main(["check", str(path), "--property", "fsm-equivalence"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("petriflow check: error: fsms['g'] must be an FSM or (FSM, "
+                          "FsmMapping); got ") and err.count("\n") == 1 and len(err) < 200

@@ -141,6 +141,7 @@ def test_fsms_must_be_a_mapping(tmp_path: Path) -> None:
     ("raise KeyboardInterrupt", "import", r"\(line \d+\): KeyboardInterrupt$"),
     ("raise ValueError('first line\\nsecond line')", "import",
      r"ValueError: first line \.\.\.$"),
+    ("raise ValueError('x' * 5000)", "import", r"ValueError: x{200} \.\.\.$"),
     ("class Loud(Exception):\n    def __str__(self):\n        raise RuntimeError\n"
      "raise Loud()", "import", r"Loud: \(its message cannot be printed\)"),
     ("@graph_factory\ndef g():\n    raise RuntimeError('boom')", "g()",
