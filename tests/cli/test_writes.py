@@ -70,3 +70,17 @@ def test_graph_names_that_are_no_file_names_are_made_portable(
     assert "net 'a/b' into d-a_b.dot" in err and "net '../up' into d-_up.dot" in err
     assert (folder / "d-a_b.dot").is_file() and (folder / "d-_up.dot").is_file()
     assert not (folder.parent / "up.dot").exists()
+
+
+@pytest.mark.parametrize(("argv", "outputs"), [
+    (["render", "fig.py", "-o", "out/g.svg"], {"out/g.svg"}),
+    (["render", "fig.py", "--net", "-o", "out/n.png"], {"out/n.png"}),
+    (["check", "fig.py", "--prune", "relay", "--render-trace", "out/dead.pdf"],
+     {"out/dead.pdf"}),
+])
+def test_graphviz_leaves_no_source_files_beside_the_drawing(
+        folder: Path, requires_dot: str, argv: list[str], outputs: set[str]) -> None:
+    (folder / "out").mkdir()
+    before = _files(folder)
+    assert main(argv) in (0, 1)
+    assert _files(folder) - before == outputs
