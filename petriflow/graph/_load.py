@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import inspect
+import os
 import signal
 import sys
 import threading
@@ -95,12 +96,17 @@ def _text(error: BaseException) -> str:
     return first + (" ..." if rest.strip() else "")
 
 
+#: petriflow's own folder: frames of its modules that call the user's code are not shown.
+_PACKAGE = tuple({str(Path(__file__).parents[1]) + os.sep,
+                  str(Path(__file__).resolve().parents[1]) + os.sep})
+
+
 def _own_traceback(error: BaseException, path: Path) -> str:
-    """``error`` as Python prints it, without the leading frames of petriflow's loader and
-    of importlib (the user's frames start where the file's code starts)."""
+    """``error`` as Python prints it, without the leading frames of petriflow (the loader,
+    the command calling a mission's ``build``) and of importlib: the frames shown start
+    where the user's code starts."""
     tb = error.__traceback__
-    while tb is not None and (tb.tb_frame.f_code.co_filename == __file__
-                              or tb.tb_frame.f_code.co_filename.startswith("<frozen ")):
+    while tb is not None and tb.tb_frame.f_code.co_filename.startswith((*_PACKAGE, "<frozen ")):
         tb = tb.tb_next
     try:
         return "".join(traceback.format_exception(type(error), error, tb))

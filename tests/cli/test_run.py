@@ -171,3 +171,19 @@ def test_the_person_following_mission_runs_to_the_corridors_end(
     printed = capsys.readouterr().out
     assert code == 0 and "reached the corridor's end" in printed
     assert out.read_bytes()[:8] == PNG
+
+
+def test_a_failing_build_shows_the_files_traceback_only(tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    # found by the fuzz campaign: the frame of the command that calls build() was shown
+    path = tmp_path / "exits_in_build.py"
+    path.write_text("from petriflow import Graph\n\ngraph = Graph('g')\nMISSION_TIME = 1\n\n"
+                    "def build(echo):\n    raise SystemExit(2)\n")
+    assert main(["run", str(path), "--sim-clock"]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        f"petriflow run: error: {str(path)!r}: build(echo) failed (line 7): SystemExit: the "
+        f"file exits (sys.exit(2)); a graph file defines graphs, it must not exit",
+        "Traceback (most recent call last):",
+        f'  File "{path}", line 7, in build',
+        "    raise SystemExit(2)",
+        "SystemExit: 2"]
