@@ -7,6 +7,8 @@ a command looks like, so CI logs show the cause, not a traceback:
 * bad input (a petriflow error, a file that cannot be read, a refused argument): one line
   ``petriflow COMMAND: error: ...`` and exit status 2; a graph file whose own code raised
   adds that code's traceback, as Python prints it, after the line;
+* a warning of petriflow's (wiring that can deadlock by its contracts alone): one line
+  ``petriflow COMMAND: warning: ...``, and the command goes on;
 * Ctrl-C: exit status 130; a closed output pipe (``| head``): 141, quietly;
 * anything else is a bug of petriflow: an ``internal error`` line, the traceback and a
   request to report it, exit status 70 (``EX_SOFTWARE`` of BSD's ``sysexits.h``).
@@ -19,11 +21,12 @@ import importlib
 import os
 import sys
 import traceback
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
 
 from petriflow import __version__
 from petriflow.cli._args import Parser
-from petriflow.errors import GraphFileError, PetriflowError
+from petriflow.errors import GraphFileError, PetriflowError, PetriflowWarning
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_HOLDS", "EXIT_INCONCLUSIVE",
            "EXIT_INTERNAL_ERROR", "EXIT_INTERRUPTED", "EXIT_VIOLATED", "main"]
@@ -80,7 +83,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _command(args: argparse.Namespace) -> int:
     command = f"petriflow {args.command}"
     try:
-        return int(args.func(args))
+        with warnings.catch_warnings():
+            warnings.simplefilter("default", PetriflowWarning)
+            warnings.showwarning = _warning_printer(command)
+            return int(args.func(args))
     except BrokenPipeError:
         # the reader of the output went away (petriflow check ... | head): end quietly,
         # without the interpreter's complaint about flushing a closed stdout
@@ -114,6 +120,20 @@ def _command(args: argparse.Namespace) -> int:
         print(f"{command}: please report it, with the command line and its input files, at "
               f"the project's issue tracker", file=sys.stderr)
         return EXIT_INTERNAL_ERROR
+
+
+def _warning_printer(command: str) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that prints petriflow's own warnings as one line of the
+    command (the place in petriflow that raised one says nothing to the user) and every
+    other warning as Python would."""
+    shown = warnings.showwarning
+
+    def show(message: Warning | str, category: type[Warning], *rest: object) -> None:
+        if issubclass(category, PetriflowWarning):
+            print(f"{command}: warning: {message}", file=sys.stderr)
+        else:
+            shown(message, category, *rest)  # type: ignore[arg-type]
+    return show
 
 
 if __name__ == "__main__":

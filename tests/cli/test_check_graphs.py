@@ -177,14 +177,14 @@ graph.connect(finder.found, j.y)
 def test_a_contract_only_deadlock_is_warned_about_and_live_does_not_hold(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from petriflow.errors import GraphWarning
-
     path = tmp_path / "contract.py"
     path.write_text(CONTRACT_DEADLOCK)
-    with pytest.warns(GraphWarning, match=r"finder\.found->join\.y"):
-        code, lines, _ = run(capsys, str(path), "--property",
-                             "no-dead-transitions,live,deadlock")
+    code, lines, err = run(capsys, str(path), "--property", "no-dead-transitions,live,deadlock")
     assert code == 1
+    # the warning is a line of the command's, not a Python warning pointing into petriflow
+    warned = [line for line in err.splitlines() if "warning" in line]
+    assert len(warned) == 1 and warned[0].startswith("petriflow check: warning: ")
+    assert "finder.found->join.y" in warned[0] and "petriflow/" not in err
     heads = [line for line in lines if line.startswith("contract:")]
     assert heads[0].startswith("contract: no-dead-transitions holds")
     assert heads[1].startswith("contract: live       violated after ")
