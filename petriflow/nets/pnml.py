@@ -33,13 +33,15 @@ model Raft-PT-02 here has 26 of them).
 a transition that consumes ``c``, reads ``r`` and produces ``k`` tokens on one place gets an
 arc of weight ``max(c, r)`` from the place and one of weight ``k + max(c, r) - c`` back --
 so every PNML tool sees the behaviour petriflow sees.  What P/T PNML cannot hold goes into
-one element under ``<net>``::
+one element under ``<net>``, its records in petriflow's own XML namespace
+(:data:`PETRIFLOW_NAMESPACE`), so that a reader scanning the whole document for PNML places
+and transitions finds only the real ones::
 
-    <toolspecific tool="petriflow" version="1">
-      <net name="pipeline"/>
-      <place ref="p1" name="c/buf[⊥]" role="buffer" element="c" logical="c/buf" colour="⊥"/>
-      <transition ref="t1" name="k/ti" role="ti" element="k"/>
-      <read place="p1" transition="t1" weight="1" consume="0"/>
+    <toolspecific tool="petriflow" version="2" xmlns:pf="urn:x-petriflow:pnml:2">
+      <pf:net name="pipeline"/>
+      <pf:place ref="p1" name="c/buf[⊥]" role="buffer" element="c" logical="c/buf" colour="⊥"/>
+      <pf:transition ref="t1" name="k/ti" role="ti" element="k"/>
+      <pf:read place="p1" transition="t1" weight="1" consume="0"/>
     </toolspecific>
 
 ``net`` gives the exact net name; ``place`` and ``transition`` give the exact name and the
@@ -48,6 +50,8 @@ optional ``role``, ``element``, ``logical`` and ``colour`` of the node whose ``i
 ``place`` and ``transition`` stand for a read arc of ``weight`` beside a consuming arc of
 ``consume`` tokens (``0``: none).  Ids are the petriflow names where those are plain ASCII
 XML names, otherwise derived from them, so ``parse_pnml(to_pnml(net)) == net`` for every net.
+Version 1 of this element, written by earlier petriflow releases, held the same records in
+the PNML namespace; it is still read.
 """
 
 from __future__ import annotations
@@ -63,14 +67,20 @@ from xml.parsers import expat
 from petriflow.errors import ExportError, NetError, PnmlError
 from petriflow.nets._net import Net, Place, Transition
 
-__all__ = ["PNML_NAMESPACE", "PTNET_TYPE", "parse_pnml", "read_pnml", "to_pnml", "write_pnml"]
+__all__ = ["PETRIFLOW_NAMESPACE", "PNML_NAMESPACE", "PTNET_TYPE", "parse_pnml", "read_pnml",
+           "to_pnml", "write_pnml"]
 
 #: The namespace of PNML documents (the 2009 grammar).
 PNML_NAMESPACE = "http://www.pnml.org/version-2009/grammar/pnml"
 #: The net type of place/transition nets, the only type petriflow reads.
 PTNET_TYPE = "http://www.pnml.org/version-2009/grammar/ptnet"
+#: The namespace of the records in petriflow's ``<toolspecific>`` element (version 2).
+PETRIFLOW_NAMESPACE = "urn:x-petriflow:pnml:2"
 _TOOL = "petriflow"
-_TOOL_VERSION = "1"
+_TOOL_VERSION = "2"
+#: Per version of petriflow's element, the namespace its records must be in (version 1
+#: put them in the document's default namespace, whatever that was).
+_TOOL_NAMESPACES: dict[str, str | None] = {"1": None, "2": PETRIFLOW_NAMESPACE}
 _ATTRIBUTES = ("role", "element", "logical", "colour")
 _NATURAL = re.compile(r"[0-9]+", re.ASCII)
 _XML_ID = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*", re.ASCII)
@@ -84,6 +94,7 @@ class _Element:
     tag: str
     attrib: dict[str, str]
     line: int
+    namespace: str = ""
     children: list[_Element] = field(default_factory=list)
     chunks: list[str] = field(default_factory=list)
 
@@ -99,6 +110,10 @@ def _local(name: str) -> str:
     return name.rpartition(" ")[2]
 
 
+def _namespace(name: str) -> str:
+    return name.rpartition(" ")[0]
+
+
 def _parse_xml(data: str | bytes, file: str | None) -> _Element:
     parser = expat.ParserCreate(namespace_separator=" ")
     parser.buffer_text = True
@@ -107,7 +122,7 @@ def _parse_xml(data: str | bytes, file: str | None) -> _Element:
 
     def start(name: str, attrib: dict[str, str]) -> None:
         element = _Element(_local(name), {_local(k): v for k, v in attrib.items()},
-                           parser.CurrentLineNumber)
+                           parser.CurrentLineNumber, _namespace(name))
         (stack[-1].children if stack else roots).append(element)
         stack.append(element)
 
@@ -336,11 +351,17 @@ class _Reader:
         if tool is None:
             raise AssertionError("apply_tool needs a petriflow toolspecific element")
         version = tool.attrib.get("version")
-        if version != _TOOL_VERSION:
+        if version not in _TOOL_NAMESPACES:
             raise self.error(f"petriflow data of version {version!r} cannot be read; this "
-                             f"petriflow reads version {_TOOL_VERSION!r}", tool, _TOOL)
+                             f"petriflow reads versions "
+                             f"{', '.join(map(repr, _TOOL_NAMESPACES))}", tool, _TOOL)
+        namespace = _TOOL_NAMESPACES[version]
         described: set[tuple[str, str]] = set()
         for record in tool.children:
+            if namespace is not None and record.namespace != namespace:
+                raise self.error(f"petriflow data of version {version!r} has <{record.tag}> in "
+                                 f"namespace {record.namespace or None!r}; its records are in "
+                                 f"{namespace!r}", record, record.tag)
             if record.tag in ("place", "transition"):
                 key = (record.tag, self.required(record, "ref"))
                 if key in described:
@@ -528,7 +549,7 @@ def _records(kind: str, ref: str, node: Place | Transition) -> str:
         value = getattr(node, a)
         if value is not None:
             attrs.append(f'{a}="{_attribute(_checked(value, f"the {a} of {kind} {node.name!r}"))}"')
-    return f"      <{kind} {' '.join(attrs)}/>"
+    return f"      <pf:{kind} {' '.join(attrs)}/>"
 
 
 def _lines(net: Net) -> Iterator[str]:
@@ -563,11 +584,12 @@ def _lines(net: Net) -> Iterator[str]:
                     yield (f'      <arc id="{ids("arc")}" source="{source}" target="{target}">'
                            f"{inscription}</arc>")
             if r:
-                reads.append(f'      <read place="{p_ids[p]}" transition="{t_ids[t]}" '
+                reads.append(f'      <pf:read place="{p_ids[p]}" transition="{t_ids[t]}" '
                              f'weight="{r}" consume="{c}"/>')
     yield "    </page>"
-    yield f'    <toolspecific tool="{_TOOL}" version="{_TOOL_VERSION}">'
-    yield f'      <net name="{_attribute(net.name)}"/>'
+    yield (f'    <toolspecific tool="{_TOOL}" version="{_TOOL_VERSION}" '
+           f'xmlns:pf="{PETRIFLOW_NAMESPACE}">')
+    yield f'      <pf:net name="{_attribute(net.name)}"/>'
     yield from (_records("place", i, p) for i, p in zip(p_ids, net.places, strict=True))
     yield from (_records("transition", i, t) for i, t in zip(t_ids, net.transitions, strict=True))
     yield from reads

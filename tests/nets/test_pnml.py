@@ -5,7 +5,9 @@ from __future__ import annotations
 import csv
 import io
 import re
+from collections.abc import Callable
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pytest
@@ -253,6 +255,13 @@ def petriflow(body: str, version: str = "1") -> str:
     return f'<toolspecific tool="petriflow" version="{version}">{body}</toolspecific>'
 
 
+def petriflow2(body: str) -> str:
+    """Version 2 data: the records in petriflow's namespace (what ``to_pnml`` writes)."""
+    records = re.sub(r"<(/?)(\w)", r"<\1pf:\2", body)
+    return (f'<toolspecific tool="petriflow" version="2" xmlns:pf="urn:x-petriflow:pnml:2">'
+            f"{records}</toolspecific>")
+
+
 def with_tool(nodes: str, tool: str) -> str:
     return doc(nodes).replace("</page>", "</page>" + tool)
 
@@ -284,12 +293,14 @@ def test_read_records_turn_self_loops_back_into_read_arcs() -> None:
         (petriflow('<place ref="p" name="x"/><place ref="p" name="y"/>'),
          "describes place 'p' twice"),
         (petriflow("<colours/>"), "unknown element <colours>"),
-        (petriflow("", version="2"), "version '2' cannot be read"),
+        (petriflow("", version="3"), "version '3' cannot be read"),
+        (petriflow('<place ref="p" name="x"/>', version="2"),
+         "has <place> in namespace 'http://www.pnml.org/version-2009/grammar/pnml'"),
         (petriflow("") + petriflow(""), "two <toolspecific tool='petriflow'>"),
     ],
     ids=["weights disagree", "ends swapped", "zero weight", "no weight", "unknown ref",
          "ref of the wrong kind", "no name", "described twice", "unknown record", "version",
-         "twice"],
+         "version 2 outside its namespace", "twice"],
 )
 def test_inconsistent_petriflow_data_is_refused(tool: str, message: str) -> None:
     with pytest.raises(PnmlError, match=re.escape(message)) as caught:
@@ -297,8 +308,9 @@ def test_inconsistent_petriflow_data_is_refused(tool: str, message: str) -> None
     assert caught.value.line is not None
 
 
-def test_records_restore_names_and_attributes() -> None:
-    tool = petriflow('<net name=" spaced "/><place ref="p" name="c/buf[⊥]" role="buffer" '
+@pytest.mark.parametrize("wrap", [petriflow, petriflow2], ids=["version 1", "version 2"])
+def test_records_restore_names_and_attributes(wrap: Callable[[str], str]) -> None:
+    tool = wrap('<net name=" spaced "/><place ref="p" name="c/buf[⊥]" role="buffer" '
                      'element="c" logical="c/buf" colour="⊥"/><transition ref="t" name="k/ti" '
                      'role=""/>')
     net = parse_pnml(with_tool(LOOP, tool))
@@ -320,9 +332,39 @@ def test_to_pnml_writes_the_documented_elements() -> None:
     assert '<place id="c_buf___"><name><text>c/buf[⊥]</text></name>' in text
     assert '<arc id="arc" source="c_buf___" target="k_ti"><inscription><text>3</text>' in text
     assert '<arc id="arc_2" source="k_ti" target="c_buf___"><inscription><text>2</text>' in text
-    assert ('<place ref="c_buf___" name="c/buf[⊥]" role="buffer" element="c" logical="c/buf" '
-            'colour="⊥"/>') in text
-    assert '<read place="c_buf___" transition="k_ti" weight="3" consume="1"/>' in text
+    assert ('<toolspecific tool="petriflow" version="2" xmlns:pf="urn:x-petriflow:pnml:2">'
+            in text)
+    assert ('<pf:place ref="c_buf___" name="c/buf[⊥]" role="buffer" element="c" '
+            'logical="c/buf" colour="⊥"/>') in text
+    assert '<pf:read place="c_buf___" transition="k_ti" weight="3" consume="1"/>' in text
+
+
+def test_a_namespace_aware_scan_sees_only_the_real_places_and_transitions() -> None:
+    # A reader that looks for every PNML place and transition in the whole document (as
+    # ElementTree's iter does) must not count petriflow's records of them as more nodes.
+    builder = NetBuilder("scan")
+    builder.place("p", tokens=1, role="buffer")
+    builder.place("q")
+    builder.transition("t", role="ti")
+    builder.arc("p", "t")
+    builder.arc("t", "q")
+    builder.read_arc("q", "t")
+    root = ElementTree.fromstring(to_pnml(builder.build()))
+    ns = "{http://www.pnml.org/version-2009/grammar/pnml}"
+    assert [e.get("id") for e in root.iter(f"{ns}place")] == ["p", "q"]
+    assert [e.get("id") for e in root.iter(f"{ns}transition")] == ["t"]
+    assert len(list(root.iter(f"{ns}net"))) == 1
+    tool = "{urn:x-petriflow:pnml:2}"
+    assert [e.get("ref") for e in root.iter(f"{tool}place")] == ["p", "q"]
+
+
+def test_version_1_petriflow_data_is_still_read() -> None:
+    # Earlier releases wrote the records in the PNML namespace, under version "1".
+    tool = petriflow('<net name="old"/><place ref="p" name="c/buf" role="buffer"/>'
+                     '<read place="p" transition="t" weight="1" consume="0"/>', version="1")
+    net = parse_pnml(with_tool(LOOP, tool))
+    assert net.name == "old" and net.places == (Place("c/buf", "buffer"),)
+    assert net.read == (((0, 1),),)
 
 
 def test_names_xml_cannot_carry_are_refused() -> None:
