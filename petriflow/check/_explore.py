@@ -40,8 +40,11 @@ program schemata"); by König's lemma the BFS tree of an unbounded net has an in
 by Dickson's lemma that path contains such a pair, so the test always fires eventually.
 
 Budgets (``max_states``, ``timeout``, ``max_memory``) are checked after every chunk; one that
-runs out ends the search with the numbers reached, never with a guess.  Memory is an estimate
-from the sizes of the arrays held (``peak_bytes``).
+runs out ends the search with the numbers reached, never with a guess.  The memory a search
+holds is what the process's resident size grew by since it started (``/proc/self/statm``),
+or the sizes of the arrays it holds where those say more (the resident size lags behind a
+chunk's temporaries); ``peak_bytes`` is the largest such figure.  The arrays alone undercount
+the process 2-2.5x (allocator slack, temporaries, the visited runs' merge copies).
 """
 
 from __future__ import annotations
@@ -80,19 +83,67 @@ _PROGRESS_AFTER = 3.0
 _PROGRESS_EVERY = 2.0
 
 
-def default_max_memory() -> int:
-    """Three quarters of the memory available now (``MemAvailable``, else physical memory)."""
+#: The share of the memory available at the start that a search may add by default: the
+#: rest covers what a level's merge holds for a moment between two budget checks (a copy
+#: and a sort of the level's keys) and whatever else the machine runs meanwhile.
+_DEFAULT_MEMORY_SHARE = 0.5
+
+
+def _available_bytes() -> int:
+    """The memory available now (``MemAvailable``, else physical memory, else 4 GiB)."""
     try:
         with open("/proc/meminfo", encoding="ascii") as f:
             for line in f:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024 * 3 // 4
+                    return int(line.split()[1]) * 1024
     except OSError:
         pass
     try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") * 3 // 4
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError):
         return 4 << 30
+
+
+def default_max_memory() -> int:
+    """Half the memory available now: what a search may add to the process's resident size."""
+    return int(_available_bytes() * _DEFAULT_MEMORY_SHARE)
+
+
+try:
+    _PAGE = os.sysconf("SC_PAGE_SIZE")
+except (ValueError, OSError, AttributeError):
+    _PAGE = 4096
+
+
+def _statm_resident() -> int | None:
+    try:
+        with open("/proc/self/statm", "rb") as f:
+            return int(f.read().split()[1]) * _PAGE
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+_HAS_STATM = _statm_resident() is not None
+
+
+def resident_bytes() -> int:
+    """The resident memory of this process now, in bytes.
+
+    Read from ``/proc/self/statm``; where there is none, the peak resident size so far
+    (``getrusage``), which never undercounts the present one.
+
+    >>> resident_bytes() > 0
+    True
+    """
+    if _HAS_STATM:
+        now = _statm_resident()
+        if now is not None:
+            return now
+    import resource
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    # Linux and the BSDs give kilobytes, macOS bytes.
+    return int(peak if sys.platform == "darwin" else peak * 1024)
 
 
 # -- budgets and progress --------------------------------------------------------------
@@ -655,6 +706,7 @@ class Search:
         self.reason: str | None = None
         self.hit: Hit | None = None
         self.peak_bytes = 0
+        self.resident_at_start = resident_bytes()
         self.seconds = 0.0
 
     # -- bookkeeping -------------------------------------------------------------------
@@ -663,12 +715,18 @@ class Search:
         held = self.visited.nbytes + sum(a.nbytes for a in self.levels)
         return held + sum(a.nbytes for a in self.parents) + sum(a.nbytes for a in self.via)
 
+    def _memory(self, extra: int = 0) -> int:
+        """Bytes this search holds: resident growth, or its arrays where those say more."""
+        grown = resident_bytes() - self.resident_at_start
+        return max(grown, self._held() + extra)
+
     def _over_budget(self, extra: int) -> str | None:
-        held = self._held() + extra
+        held = self._memory(extra)
         self.peak_bytes = max(self.peak_bytes, held)
         b = self.budget
         if b.max_memory is not None and held > b.max_memory:
-            return f"max_memory={b.max_memory} bytes reached (about {held} bytes held)"
+            return (f"max_memory={b.max_memory} bytes reached (about {held} bytes of memory "
+                    f"held)")
         if b.timeout is not None and time.monotonic() - self.start > b.timeout:
             return f"timeout={b.timeout:g} s reached"
         return None
@@ -838,7 +896,7 @@ class Search:
 
     def _finish(self) -> Search:
         self.seconds = time.monotonic() - self.start
-        self.peak_bytes = max(self.peak_bytes, self._held())
+        self.peak_bytes = max(self.peak_bytes, self._memory())
         frontier = len(self.levels[-1]) if self.levels else 0
         self.progress.update(self.states, frontier, len(self.levels) - 1, final=True)
         return self
@@ -986,9 +1044,9 @@ def explore(
     net : Net
         Any place/transition net (weights and read arcs included).
     max_states, timeout, max_memory : int, float, int, optional
-        Budgets: markings stored, seconds, and estimated bytes held (default: three
-        quarters of the memory available).  Past one the answer is incomplete, with the
-        numbers reached.
+        Budgets: markings stored, seconds, and bytes of memory the search may add to the
+        process's resident size (default: half the memory available).  Past one the
+        answer is incomplete, with the numbers reached.
     progress : bool, optional
         ``True`` always reports on stderr, ``False`` never, ``None`` (default) once the run
         has lasted about three seconds.

@@ -53,6 +53,9 @@ class Stats:
     ``method`` says how the answer was reached: ``"explicit"`` (full exploration),
     ``"explicit+por"`` (stubborn-set reduced exploration), or ``"structural:<proof>"``
     (``siphon-trap``, ``state-equation``, ``invariant``) for proofs that explore nothing.
+    ``stopped`` is true when the search ended before it had expanded every state it found
+    (at a witness, or a budget): ``states`` and ``edges`` then count what it explored up to
+    that point, not the whole state space.
     """
 
     states: int = 0
@@ -60,6 +63,7 @@ class Stats:
     seconds: float = 0.0
     peak_bytes: int = 0
     method: str = "explicit"
+    stopped: bool = False
 
 
 @dataclass(frozen=True, slots=True)

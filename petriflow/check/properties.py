@@ -129,7 +129,7 @@ def never_both(a: str, b: str) -> PlaceInvariant:
 
 def _stats(s: Search) -> Stats:
     return Stats(states=s.states, edges=s.edges, seconds=s.seconds, peak_bytes=s.peak_bytes,
-                 method="explicit")
+                 method="explicit", stopped=not s.complete)
 
 
 def _trace(s: Search, level: int, index: int, extra: Sequence[int] = ()) -> Trace:

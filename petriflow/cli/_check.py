@@ -219,6 +219,10 @@ def _json(name: str, file: str, prop: str, result: Result) -> str:
         "how": _how(result.stats),
         "reason": result.reason,
         "stats": {"states": result.stats.states, "edges": result.stats.edges,
+                  "edges_counted": ("edges explored before the search stopped"
+                                    if result.stats.stopped
+                                    else "every edge of the states searched"),
+                  "stopped": result.stats.stopped,
                   "seconds": round(result.stats.seconds, 6),
                   "peak_bytes": result.stats.peak_bytes},
         "trace": None if trace is None else list(trace.names),

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from petriflow.check import _explore, explore, reachability_graph
+from petriflow.check import _explore, check_deadlock, explore, reachability_graph
 from petriflow.check._explore import Budget, default_max_memory, fast_path_applies
 from petriflow.errors import CheckError
 from petriflow.nets import Net, NetBuilder, enabled, fire
@@ -153,6 +153,26 @@ def test_memory_ceiling_is_inconclusive() -> None:
     assert not space.complete and space.states < 2**16
     assert space.reason is not None and "max_memory" in space.reason
     assert space.peak_bytes > 20_000
+
+
+def test_memory_is_measured_from_the_resident_size(monkeypatch: pytest.MonkeyPatch) -> None:
+    # The arrays of a 2**12-state search are a few kilobytes; a process whose resident size
+    # grows by 64 MiB per look must still stop at a 100 MiB budget.
+    grown = iter(range(0, 1 << 40, 64 << 20))
+    monkeypatch.setattr(_explore, "resident_bytes", lambda: next(grown))
+    space = explore(toggles(12), max_memory=100 << 20)
+    assert not space.complete
+    assert space.reason is not None and "max_memory=104857600 bytes reached" in space.reason
+    assert space.peak_bytes > 100 << 20
+
+
+def test_a_tiny_memory_budget_leaves_a_deadlock_check_inconclusive() -> None:
+    r = check_deadlock(toggles(16), por=False, max_memory=4096)
+    assert r.inconclusive and r.reason is not None and "max_memory=4096 bytes" in r.reason
+
+
+def test_the_default_memory_budget_is_a_safe_share_of_what_is_available() -> None:
+    assert 0 < default_max_memory() <= _explore._available_bytes() * 0.6
 
 
 def test_bad_budgets_are_refused() -> None:

@@ -16,6 +16,7 @@ from petriflow.check import (
     exactly_one,
     find_dead_transitions,
     never_both,
+    reachability_graph,
 )
 from petriflow.errors import CheckError, NetError
 from petriflow.nets import Marking, Net, NetBuilder, fire_sequence
@@ -94,6 +95,30 @@ def test_por_deadlock_kept_when_the_full_search_runs_out() -> None:
     assert r.violated and r.details["shortest"] is False and r.trace is not None
     replays(net, r.trace)
     assert check_deadlock(net, max_states=100, por=False).inconclusive
+
+
+def early_dead_end() -> Net:
+    """A dead end one step from the start, beside a three-state cycle that goes on."""
+    return Net.from_arcs(pre={"die": ["s"], "go": ["s"], "c1": ["q1"], "c2": ["q2"],
+                              "c3": ["q3"]},
+                         post={"die": ["d"], "go": ["q1"], "c1": ["q2"], "c2": ["q3"],
+                               "c3": ["q1"]},
+                         initial={"s": 1})
+
+
+def test_a_stopped_search_counts_the_edges_it_explored() -> None:
+    net = early_dead_end()
+    graph = reachability_graph(net)
+    assert graph.complete and len(graph.sources) == 5
+    r = check_deadlock(net, por=False)
+    assert r.violated and r.trace is not None and r.trace.names == ("die",)
+    # Stopped on level 1: the firings out of levels 0 and 1, not those of the whole graph.
+    explored = int((graph.depth[graph.sources] <= 1).sum())
+    assert r.stats.stopped and r.stats.edges == explored == 3 < len(graph.sources)
+    assert r.stats.states == int((graph.depth <= 1).sum())
+    whole = check_deadlock(toggles(3), por=False)
+    assert whole.holds and not whole.stats.stopped
+    assert whole.stats.edges == len(reachability_graph(toggles(3)).sources)
 
 
 def test_deadlock_of_an_unbounded_net_is_inconclusive() -> None:

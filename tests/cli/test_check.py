@@ -90,6 +90,8 @@ def test_json_gives_one_object_per_property(stuck: str, capsys: pytest.CaptureFi
     assert deadlock["trace"] == ["a", "b"] and deadlock["method"] == "explicit"
     assert deadlock["final"] == ["place s holds 1 token"]
     assert deadlock["stats"]["states"] == 3
+    assert deadlock["stats"]["stopped"] is True
+    assert deadlock["stats"]["edges_counted"] == "edges explored before the search stopped"
     assert safe["method"] == "structural:invariant"  # r: on no invariant; the state equation
     assert live["details"]["dead"] == ["c"] and live["trace"] is None
 
