@@ -626,6 +626,135 @@ class _Counts(_Rep):
         return np.asarray(rows, dtype=np.int64)
 
 
+class _Packed(_Rep):
+    """Token counts packed into bit fields of ``W`` uint64 words (structurally bounded nets).
+
+    Place ``p`` gets a field of ``b_p`` bits, enough for its structural bound and for every
+    weight on it, plus a guard bit above; fields never straddle a word.  With every count
+    below ``2**b_p`` a whole word is tested at once: setting the guard bits and subtracting
+    the packed needs of a transition leaves a field's guard bit set exactly where the place
+    holds enough tokens (no field borrows from the next, as each need is below its guard).
+    Firing adds the packed ``post - pre`` modulo ``2**64``: the true successor's fields are
+    within their bounds, so no field carries into another.  A one-word marking is its own
+    key, as on the bitset path.
+    """
+
+    kind = "packed"
+
+    def __init__(self, net: Net, bounds: Sequence[int], hashed: bool = True) -> None:
+        n_places = len(net.places)
+        need = np.asarray(net.need_matrix, dtype=np.int64).reshape(-1, n_places)
+        pre = np.asarray(net.pre_matrix, dtype=np.int64).reshape(-1, n_places)
+        post = np.asarray(net.post_matrix, dtype=np.int64).reshape(-1, n_places)
+        top = np.maximum(need.max(axis=0, initial=0), post.max(axis=0, initial=0))
+        self.n_places = n_places
+        self.field_bits = [max(1, int(bound).bit_length(), int(top[p]).bit_length())
+                           for p, bound in enumerate(bounds)]
+        self.word: list[int] = []
+        self.shift: list[int] = []
+        word, used = 0, 0
+        for bits in self.field_bits:
+            if used + bits + 1 > 64:
+                word, used = word + 1, 0
+            self.word.append(word)
+            self.shift.append(used)
+            used += bits + 1
+        self.width = word + 1 if n_places else 1
+        self.guard = self._pack_rows(np.asarray(
+            [[1 << b for b in self.field_bits]], dtype=object))[0]
+        self.need = self._pack_rows(need)
+        # Wraps modulo 2**64 on purpose: adding it to a marking that enables the transition
+        # gives the successor exactly.
+        self.delta = self._pack_rows(post) - self._pack_rows(pre)
+        self.post_packed = self._pack_rows(post)
+        if self.width == 1:
+            self.guard1 = self.guard[0]
+            self.need1 = self.need[:, 0].copy()
+            self.delta1 = self.delta[:, 0].copy()
+            self.keying: _Keying = _Flat()
+        else:
+            self.keying = (_Hashed if hashed else _Bytes)(np.uint64, self.width)
+
+    @staticmethod
+    def fits(net: Net, bounds: Sequence[int]) -> bool:
+        """Whether every field (bound, weights and guard bit) fits in one word."""
+        top = max((w for table in (net.pre, net.post, net.read) for arcs in table
+                   for _, w in arcs), default=1)
+        return all(max(b, top).bit_length() + 1 <= 64 for b in bounds)
+
+    def _pack_rows(self, table: Array) -> npt.NDArray[np.uint64]:
+        """Rows of per-place values (ints below their field's guard) packed into words."""
+        out = np.zeros((len(table), self.width), dtype=np.uint64)
+        for p in range(self.n_places):
+            col = np.asarray(table[:, p], dtype=np.uint64) << np.uint64(self.shift[p])
+            out[:, self.word[p]] |= col
+        return out
+
+    def initial(self, net: Net) -> Array:
+        counts = np.asarray([list(net.initial)], dtype=np.int64).reshape(1, self.n_places)
+        row = self._pack_rows(counts)
+        return self.keys(row[:, 0].copy() if self.width == 1 else row)
+
+    def _enabled(self, rows: Array, need: Array) -> BoolArray:
+        if self.width == 1:
+            g = self.guard1
+            return np.asarray((((rows | g)[:, None] - need) & g) == g, dtype=np.bool_)
+        enabled = np.ones((len(rows), len(need)), dtype=np.bool_)
+        for w in range(self.width):
+            g = self.guard[w]
+            enabled &= (((rows[:, w] | g)[:, None] - need[:, w]) & g) == g
+        return enabled
+
+    def expand(self, rows: Array, ordered: bool = True) -> _Expansion:
+        if self.width == 1:
+            enabled = self._enabled(rows, self.need1)
+            source, transition = np.nonzero(enabled)
+            successors = rows[source] + self.delta1[transition]
+        else:
+            enabled = self._enabled(rows, self.need)
+            source, transition = np.nonzero(enabled)
+            successors = np.take(rows, source, axis=0) + np.take(self.delta, transition, axis=0)
+        fired = np.asarray(enabled.any(axis=0), dtype=np.bool_)
+        dead = np.asarray(~enabled.any(axis=1), dtype=np.bool_)
+        return _Expansion(source.astype(np.int64), transition.astype(np.int64), successors,
+                          None, fired, dead)
+
+    def predecessors(self, rows: Array) -> tuple[IntArray, IntArray, Array]:
+        # ``s = m + delta`` gives the candidate ``m = s - delta``; it is one exactly when it
+        # enables the transition (then firing it gives ``s`` back).  A candidate whose
+        # fields wrapped is no stored state, and the caller looks candidates up in the
+        # previous level.
+        wide = rows.reshape(len(rows), self.width)
+        cand = wide[:, None, :] - self.delta[None, :, :]
+        ok = np.ones(cand.shape[:2], dtype=np.bool_)
+        for w in range(self.width):
+            g = self.guard[w]
+            ok &= (((wide[:, w, None] | g) - self.post_packed[:, w]) & g) == g
+            ok &= (((cand[:, :, w] | g) - self.need[:, w]) & g) == g
+        source, transition = np.nonzero(ok)
+        found = cand[source, transition]
+        return (source.astype(np.int64), transition.astype(np.int64),
+                found[:, 0].copy() if self.width == 1 else found)
+
+    def counts(self, rows: Array) -> IntArray:
+        wide = rows.reshape(len(rows), self.width)
+        out = np.empty((len(rows), self.n_places), dtype=np.int64)
+        for p in range(self.n_places):
+            mask = np.uint64((1 << self.field_bits[p]) - 1)
+            out[:, p] = (wide[:, self.word[p]] >> np.uint64(self.shift[p])) & mask
+        return out
+
+    def max_tokens(self, rows: Array) -> int:
+        wide = rows.reshape(len(rows), self.width)
+        best = 0
+        for p in range(self.n_places):
+            mask = np.uint64((1 << self.field_bits[p]) - 1)
+            field_max = ((wide[:, self.word[p]] >> np.uint64(self.shift[p])) & mask).max(
+                initial=np.uint64(0))
+            best = max(best, int(field_max))
+        return best
+
+
 def fast_path_applies(net: Net) -> bool:
     """Whether the bitset representation can start: an ordinary net, a 1-safe initial marking."""
     return net.is_ordinary and net.initial.is_safe()
@@ -680,14 +809,22 @@ class Search:
         cover: bool = False,
         until_all_fired: bool = False,
         start: float | None = None,
+        bounds: Sequence[int] | None = None,
     ) -> None:
         self.net = net
         self.budget = budget
-        self.rep: _Rep = _Bits(net, hashed) if bits else _Counts(net, hashed)
+        self.rep: _Rep
+        if bits:
+            self.rep = _Bits(net, hashed)
+        elif bounds is not None and _Packed.fits(net, bounds):
+            self.rep = _Packed(net, bounds, hashed)
+        else:
+            self.rep = _Counts(net, hashed)
         self.deadlock = deadlock
         self.unsafe = unsafe
         self.check = check
-        self.cover = cover
+        # A structurally bounded net covers no ancestor: the test could only cost time.
+        self.cover = cover and bounds is None
         self.until_all_fired = until_all_fired
         self.start = time.monotonic() if start is None else start
         self.progress = _Progress(progress, self.start)
@@ -744,7 +881,9 @@ class Search:
             self.parents.append(parents)
             self.via.append(via)
         rows = self.rep.rows(keys)
-        if self.rep.kind == "counts":
+        if isinstance(self.rep, _Packed):
+            self.max_tokens = max(self.max_tokens, self.rep.max_tokens(rows))
+        elif self.rep.kind == "counts":
             self.max_tokens = max(self.max_tokens, int(rows.max(initial=0)))
         elif np.any(rows != 0):
             self.max_tokens = max(self.max_tokens, 1)
@@ -941,6 +1080,9 @@ class Search:
         """The key of ``marking`` in this search's representation (``None`` if it has none)."""
         if self.rep.kind == "bits" and any(n > 1 for n in marking):
             return None
+        if isinstance(self.rep, _Packed) and any(
+                n >= 1 << b for n, b in zip(marking, self.rep.field_bits, strict=True)):
+            return None
         return self.rep.initial(self.net.with_initial(marking))
 
     def level_of(self, state: int) -> tuple[int, int]:
@@ -970,17 +1112,20 @@ def search(
 
     The bitset path starts when it applies (and ``counts`` does not ask for token counts
     from the start); if it meets an unsafe step and the caller did not ask to stop there
-    (``stop_unsafe``), the search restarts on the count path.  Hashed keys are tried first
-    and byte keys after a hash collision.  Restarts count the time already spent against the
-    timeout.
+    (``stop_unsafe``), the search restarts on the count path.  There, a structurally
+    bounded net (:func:`~petriflow.check._bounds.structural_bounds`) packs its counts into
+    bit fields and skips the covering test; any other keeps one int64 per place and tests
+    covering.  Hashed keys are tried first and byte keys after a hash collision.  Restarts
+    count the time already spent against the timeout.
     """
     start = time.monotonic()
+    bounds: tuple[int, ...] | None = None
 
     def run(bits: bool, hashed: bool) -> Search:
         return Search(net, budget, bits=bits, hashed=hashed, progress=progress,
                       deadlock=deadlock, unsafe="stop" if stop_unsafe else "raise",
                       check=check, cover=cover, until_all_fired=until_all_fired,
-                      start=start).run()
+                      start=start, bounds=None if bits else bounds).run()
 
     def keyed(bits: bool) -> Search:
         try:
@@ -993,6 +1138,9 @@ def search(
             return keyed(True)
         except LeftSafeWorld:
             pass
+    from petriflow.check._bounds import structural_bounds
+
+    bounds = structural_bounds(net)
     return keyed(False)
 
 

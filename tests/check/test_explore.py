@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from petriflow.check import _explore, check_deadlock, explore, reachability_graph
 from petriflow.check._explore import Budget, default_max_memory, fast_path_applies
 from petriflow.errors import CheckError
-from petriflow.nets import Net, NetBuilder, enabled, fire
+from petriflow.nets import Net, NetBuilder, enabled, fire, fire_sequence
 
 
 def toggles(n: int, prefix: str = "") -> Net:
@@ -93,11 +93,12 @@ def test_net_without_transitions_or_places() -> None:
     assert (space.states, space.edges, space.deadlocks, space.max_tokens) == (1, 0, 1, 0)
 
 
-def test_weights_take_the_count_path() -> None:
+def test_weights_take_the_packed_count_path() -> None:
+    # Bounded by the invariant p + q (no transition adds a token): counts in bit fields.
     net = Net.from_arcs(pre={"split": {"p": 2}, "join": ["q", "q"]}, post={"split": {"q": 2}},
                         initial={"p": 4})
     space = explore(net)
-    assert space.method == "counts" and space.complete
+    assert space.method == "packed" and space.complete
     assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
     assert space.safe is False and space.bounded is True
 
@@ -117,7 +118,7 @@ def test_unsafe_ordinary_net_falls_back_to_counts() -> None:
                         initial={"p": 1, "q": 1})
     assert fast_path_applies(net)
     space = explore(net)
-    assert space.method == "counts" and space.safe is False and space.max_tokens == 2
+    assert space.method == "packed" and space.safe is False and space.max_tokens == 2
     assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
 
 
@@ -127,6 +128,46 @@ def test_unbounded_net_is_detected_not_looped_on() -> None:
     space = explore(grow)
     assert not space.complete and space.bounded is False and space.safe is False
     assert space.reason is not None and space.reason.startswith("unbounded")
+
+
+def test_an_unbounded_weighted_net_keeps_the_covering_test() -> None:
+    grow = Net.from_arcs(pre={"t": {"p": 2}, "u": ["q"]}, post={"t": {"p": 2, "q": 3},
+                                                                "u": ["r"]},
+                         initial={"p": 2})
+    space = explore(grow)
+    assert space.method == "counts" and space.bounded is False
+    assert space.reason is not None and space.reason.startswith("unbounded")
+
+
+def test_packed_counts_span_several_words() -> None:
+    # Ten places that may each hold 1000 tokens: 11 bits a field, two words.
+    pre = {f"t{i}": {f"p{i}": 500} for i in range(10)}
+    post = {f"t{i}": {f"p{(i + 1) % 10}": 500} for i in range(10)}
+    net = Net.from_arcs(pre=pre, post=post, initial={"p0": 1000})
+    s = _explore.search(net, Budget.of())
+    assert isinstance(s.rep, _explore._Packed) and s.rep.width == 2
+    space = explore(net)
+    assert space.method == "packed" and space.max_tokens == 1000
+    assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
+    r = check_deadlock(net, por=False)
+    assert r.holds
+
+
+def test_packed_traces_replay_and_are_shortest() -> None:
+    net = Net.from_arcs(pre={"fill": {"pool": 3}, "pour": {"jar": 2}, "spill": {"jar": 5},
+                             "drain": {"pool": 2}},
+                        post={"fill": {"jar": 3}, "pour": {"pool": 2}, "spill": {"out": 5},
+                              "drain": {"out": 2}},
+                        initial={"pool": 9})
+    assert naive(net)[2] > 0
+    r = check_deadlock(net, por=False)
+    assert r.violated and r.trace is not None
+    assert fire_sequence(net, r.trace.transitions) == r.trace.final
+    assert not enabled(net, r.trace.final)
+    g = reachability_graph(net)
+    assert g.space.method == "packed"
+    dead = [int(i) for i in g.deadlocks()]
+    assert len(r.trace) == min(int(g.depth[i]) for i in dead)
 
 
 def test_source_transition_is_unbounded() -> None:
@@ -228,7 +269,7 @@ def test_reachability_graph_of_a_count_net() -> None:
     net = Net.from_arcs(pre={"a": {"p": 2}, "b": ["q"]}, post={"a": ["q"], "b": ["p"]},
                         initial={"p": 3})
     g = reachability_graph(net)
-    assert g.space.method == "counts"
+    assert g.space.method == "packed"
     assert len(g) == naive(net)[0]
     for s, t, d in zip(g.sources, g.transitions, g.targets, strict=True):
         assert fire(net, g.marking(int(s)), int(t)) == g.marking(int(d))

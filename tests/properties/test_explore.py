@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections import deque
 
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from petriflow.check import (
@@ -17,6 +17,8 @@ from petriflow.check import (
     find_dead_transitions,
     reachability_graph,
 )
+from petriflow.check._bounds import structural_bounds
+from petriflow.check._explore import Budget, Search
 from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
 from tests.properties.strategies import nets, safe_nets
 
@@ -73,6 +75,27 @@ def test_explorer_agrees_with_naive_search_on_safe_nets(net: Net) -> None:
 @given(nets(max_weight=1, max_tokens=1))
 def test_unsafe_ordinary_nets_fall_back_and_agree(net: Net) -> None:
     _agree(net)
+
+
+@settings(max_examples=120, deadline=None)
+@given(nets(max_tokens=6))
+def test_packed_counts_agree_with_plain_counts(net: Net) -> None:
+    bounds = structural_bounds(net)
+    assume(bounds is not None)
+    budget = Budget.of(max_states=4 * LIMIT)
+    packed = Search(net, budget, bits=False, bounds=bounds, cover=True).run()
+    plain = Search(net, budget, bits=False, cover=True).run()
+    assert packed.rep.kind == "packed" and plain.rep.kind == "counts"
+    assert plain.hit is None  # bounded: no marking covers an ancestor
+    for a, b in ((packed.states, plain.states), (packed.edges, plain.edges),
+                 (packed.deadlocks, plain.deadlocks), (packed.max_tokens, plain.max_tokens),
+                 (len(packed.levels), len(plain.levels)), (packed.complete, plain.complete)):
+        assert a == b
+    last = len(packed.levels) - 1
+    for index in (0, len(packed.levels[last]) - 1):
+        steps = packed.trace(last, index)
+        assert len(steps) == last
+        assert fire_sequence(net, steps) == packed.marking(last, index)
 
 
 @settings(max_examples=80, deadline=None)
