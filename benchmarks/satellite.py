@@ -10,7 +10,9 @@ neither ordinary nor safe; every transition moves as many tokens as it takes, so
 all-ones vector is a place invariant covering every place (structurally bounded).  It has
 ``C(cells + users, users) * 3**users`` markings at most (fewer where the weights leave
 cells stranded).  ``leaky=True`` adds a transition that mints a cell, which makes it
-unbounded.
+unbounded; ``guarded=True`` adds one that would mint a cell but needs a token on a place
+that never gets one: the net stays bounded, but no place invariant proves it, so the
+explorer must run its covering test throughout.
 
     python benchmarks/satellite.py 30 3     # explore one size
 """
@@ -25,10 +27,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from petriflow.nets import Net, NetBuilder
 
 
-def memory(cells: int, users: int, *, leaky: bool = False) -> Net:
+def memory(cells: int, users: int, *, leaky: bool = False, guarded: bool = False) -> Net:
     """The shared-memory net with ``cells`` cells and ``users`` processes."""
-    b = NetBuilder(f"memory-{cells}-{users}{'-leaky' if leaky else ''}")
+    suffix = ("-leaky" if leaky else "") + ("-guarded" if guarded else "")
+    b = NetBuilder(f"memory-{cells}-{users}{suffix}")
     b.place("pool", tokens=cells)
+    if guarded:
+        b.place("never")
+        b.transition("mint")
+        b.read_arc("never", "mint")
+        b.arc("mint", "pool")
     for i in range(users):
         w = 1 + i % 3
         idle, wait, busy, held = (b.place(f"{s}{i}", tokens=int(s == "idle"))

@@ -36,8 +36,14 @@ unique, ``(s & ~post) | pre``, and is looked up in the previous level, so no par
 are stored.  On the count path a parent index and a transition are kept per state, because
 unboundedness is detected on the BFS tree: a new marking that strictly covers one of its
 ancestors proves the net unbounded (the pumping argument of Karp and Miller, 1969, "Parallel
-program schemata"); by König's lemma the BFS tree of an unbounded net has an infinite path and
-by Dickson's lemma that path contains such a pair, so the test always fires eventually.
+program schemata").  A new state is compared with its parent and with its ancestors on the
+levels ``0, k, 2k, ...`` (``k = _COVER_STRIDE``, reached through one stored pointer per state
+of those levels), not with every ancestor, which would cost the depth per state.  The test
+still always fires on an unbounded net: by König's lemma its BFS tree has an infinite path,
+and by Dickson's lemma the path's states on levels ``0, k, 2k, ...`` contain a pair
+``m_ik <= m_jk`` (strict, as the states of a path are distinct), which the test of level
+``jk`` finds.  A net with a positive place sub-invariant is bounded and needs no such test
+(see ``_Packed``).
 
 Budgets (``max_states``, ``timeout``, ``max_memory``) are checked after every chunk; one that
 runs out ends the search with the numbers reached, never with a guess.  The memory a search
@@ -78,6 +84,10 @@ _SPARSE_ROWS = 512
 #: Bitset successor keys of one level held before they are deduplicated and looked up in
 #: the visited set: one lookup per level is cheapest, this bounds the memory of a wide one.
 _PENDING_KEYS = 1 << 22
+#: The covering test compares a new state with its parent and with its ancestors on every
+#: this-many-th level only: that keeps it complete (see the module's docstring) at a
+#: fraction of the cost of walking every ancestor.
+_COVER_STRIDE = 8
 #: Progress appears on stderr once a run has lasted this long (``progress=None``).
 _PROGRESS_AFTER = 3.0
 _PROGRESS_EVERY = 2.0
@@ -832,6 +842,8 @@ class Search:
         self.offsets: list[int] = [0]
         self.parents: list[IntArray] = []
         self.via: list[IntArray] = []
+        #: Per level ``j * _COVER_STRIDE``, each state's ancestor ``_COVER_STRIDE`` levels up.
+        self.skips: dict[int, IntArray] = {}
         self.visited = _KeySet(self.rep.keying)
         self.states = 0
         self.edges = 0
@@ -850,6 +862,7 @@ class Search:
 
     def _held(self) -> int:
         held = self.visited.nbytes + sum(a.nbytes for a in self.levels)
+        held += sum(a.nbytes for a in self.skips.values())
         return held + sum(a.nbytes for a in self.parents) + sum(a.nbytes for a in self.via)
 
     def _memory(self, extra: int = 0) -> int:
@@ -901,19 +914,37 @@ class Search:
         return False
 
     def _covering(self, level: int) -> bool:
-        """Whether a state of ``level`` strictly covers one of its BFS-tree ancestors."""
+        """Whether a state of ``level`` strictly covers its parent or an ancestor on a
+        level that is a multiple of ``_COVER_STRIDE``."""
         rows = self.rep.rows(self.levels[level])
+        k = _COVER_STRIDE
         anc = self.parents[level - 1]
-        for d in range(level - 1, -1, -1):
-            arows = np.take(self.rep.rows(self.levels[d]), anc, axis=0)
-            covers = (rows >= arows).all(axis=1)
-            if covers.any():
-                i = int(np.flatnonzero(covers)[0])
-                self.hit = Hit("cover", level, i, ancestor=(d, int(anc[i])))
+        d = level - 1
+        if self._covers(rows, level, d, anc):
+            return True
+        sampled = (d // k) * k
+        while d > sampled:
+            anc = self.parents[d - 1][anc]
+            d -= 1
+        if level % k == 0:
+            self.skips[level] = anc
+        while True:
+            if d != level - 1 and self._covers(rows, level, d, anc):
                 return True
-            if d > 0:
-                anc = self.parents[d - 1][anc]
-        return False
+            if d == 0:
+                return False
+            anc = self.skips[d][anc]
+            d -= k
+
+    def _covers(self, rows: Array, level: int, d: int, anc: IntArray) -> bool:
+        arows = np.take(self.rep.rows(self.levels[d]), anc, axis=0)
+        # Distinct states: covering is strict wherever it holds.
+        covers = (rows >= arows).all(axis=1)
+        if not covers.any():
+            return False
+        i = int(np.flatnonzero(covers)[0])
+        self.hit = Hit("cover", level, i, ancestor=(d, int(anc[i])))
+        return True
 
     # -- the level loop ----------------------------------------------------------------
 

@@ -12,7 +12,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from petriflow.check import _explore, check_deadlock, explore, reachability_graph
+from petriflow.check import (
+    _explore,
+    check_bounded,
+    check_deadlock,
+    explore,
+    reachability_graph,
+)
 from petriflow.check._explore import Budget, default_max_memory, fast_path_applies
 from petriflow.errors import CheckError
 from petriflow.nets import Net, NetBuilder, enabled, fire, fire_sequence
@@ -168,6 +174,24 @@ def test_packed_traces_replay_and_are_shortest() -> None:
     assert g.space.method == "packed"
     dead = [int(i) for i in g.deadlocks()]
     assert len(r.trace) == min(int(g.depth[i]) for i in dead)
+
+
+def test_a_pump_behind_a_prefix_is_found_through_the_sampled_levels() -> None:
+    # Three steps in, a five-step cycle adds a token to q: its first covering pair is at
+    # levels 3 and 8, neither a multiple of the stride nor a parent; the pair at levels 8
+    # and 13 is, and it proves the net unbounded.
+    names = ["s0", "s1", "s2", "c0", "c1", "c2", "c3", "c4"]
+    pre = {f"t{i}": [names[i]] for i in range(8)}
+    post = {f"t{i}": [names[i + 1]] for i in range(7)} | {"t7": ["c0", "q"]}
+    net = Net.from_arcs(pre=pre, post=post, initial={"s0": 1})
+    assert _explore._COVER_STRIDE == 8
+    s = _explore.search(net, Budget.of(), cover=True)
+    assert s.rep.kind == "counts" and s.hit is not None and s.hit.kind == "cover"
+    assert s.hit.level == 13 and s.hit.ancestor is not None and s.hit.ancestor[0] == 8
+    assert explore(net).bounded is False
+    r = check_bounded(net, 2)
+    assert r.violated and r.trace is not None and max(r.trace.final) == 3
+    assert fire_sequence(net, r.trace.transitions) == r.trace.final
 
 
 def test_source_transition_is_unbounded() -> None:
