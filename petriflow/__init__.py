@@ -2,18 +2,23 @@
 
 Graphs (SDF+, hybrid flow graphs, activity flow graphs) compile to explicit Petri nets; the
 model checker proves what those nets do; the reference runtime executes the same nets.
+
+The names below are imported when first used, so that ``import petriflow.nets`` or the
+``petriflow`` command does not pay for the compiler and the runtime it does not need
+(nor ``__version__`` for the package metadata, which takes tens of milliseconds to read).
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-try:
-    __version__ = version("petriflow")
-except PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0.0.0+unknown"
+import importlib
+from typing import TYPE_CHECKING
 
-from petriflow.compile import compile_graph
-from petriflow.graph import Event, Graph, Input, Node, Output, Slot, graph_factory, node
-from petriflow.runtime import Runtime, replay
+if TYPE_CHECKING:
+    __version__: str
+
+    from petriflow.compile import compile_graph
+    from petriflow.graph import Event, Graph, Input, Node, Output, Slot, graph_factory, node
+    from petriflow.runtime import Runtime, replay
 
 __all__ = [
     "Event",
@@ -29,3 +34,38 @@ __all__ = [
     "node",
     "replay",
 ]
+
+#: Where each lazily imported public name lives.
+_HOMES = {
+    "compile_graph": "petriflow.compile",
+    **dict.fromkeys(("Event", "Graph", "Input", "Node", "Output", "Slot", "graph_factory",
+                     "node"), "petriflow.graph"),
+    "Runtime": "petriflow.runtime",
+    "replay": "petriflow.runtime",
+}
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("petriflow")
+    except PackageNotFoundError:  # running from a source tree that was never installed
+        return "0.0.0+unknown"
+
+
+def __getattr__(name: str) -> object:
+    if name == "__version__":
+        value: object = _version()
+        globals()[name] = value
+        return value
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'petriflow' has no attribute {name!r}")
+    value = getattr(importlib.import_module(home), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -33,11 +33,13 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-import scipy.sparse as sp
-from scipy.sparse import csgraph
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__: list[str] = []
 
@@ -49,6 +51,10 @@ RIGHT = "right"
 
 
 def _graph(n: int, src: IntArray, dst: IntArray) -> sp.csr_matrix:
+    # scipy is imported on first use: it takes most of a second to load, and a check
+    # that proves a net's deadlock freedom never builds a graph of its states.
+    import scipy.sparse as sp
+
     data = np.ones(len(src), dtype=np.int8)
     return sp.csr_matrix((data, (src, dst)), shape=(n, n))
 
@@ -62,6 +68,8 @@ def _dedupe(src: IntArray, lab: IntArray, dst: IntArray) -> tuple[IntArray, IntA
 
 def bfs_renumber(n: int, initial: int, src: IntArray, lab: IntArray, dst: IntArray) -> Arrays:
     """Keep the states reachable from ``initial``, numbered in breadth-first order."""
+    from scipy.sparse import csgraph
+
     order = csgraph.breadth_first_order(
         _graph(n, src, dst), initial, directed=True, return_predecessors=False
     )
@@ -74,6 +82,8 @@ def bfs_renumber(n: int, initial: int, src: IntArray, lab: IntArray, dst: IntArr
 
 def tau_sccs(n: int, src: IntArray, lab: IntArray, dst: IntArray) -> IntArray:
     """The strongly connected component of every state in the graph of internal steps."""
+    from scipy.sparse import csgraph
+
     tau = lab == 0
     _, comp = csgraph.connected_components(
         _graph(n, src[tau], dst[tau]), directed=True, connection="strong"
@@ -86,6 +96,8 @@ def inert_components(
 ) -> IntArray:
     """Groups of states joined by internal steps that stay inside one block."""
     blocks = np.asarray(block, dtype=np.int64)
+    from scipy.sparse import csgraph
+
     inert = (lab == 0) & (blocks[src] == blocks[dst])
     _, comp = csgraph.connected_components(
         _graph(n, src[inert], dst[inert]), directed=False

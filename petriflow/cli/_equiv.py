@@ -19,14 +19,15 @@ from __future__ import annotations
 
 import argparse
 import json
+from typing import TYPE_CHECKING
 
 from petriflow.check import Result, Verdict
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
-from petriflow.compile import FsmMapping
-from petriflow.equiv import EQUIVALENCES, check_equivalent, check_fsm_equivalence, load_mapping
 from petriflow.errors import CheckError
-from petriflow.graph import FSM, Graph, load_graph_file
-from petriflow.nets import Net
+
+if TYPE_CHECKING:
+    from petriflow.graph import Graph
+    from petriflow.nets import Net
 
 __all__ = ["detail_lines", "fsm_equivalence", "register"]
 
@@ -35,6 +36,10 @@ FSM_PROPERTY = "fsm-equivalence"
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``equiv`` sub-command."""
+    # The compiler and the equivalence checker load here, not when ``check`` imports
+    # this module for its fsm-equivalence property.
+    from petriflow.equiv import EQUIVALENCES
+
     parser = subparsers.add_parser(
         "equiv",
         help="prove two graphs equivalent under a mapping of what is observed of each",
@@ -61,6 +66,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _graph(spec: str) -> Graph:
+    from petriflow.graph import load_graph_file
+
     path, colon, name = spec.rpartition(":")
     if not colon or not path.endswith(".py"):
         path, name = spec, ""
@@ -97,6 +104,8 @@ def _jsonable(value: object) -> object:
 
 def run(args: argparse.Namespace) -> int:
     """Compare the two models; the exit status."""
+    from petriflow.equiv import check_equivalent, load_mapping
+
     if args.max_states is not None and args.max_states < 1:
         raise CheckError(f"--max-states {args.max_states}: give a number of states >= 1")
     if args.timeout is not None and not args.timeout > 0:
@@ -133,6 +142,10 @@ def run(args: argparse.Namespace) -> int:
 
 def fsm_equivalence(net: Net, args: argparse.Namespace) -> Result:
     """``check --property fsm-equivalence`` for the graph compiled into ``net``."""
+    from petriflow.compile import FsmMapping
+    from petriflow.equiv import check_fsm_equivalence
+    from petriflow.graph import FSM, load_graph_file
+
     if not args.file.endswith(".py"):
         raise CheckError(f"fsm-equivalence applies to graph files; {args.file!r} is a net")
     file = load_graph_file(args.file)
