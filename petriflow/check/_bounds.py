@@ -92,29 +92,36 @@ def _positive_subinvariant(incidence: np.ndarray) -> list[Fraction] | None:
 
 def _tightened(incidence: np.ndarray, initial: list[int], bounds: list[int]) -> list[int]:
     """Each place's bound from the sub-invariant ``y >= 0`` with ``y_p = 1`` minimising
-    ``y · m0`` (stops tightening after ``_TIGHTEN_SECONDS``)."""
+    ``y · m0``; the ``y`` found for one place bounds every place it weighs, so a place
+    already bounded by one token is not asked (stops after ``_TIGHTEN_SECONDS``)."""
     import z3
 
     n_places, n_transitions = incidence.shape
     started = time.monotonic()
     y = [z3.Real(f"y{p}") for p in range(n_places)]
+    opt = z3.Optimize()
+    opt.add(*(v >= 0 for v in y))
+    for t in range(n_transitions):
+        terms = [int(incidence[q, t]) * y[q] for q in range(n_places) if incidence[q, t]]
+        if terms:
+            opt.add(z3.Sum(terms) <= 0)
+    goal = z3.Sum([m * y[q] for q, m in enumerate(initial) if m] or [z3.RealVal(0)])
     out = list(bounds)
     for p in range(n_places):
         left = _TIGHTEN_SECONDS - (time.monotonic() - started)
         if left <= 0:
             break
-        opt = z3.Optimize()
-        opt.set("timeout", max(1, int(left * 1000)))
-        opt.add(*(v >= 0 for v in y), y[p] == 1)
-        for t in range(n_transitions):
-            terms = [int(incidence[q, t]) * y[q] for q in range(n_places) if incidence[q, t]]
-            if terms:
-                opt.add(z3.Sum(terms) <= 0)
-        goal = z3.Sum([m * y[q] for q, m in enumerate(initial) if m] or [z3.RealVal(0)])
-        opt.minimize(goal)
-        if opt.check() != z3.sat:
+        if out[p] <= 1:
             continue
-        model = opt.model()
+        opt.push()
+        opt.set("timeout", max(1, int(left * 1000)))
+        opt.add(y[p] == 1)
+        opt.minimize(goal)
+        answer = opt.check()
+        model = opt.model() if answer == z3.sat else None
+        opt.pop()
+        if model is None:
+            continue
         weights = [_fraction(model.eval(v, model_completion=True)) for v in y]
         # The model is exact, but check it anyway: a bound is only as good as its proof.
         if any(w < 0 for w in weights) or weights[p] != 1 or any(
@@ -124,7 +131,9 @@ def _tightened(incidence: np.ndarray, initial: list[int], bounds: list[int]) -> 
             raise AssertionError(f"z3 returned a weight vector that is no sub-invariant: "
                                  f"{weights}")
         total = sum((w * m for w, m in zip(weights, initial, strict=True)), Fraction(0))
-        out[p] = min(out[p], int(total // 1))
+        for q, w in enumerate(weights):
+            if w > 0:
+                out[q] = min(out[q], int(total // w))
     return out
 
 

@@ -8,8 +8,14 @@ loop over states.  A marking is stored as a row of a numpy array:
   into ``ceil(P / 64)`` ``uint64`` words, fires a transition as ``(m & ~pre) | post`` and
   flags ``(m & ~pre) & post != 0`` as a step out of the 1-safe world (a safety violation,
   never a silent merge of two tokens);
-* the *count* representation (any P/T net: weights, read arcs, counts above one) keeps an
-  ``int64`` count per place and fires with the incidence matrix.
+* the *packed* representation (any other P/T net: weights, read arcs, counts above one)
+  keeps each place's count in a bit field with a guard bit above it, so that enabling is
+  one subtraction per word and firing one addition (``_Packed``).  The fields are sized
+  from structural bounds (:mod:`petriflow.check._bounds`) when a place invariant proves
+  them; otherwise they are guessed and a count that reaches its guard bit restarts the
+  search with that field doubled;
+* the *count* representation keeps an ``int64`` count per place and fires with the
+  incidence matrix: where a field would need more than 62 bits.
 
 A block of one-word bitset rows (or a small block of wider ones) is expanded through a
 ``rows x transitions`` table of enabling tests.  A large block of multi-word rows is expanded
@@ -88,6 +94,10 @@ _PENDING_KEYS = 1 << 22
 #: this-many-th level only: that keeps it complete (see the module's docstring) at a
 #: fraction of the cost of walking every ancestor.
 _COVER_STRIDE = 8
+#: Bits first given to a place's count when no invariant bounds the net (it doubles on
+#: overflow), and the widest field before the search falls back to int64 counts.
+_GUESS_BITS = 6
+_MAX_FIELD_BITS = 62
 #: Progress appears on stderr once a run has lasted this long (``progress=None``).
 _PROGRESS_AFTER = 3.0
 _PROGRESS_EVERY = 2.0
@@ -651,7 +661,12 @@ class _Packed(_Rep):
 
     kind = "packed"
 
-    def __init__(self, net: Net, bounds: Sequence[int], hashed: bool = True) -> None:
+    def __init__(self, net: Net, bounds: Sequence[int], hashed: bool = True,
+                 proven: bool = True) -> None:
+        # ``proven``: the bounds are structural, so no successor can outgrow its field.
+        # Otherwise they are a guess, and every successor is checked: one whose count
+        # reaches a guard bit raises :class:`Overflow` naming the places to widen.
+        self.proven = proven
         n_places = len(net.places)
         need = np.asarray(net.need_matrix, dtype=np.int64).reshape(-1, n_places)
         pre = np.asarray(net.pre_matrix, dtype=np.int64).reshape(-1, n_places)
@@ -724,10 +739,38 @@ class _Packed(_Rep):
             enabled = self._enabled(rows, self.need)
             source, transition = np.nonzero(enabled)
             successors = np.take(rows, source, axis=0) + np.take(self.delta, transition, axis=0)
+        if not self.proven:
+            self._check_fields(successors)
         fired = np.asarray(enabled.any(axis=0), dtype=np.bool_)
         dead = np.asarray(~enabled.any(axis=1), dtype=np.bool_)
         return _Expansion(source.astype(np.int64), transition.astype(np.int64), successors,
                           None, fired, dead)
+
+    def _check_fields(self, successors: Array) -> None:
+        # A count below twice its field's capacity stops at the guard bit (each weight is
+        # below the capacity), so a set guard bit is exactly a count that does not fit.
+        wide = successors.reshape(len(successors), self.width)
+        over = [w for w in range(self.width) if np.bitwise_or.reduce(
+            wide[:, w] & self.guard[w], initial=np.uint64(0))]
+        if not over:
+            return
+        grown = []
+        for p in range(self.n_places):
+            if self.word[p] in over:
+                bit = np.uint64(1 << (self.shift[p] + self.field_bits[p]))
+                if np.bitwise_or.reduce(wide[:, self.word[p]] & bit, initial=np.uint64(0)):
+                    grown.append(p)
+        raise Overflow(grown)
+
+    def covers(self, rows: Array, others: Array) -> BoolArray:
+        """Per row, whether it holds at least the tokens of the same row of ``others``."""
+        wide = rows.reshape(len(rows), self.width)
+        low = others.reshape(len(others), self.width)
+        out = np.ones(len(rows), dtype=np.bool_)
+        for w in range(self.width):
+            g = self.guard[w]
+            out &= (((wide[:, w] | g) - low[:, w]) & g) == g
+        return out
 
     def predecessors(self, rows: Array) -> tuple[IntArray, IntArray, Array]:
         # ``s = m + delta`` gives the candidate ``m = s - delta``; it is one exactly when it
@@ -771,6 +814,14 @@ def fast_path_applies(net: Net) -> bool:
 
 
 # -- the search ------------------------------------------------------------------------
+
+
+class Overflow(Exception):
+    """Internal: a count outgrew its guessed field; the search restarts with wider fields."""
+
+    def __init__(self, places: Sequence[int]) -> None:
+        super().__init__(f"places {list(places)} outgrew their fields")
+        self.places = list(places)
 
 
 class LeftSafeWorld(Exception):
@@ -820,6 +871,7 @@ class Search:
         until_all_fired: bool = False,
         start: float | None = None,
         bounds: Sequence[int] | None = None,
+        widths: Sequence[int] | None = None,
     ) -> None:
         self.net = net
         self.budget = budget
@@ -828,13 +880,17 @@ class Search:
             self.rep = _Bits(net, hashed)
         elif bounds is not None and _Packed.fits(net, bounds):
             self.rep = _Packed(net, bounds, hashed)
+        elif bounds is None and widths is not None:
+            self.rep = _Packed(net, [(1 << b) - 1 for b in widths], hashed, proven=False)
         else:
             self.rep = _Counts(net, hashed)
         self.deadlock = deadlock
         self.unsafe = unsafe
         self.check = check
         # A structurally bounded net covers no ancestor: the test could only cost time.
-        self.cover = cover and bounds is None
+        self.cover = cover and bounds is None and not bits
+        # Parent pointers: on the count path, and wherever the covering test walks the tree.
+        self.tree = self.rep.kind == "counts" or self.cover
         self.until_all_fired = until_all_fired
         self.start = time.monotonic() if start is None else start
         self.progress = _Progress(progress, self.start)
@@ -939,7 +995,10 @@ class Search:
     def _covers(self, rows: Array, level: int, d: int, anc: IntArray) -> bool:
         arows = np.take(self.rep.rows(self.levels[d]), anc, axis=0)
         # Distinct states: covering is strict wherever it holds.
-        covers = (rows >= arows).all(axis=1)
+        if isinstance(self.rep, _Packed):
+            covers = self.rep.covers(rows, arows)
+        else:
+            covers = np.asarray((rows >= arows).all(axis=1), dtype=np.bool_)
         if not covers.any():
             return False
         i = int(np.flatnonzero(covers)[0])
@@ -970,7 +1029,7 @@ class Search:
                 rows = rep.rows(frontier[lo: lo + rows_per_chunk])
                 # Only the count path needs the pairs in order (parents); the first
                 # clash is picked by (source, transition) below.
-                exp = rep.expand(rows, ordered=rep.kind == "counts")
+                exp = rep.expand(rows, ordered=self.tree)
                 self.edges += len(exp.transition)
                 self.fired |= exp.fired
                 dead = exp.dead
@@ -992,7 +1051,7 @@ class Search:
                     self.complete = False
                     return self._finish()
                 keys = rep.keys(exp.successors)
-                if rep.kind == "counts":
+                if self.tree:
                     order = rep.keying.order(keys)
                     skeys = np.take(keys, order, axis=0)
                     first = rep.keying.firsts(skeys)
@@ -1020,7 +1079,7 @@ class Search:
                     return self._finish()
                 self.progress.update(self.states, len(frontier), level)
             merged = np.concatenate(parts)
-            if rep.kind == "counts":
+            if self.tree:
                 parents_all = np.concatenate(part_parents)
                 via_all = np.concatenate(part_via)
                 order = rep.keying.order(merged)
@@ -1049,7 +1108,7 @@ class Search:
             self._add_level(new, new_parents, new_via)
             if self._check_new(level + 1):
                 return self._finish()
-            if self.cover and self.rep.kind == "counts" and self._covering(level + 1):
+            if self.cover and self._covering(level + 1):
                 self._stop("unbounded: a marking strictly covers an ancestor")
                 return self._finish()
 
@@ -1083,7 +1142,7 @@ class Search:
     def trace(self, level: int, index: int) -> list[int]:
         """A shortest firing sequence from the initial marking to state ``(level, index)``."""
         steps: list[int] = []
-        if self.rep.kind == "counts":
+        if self.tree:
             for d in range(level, 0, -1):
                 steps.append(int(self.via[d - 1][index]))
                 index = int(self.parents[d - 1][index])
@@ -1150,19 +1209,20 @@ def search(
     count the time already spent against the timeout.
     """
     start = time.monotonic()
-    bounds: tuple[int, ...] | None = None
 
-    def run(bits: bool, hashed: bool) -> Search:
+    def run(bits: bool, hashed: bool, bounds: Sequence[int] | None,
+            widths: Sequence[int] | None) -> Search:
         return Search(net, budget, bits=bits, hashed=hashed, progress=progress,
                       deadlock=deadlock, unsafe="stop" if stop_unsafe else "raise",
                       check=check, cover=cover, until_all_fired=until_all_fired,
-                      start=start, bounds=None if bits else bounds).run()
+                      start=start, bounds=bounds, widths=widths).run()
 
-    def keyed(bits: bool) -> Search:
+    def keyed(bits: bool, bounds: Sequence[int] | None = None,
+              widths: Sequence[int] | None = None) -> Search:
         try:
-            return run(bits, True)
+            return run(bits, True, bounds, widths)
         except Collision:
-            return run(bits, False)
+            return run(bits, False, bounds, widths)
 
     if fast_path_applies(net) and not counts:
         try:
@@ -1172,6 +1232,23 @@ def search(
     from petriflow.check._bounds import structural_bounds
 
     bounds = structural_bounds(net)
+    if bounds is not None:
+        return keyed(False, bounds=bounds)
+    # No invariant bounds the net: guess fields a few bits wider than what the initial
+    # marking and the weights need, and double a place's field each time it overflows.
+    top = [0] * len(net.places)
+    for table in (net.pre, net.post, net.read):
+        for arcs in table:
+            for p, w in arcs:
+                top[p] = max(top[p], w)
+    widths = [max(_GUESS_BITS, max(m, w).bit_length() + 2)
+              for m, w in zip(net.initial, top, strict=True)]
+    while all(b <= _MAX_FIELD_BITS for b in widths):
+        try:
+            return keyed(False, widths=widths)
+        except Overflow as grown:
+            for p in grown.places:
+                widths[p] *= 2
     return keyed(False)
 
 

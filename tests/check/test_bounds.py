@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from petriflow.check._bounds import structural_bounds
 from petriflow.nets import Net
@@ -38,9 +39,9 @@ def test_tightening_gives_each_place_its_own_bound() -> None:
 
 
 @settings(max_examples=150, deadline=None)
-@given(nets(max_tokens=5))
-def test_no_reachable_marking_exceeds_its_bounds(net: Net) -> None:
-    bounds = structural_bounds(net)
+@given(nets(max_tokens=5), st.booleans())
+def test_no_reachable_marking_exceeds_its_bounds(net: Net, tighten: bool) -> None:
+    bounds = structural_bounds(net, tighten_above_bits=0 if tighten else 64)
     reach = naive(net)
     if bounds is None or reach is None:
         return

@@ -140,8 +140,10 @@ def test_an_unbounded_weighted_net_keeps_the_covering_test() -> None:
     grow = Net.from_arcs(pre={"t": {"p": 2}, "u": ["q"]}, post={"t": {"p": 2, "q": 3},
                                                                 "u": ["r"]},
                          initial={"p": 2})
+    s = _explore.search(grow, Budget.of(), cover=True)
+    assert isinstance(s.rep, _explore._Packed) and not s.rep.proven and s.cover
     space = explore(grow)
-    assert space.method == "counts" and space.bounded is False
+    assert space.method == "packed" and space.bounded is False
     assert space.reason is not None and space.reason.startswith("unbounded")
 
 
@@ -186,12 +188,25 @@ def test_a_pump_behind_a_prefix_is_found_through_the_sampled_levels() -> None:
     net = Net.from_arcs(pre=pre, post=post, initial={"s0": 1})
     assert _explore._COVER_STRIDE == 8
     s = _explore.search(net, Budget.of(), cover=True)
-    assert s.rep.kind == "counts" and s.hit is not None and s.hit.kind == "cover"
+    assert s.rep.kind == "packed" and s.hit is not None and s.hit.kind == "cover"
     assert s.hit.level == 13 and s.hit.ancestor is not None and s.hit.ancestor[0] == 8
     assert explore(net).bounded is False
     r = check_bounded(net, 2)
     assert r.violated and r.trace is not None and max(r.trace.final) == 3
     assert fire_sequence(net, r.trace.transitions) == r.trace.final
+
+
+def test_guessed_fields_widen_when_a_count_outgrows_them() -> None:
+    # No invariant bounds this net (mint could add to p, were `never` ever marked), so the
+    # fields are guessed; q's first one (6 bits) overflows at 64 tokens and is doubled.
+    net = Net.from_arcs(pre={"move": ["p"]}, post={"move": ["q"], "mint": ["p"]},
+                        read={"mint": ["never"]}, initial={"p": 200})
+    s = _explore.search(net, Budget.of(), cover=True)
+    assert isinstance(s.rep, _explore._Packed) and not s.rep.proven
+    assert s.rep.field_bits[net.place_id("q")] == 12 and s.complete
+    space = explore(net)
+    assert (space.states, space.max_tokens, space.bounded) == (201, 200, True)
+    assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
 
 
 def test_source_transition_is_unbounded() -> None:

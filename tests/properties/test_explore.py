@@ -4,11 +4,13 @@ trace a property returns replays to the marking it reports."""
 from __future__ import annotations
 
 from collections import deque
+from unittest.mock import patch
 
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from petriflow.check import (
+    _explore,
     check_bounded,
     check_deadlock,
     check_invariant,
@@ -96,6 +98,28 @@ def test_packed_counts_agree_with_plain_counts(net: Net) -> None:
         steps = packed.trace(last, index)
         assert len(steps) == last
         assert fire_sequence(net, steps) == packed.marking(last, index)
+
+
+@settings(max_examples=120, deadline=None)
+@given(nets(max_tokens=4))
+def test_guessed_fields_agree_with_plain_counts(net: Net) -> None:
+    # One-bit first guesses: most nets overflow and widen several times.
+    budget = Budget.of(max_states=4 * LIMIT)
+    with patch.object(_explore, "_GUESS_BITS", 1):
+        packed = _explore.search(net, budget, cover=True, counts=True)
+    plain = Search(net, budget, bits=False, cover=True).run()
+    if plain.complete or packed.complete:
+        assert plain.complete and packed.complete
+        assert (packed.states, packed.edges, packed.deadlocks, packed.max_tokens) == (
+            plain.states, plain.edges, plain.deadlocks, plain.max_tokens)
+    if packed.hit is not None and packed.hit.kind == "cover" and packed.hit.ancestor:
+        # A covering pair is a real one: the bigger marking is reached from the smaller.
+        level, index = packed.hit.level, packed.hit.index
+        big, small = packed.marking(level, index), packed.marking(*packed.hit.ancestor)
+        assert all(b >= a for a, b in zip(small, big, strict=True)) and big != small
+        steps = packed.trace(level, index)
+        assert fire_sequence(net, steps) == big
+        assert fire_sequence(net, steps[: packed.hit.ancestor[0]]) == small
 
 
 @settings(max_examples=80, deadline=None)
