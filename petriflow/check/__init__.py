@@ -1,8 +1,15 @@
 """The model checker: explore nets, decide properties, explain the answers.
 
 Every answer is a :class:`Result` with a three-valued :class:`Verdict`; a violated property
-carries the shortest witness :class:`Trace`.
+carries the shortest witness :class:`Trace`.  The equivalence checks and labelled transition
+systems (and scipy behind them) are imported when first used, so that a property check
+does not pay for them.
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
 
 from petriflow.check._explore import ReachabilityGraph, StateSpace, explore, reachability_graph
 from petriflow.check._linear import (
@@ -10,19 +17,9 @@ from petriflow.check._linear import (
     find_unsafe_candidates,
     prove_deadlock_free_by_state_equation,
 )
-from petriflow.check._reduce import REDUCED, reduced_graph
 from petriflow.check._result import Result, Stats, Trace, Verdict
 from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
-from petriflow.check.equivalence import (
-    Diamond,
-    Formula,
-    Negation,
-    branching_bisimilar,
-    trace_equivalent,
-    weakly_bisimilar,
-)
-from petriflow.check.lts import LTS, TAU, lts_from_net, tau_reduce
 from petriflow.check.properties import (
     PlaceInvariant,
     at_most_one,
@@ -47,6 +44,40 @@ from petriflow.check.structural import (
     prove_safe,
     transition_invariants,
 )
+
+if TYPE_CHECKING:
+    from petriflow.check._reduce import REDUCED, reduced_graph
+    from petriflow.check.equivalence import (
+        Diamond,
+        Formula,
+        Negation,
+        branching_bisimilar,
+        trace_equivalent,
+        weakly_bisimilar,
+    )
+    from petriflow.check.lts import LTS, TAU, lts_from_net, tau_reduce
+
+#: Where each lazily imported public name lives.
+_LAZY = {
+    **dict.fromkeys(("REDUCED", "reduced_graph"), "petriflow.check._reduce"),
+    **dict.fromkeys(("Diamond", "Formula", "Negation", "branching_bisimilar",
+                     "trace_equivalent", "weakly_bisimilar"), "petriflow.check.equivalence"),
+    **dict.fromkeys(("LTS", "TAU", "lts_from_net", "tau_reduce"), "petriflow.check.lts"),
+}
+
+
+def __getattr__(name: str) -> object:
+    home = _LAZY.get(name)
+    if home is None:
+        raise AttributeError(f"module 'petriflow.check' has no attribute {name!r}")
+    value = getattr(importlib.import_module(home), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "LTS",

@@ -56,6 +56,7 @@ the PNML namespace; it is still read.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 from collections.abc import Iterator, Sequence
@@ -86,7 +87,14 @@ _NATURAL = re.compile(r"[0-9]+", re.ASCII)
 _XML_ID = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*", re.ASCII)
 _NOT_ID_CHAR = re.compile(r"[^A-Za-z0-9_.-]", re.ASCII)
 # The characters XML 1.0 can carry at all (its production ``Char``).
-_NOT_XML_CHAR = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+_NOT_XML_CHAR_PATTERN = "[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]"
+
+
+@functools.cache
+def _not_xml_char() -> re.Pattern[str]:
+    # Compiled when a document is first written: the class spans most of Unicode, and
+    # compiling it costs milliseconds that reading a net does not need to pay.
+    return re.compile(_NOT_XML_CHAR_PATTERN)
 
 
 @dataclass(slots=True)
@@ -503,7 +511,7 @@ def read_pnml(
 
 
 def _checked(value: str, what: str) -> str:
-    bad = _NOT_XML_CHAR.search(value)
+    bad = _not_xml_char().search(value)
     if bad is not None:
         raise ExportError(f"{what} {value!r} holds the character {bad.group()!r}, which XML "
                           f"1.0 cannot carry; rename it")

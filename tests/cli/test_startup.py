@@ -59,11 +59,15 @@ def test_checking_a_pnml_file_loads_neither_scipy_nor_the_compiler(tmp_path: Pat
     assert code == 1 and "toggle: deadlock   violated" in out
     assert not tops(modules) & {"scipy", "networkx", "graphviz"}
     assert not modules & {"petriflow.compile", "petriflow.graph", "petriflow.runtime",
-                          "petriflow.equiv", "petriflow.nodes", "petriflow.sim"}
+                          "petriflow.equiv", "petriflow.nodes", "petriflow.sim",
+                          "petriflow.check.equivalence", "petriflow.check.lts"}
 
 
 def test_the_top_level_names_still_import_on_first_use() -> None:
     import petriflow
+    import petriflow.check
 
     assert petriflow.Graph.__module__.startswith("petriflow.graph")
     assert callable(petriflow.compile_graph) and "Runtime" in dir(petriflow)
+    assert petriflow.check.LTS.__module__ == "petriflow.check.lts"
+    assert all(hasattr(petriflow.check, name) for name in petriflow.check.__all__)
