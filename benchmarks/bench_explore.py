@@ -6,7 +6,8 @@ reachable state space) and spin 6's ``pan`` on the Promela model
 -DSAFETY -DNOREDUCE``, run with ``-n -c0``); the ratio is ours / spin's states per second.
 spin's time is the ``elapsed time`` pan reports (generating and compiling the model is not
 timed; the wall time of the pan process is printed beside it).  The Referendum run also
-reports peak memory: the explorer's own estimate of the arrays it holds (``peak_bytes``)
+reports peak memory: the explorer's own figure (``peak_bytes``: what the resident size grew
+by during the search, or its arrays where those say more)
 and the maximum resident set size of a child process that does only that exploration
 (``getrusage``).
 
@@ -103,7 +104,7 @@ def referendum_memory() -> dict[str, int]:
     done = subprocess.run([sys.executable, "-c", _CHILD, str(MCC / f"{REFERENDUM}.pnml")],
                           capture_output=True, text=True, check=True, cwd=HERE.parent)
     data = json.loads(done.stdout.strip().splitlines()[-1])
-    return {"peak_bytes_estimate": data["peak_bytes"], "maxrss_bytes": data["maxrss"]}
+    return {"peak_bytes": data["peak_bytes"], "maxrss_bytes": data["maxrss"]}
 
 
 def main(quick: bool) -> None:
@@ -122,7 +123,7 @@ def main(quick: bool) -> None:
     if not quick and MCC.is_dir():
         memory = referendum_memory()
         gib = 1 << 30
-        print(f"{REFERENDUM} peak memory: estimate {memory['peak_bytes_estimate'] / gib:.2f} GiB,"
+        print(f"{REFERENDUM} peak memory: the search's {memory['peak_bytes'] / gib:.2f} GiB,"
               f" max RSS of the exploring process {memory['maxrss_bytes'] / gib:.2f} GiB")
         rows.append({"net": REFERENDUM, **memory})
     print(json.dumps(rows))
