@@ -8,8 +8,14 @@ loop over states.  A marking is stored as a row of a numpy array:
   into ``ceil(P / 64)`` ``uint64`` words, fires a transition as ``(m & ~pre) | post`` and
   flags ``(m & ~pre) & post != 0`` as a step out of the 1-safe world (a safety violation,
   never a silent merge of two tokens);
-* the *count* representation (any P/T net: weights, read arcs, counts above one) keeps an
-  ``int64`` count per place and fires with the incidence matrix.
+* the *packed* representation (any other P/T net: weights, read arcs, counts above one)
+  keeps each place's count in a bit field with a guard bit above it, so that enabling is
+  one subtraction per word and firing one addition (``_Packed``).  The fields are sized
+  from structural bounds (:mod:`petriflow.check._bounds`) when a place invariant proves
+  them; otherwise they are guessed and a count that reaches its guard bit restarts the
+  search with that field doubled;
+* the *count* representation keeps an ``int64`` count per place and fires with the
+  incidence matrix: where a field would need more than 62 bits.
 
 A block of one-word bitset rows (or a small block of wider ones) is expanded through a
 ``rows x transitions`` table of enabling tests.  A large block of multi-word rows is expanded
@@ -36,12 +42,21 @@ unique, ``(s & ~post) | pre``, and is looked up in the previous level, so no par
 are stored.  On the count path a parent index and a transition are kept per state, because
 unboundedness is detected on the BFS tree: a new marking that strictly covers one of its
 ancestors proves the net unbounded (the pumping argument of Karp and Miller, 1969, "Parallel
-program schemata"); by König's lemma the BFS tree of an unbounded net has an infinite path and
-by Dickson's lemma that path contains such a pair, so the test always fires eventually.
+program schemata").  A new state is compared with its parent and with its ancestors on the
+levels ``0, k, 2k, ...`` (``k = _COVER_STRIDE``, reached through one stored pointer per state
+of those levels), not with every ancestor, which would cost the depth per state.  The test
+still always fires on an unbounded net: by König's lemma its BFS tree has an infinite path,
+and by Dickson's lemma the path's states on levels ``0, k, 2k, ...`` contain a pair
+``m_ik <= m_jk`` (strict, as the states of a path are distinct), which the test of level
+``jk`` finds.  A net with a positive place sub-invariant is bounded and needs no such test
+(see ``_Packed``).
 
 Budgets (``max_states``, ``timeout``, ``max_memory``) are checked after every chunk; one that
-runs out ends the search with the numbers reached, never with a guess.  Memory is an estimate
-from the sizes of the arrays held (``peak_bytes``).
+runs out ends the search with the numbers reached, never with a guess.  The memory a search
+holds is what the process's resident size grew by since it started (``/proc/self/statm``),
+or the sizes of the arrays it holds where those say more (the resident size lags behind a
+chunk's temporaries); ``peak_bytes`` is the largest such figure.  The arrays alone undercount
+the process 2-2.5x (allocator slack, temporaries, the visited runs' merge copies).
 """
 
 from __future__ import annotations
@@ -77,24 +92,80 @@ _SPARSE_ROWS = 512
 _PENDING_KEYS = 1 << 22
 #: The largest token count of the count representation (its rows are ``int64``).
 _MAX_COUNT = 2**63 - 1
+#: The covering test compares a new state with its parent and with its ancestors on every
+#: this-many-th level only: that keeps it complete (see the module's docstring) at a
+#: fraction of the cost of walking every ancestor.
+_COVER_STRIDE = 8
+#: Bits first given to a place's count when no invariant bounds the net (it doubles on
+#: overflow), and the widest field before the search falls back to int64 counts.
+_GUESS_BITS = 6
+_MAX_FIELD_BITS = 62
 #: Progress appears on stderr once a run has lasted this long (``progress=None``).
 _PROGRESS_AFTER = 3.0
 _PROGRESS_EVERY = 2.0
 
 
-def default_max_memory() -> int:
-    """Three quarters of the memory available now (``MemAvailable``, else physical memory)."""
+#: The share of the memory available at the start that a search may add by default: the
+#: rest covers what a level's merge holds for a moment between two budget checks (a copy
+#: and a sort of the level's keys) and whatever else the machine runs meanwhile.
+_DEFAULT_MEMORY_SHARE = 0.5
+
+
+def _available_bytes() -> int:
+    """The memory available now (``MemAvailable``, else physical memory, else 4 GiB)."""
     try:
         with open("/proc/meminfo", encoding="ascii") as f:
             for line in f:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024 * 3 // 4
+                    return int(line.split()[1]) * 1024
     except OSError:
         pass
     try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") * 3 // 4
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError):
         return 4 << 30
+
+
+def default_max_memory() -> int:
+    """Half the memory available now: what a search may add to the process's resident size."""
+    return int(_available_bytes() * _DEFAULT_MEMORY_SHARE)
+
+
+try:
+    _PAGE = os.sysconf("SC_PAGE_SIZE")
+except (ValueError, OSError, AttributeError):
+    _PAGE = 4096
+
+
+def _statm_resident() -> int | None:
+    try:
+        with open("/proc/self/statm", "rb") as f:
+            return int(f.read().split()[1]) * _PAGE
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+_HAS_STATM = _statm_resident() is not None
+
+
+def resident_bytes() -> int:
+    """The resident memory of this process now, in bytes.
+
+    Read from ``/proc/self/statm``; where there is none, the peak resident size so far
+    (``getrusage``), which never undercounts the present one.
+
+    >>> resident_bytes() > 0
+    True
+    """
+    if _HAS_STATM:
+        now = _statm_resident()
+        if now is not None:
+            return now
+    import resource
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    # Linux and the BSDs give kilobytes, macOS bytes.
+    return int(peak if sys.platform == "darwin" else peak * 1024)
 
 
 # -- budgets and progress --------------------------------------------------------------
@@ -542,18 +613,28 @@ class _Bits(_Rep):
         return bits[:, : self.n_places].astype(np.int64)
 
 
+def refuse_beyond_int64(net: Net) -> None:
+    """Raise :class:`CheckError` when a starting count or an arc weight of ``net`` is beyond
+    what the explorer's int64 counts (and the incidence matrices) can hold."""
+    for t, tables in enumerate(zip(net.pre, net.post, net.read, strict=True)):
+        for p, w in (arc for arcs in tables for arc in arcs):
+            if w > _MAX_COUNT:
+                raise CheckError(f"the arc between place {net.places[p].name!r} and "
+                                 f"transition {net.transitions[t].name!r} weighs {w}; the "
+                                 f"explorer counts tokens up to {_MAX_COUNT} (2**63 - 1)")
+    for place, n in zip(net.places, net.initial, strict=True):
+        if n > _MAX_COUNT:
+            raise CheckError(f"place {place.name!r} starts with {n} tokens; the explorer "
+                             f"counts tokens up to {_MAX_COUNT} (2**63 - 1)")
+
+
 class _Counts(_Rep):
     """Rows of one int64 count per place."""
 
     kind = "counts"
 
     def __init__(self, net: Net, hashed: bool = True) -> None:
-        for t, tables in enumerate(zip(net.pre, net.post, net.read, strict=True)):
-            for p, w in (arc for arcs in tables for arc in arcs):
-                if w > _MAX_COUNT:
-                    raise CheckError(f"the arc between place {net.places[p].name!r} and "
-                                     f"transition {net.transitions[t].name!r} weighs {w}; the "
-                                     f"explorer counts tokens up to {_MAX_COUNT} (2**63 - 1)")
+        refuse_beyond_int64(net)
         self.places = tuple(p.name for p in net.places)
         self.width = max(1, len(net.places))
         self.need = np.asarray(net.need_matrix, dtype=np.int64).reshape(-1, self.width)
@@ -561,10 +642,6 @@ class _Counts(_Rep):
         self.keying = (_Hashed if hashed else _Bytes)(np.int64, self.width)
 
     def initial(self, net: Net) -> Array:
-        for place, n in zip(net.places, net.initial, strict=True):
-            if n > _MAX_COUNT:
-                raise CheckError(f"place {place.name!r} starts with {n} tokens; the explorer "
-                                 f"counts tokens up to {_MAX_COUNT} (2**63 - 1)")
         row = np.zeros((1, self.width), dtype=np.int64)
         row[0, : len(net.places)] = net.initial
         return self.keys(row)
@@ -594,12 +671,182 @@ class _Counts(_Rep):
         return np.asarray(rows, dtype=np.int64)
 
 
+class _Packed(_Rep):
+    """Token counts packed into bit fields of ``W`` uint64 words (structurally bounded nets).
+
+    Place ``p`` gets a field of ``b_p`` bits, enough for its structural bound and for every
+    weight on it, plus a guard bit above; fields never straddle a word.  With every count
+    below ``2**b_p`` a whole word is tested at once: setting the guard bits and subtracting
+    the packed needs of a transition leaves a field's guard bit set exactly where the place
+    holds enough tokens (no field borrows from the next, as each need is below its guard).
+    Firing adds the packed ``post - pre`` modulo ``2**64``: the true successor's fields are
+    within their bounds, so no field carries into another.  A one-word marking is its own
+    key, as on the bitset path.
+    """
+
+    kind = "packed"
+
+    def __init__(self, net: Net, bounds: Sequence[int], hashed: bool = True,
+                 proven: bool = True) -> None:
+        # ``proven``: the bounds are structural, so no successor can outgrow its field.
+        # Otherwise they are a guess, and every successor is checked: one whose count
+        # reaches a guard bit raises :class:`Overflow` naming the places to widen.
+        self.proven = proven
+        n_places = len(net.places)
+        need = np.asarray(net.need_matrix, dtype=np.int64).reshape(-1, n_places)
+        pre = np.asarray(net.pre_matrix, dtype=np.int64).reshape(-1, n_places)
+        post = np.asarray(net.post_matrix, dtype=np.int64).reshape(-1, n_places)
+        top = np.maximum(need.max(axis=0, initial=0), post.max(axis=0, initial=0))
+        self.n_places = n_places
+        self.field_bits = [max(1, int(bound).bit_length(), int(top[p]).bit_length())
+                           for p, bound in enumerate(bounds)]
+        self.word: list[int] = []
+        self.shift: list[int] = []
+        word, used = 0, 0
+        for bits in self.field_bits:
+            if used + bits + 1 > 64:
+                word, used = word + 1, 0
+            self.word.append(word)
+            self.shift.append(used)
+            used += bits + 1
+        self.width = word + 1 if n_places else 1
+        self.guard = self._pack_rows(np.asarray(
+            [[1 << b for b in self.field_bits]], dtype=object))[0]
+        self.need = self._pack_rows(need)
+        # Wraps modulo 2**64 on purpose: adding it to a marking that enables the transition
+        # gives the successor exactly.
+        self.delta = self._pack_rows(post) - self._pack_rows(pre)
+        self.post_packed = self._pack_rows(post)
+        if self.width == 1:
+            self.guard1 = self.guard[0]
+            self.need1 = self.need[:, 0].copy()
+            self.delta1 = self.delta[:, 0].copy()
+            self.keying: _Keying = _Flat()
+        else:
+            self.keying = (_Hashed if hashed else _Bytes)(np.uint64, self.width)
+
+    @staticmethod
+    def fits(net: Net, bounds: Sequence[int]) -> bool:
+        """Whether every field (bound, weights and guard bit) fits in one word."""
+        top = max((w for table in (net.pre, net.post, net.read) for arcs in table
+                   for _, w in arcs), default=1)
+        return all(max(b, top).bit_length() + 1 <= 64 for b in bounds)
+
+    def _pack_rows(self, table: Array) -> npt.NDArray[np.uint64]:
+        """Rows of per-place values (ints below their field's guard) packed into words."""
+        out = np.zeros((len(table), self.width), dtype=np.uint64)
+        for p in range(self.n_places):
+            col = np.asarray(table[:, p], dtype=np.uint64) << np.uint64(self.shift[p])
+            out[:, self.word[p]] |= col
+        return out
+
+    def initial(self, net: Net) -> Array:
+        counts = np.asarray([list(net.initial)], dtype=np.int64).reshape(1, self.n_places)
+        row = self._pack_rows(counts)
+        return self.keys(row[:, 0].copy() if self.width == 1 else row)
+
+    def _enabled(self, rows: Array, need: Array) -> BoolArray:
+        if self.width == 1:
+            g = self.guard1
+            return np.asarray((((rows | g)[:, None] - need) & g) == g, dtype=np.bool_)
+        enabled = np.ones((len(rows), len(need)), dtype=np.bool_)
+        for w in range(self.width):
+            g = self.guard[w]
+            enabled &= (((rows[:, w] | g)[:, None] - need[:, w]) & g) == g
+        return enabled
+
+    def expand(self, rows: Array, ordered: bool = True) -> _Expansion:
+        if self.width == 1:
+            enabled = self._enabled(rows, self.need1)
+            source, transition = np.nonzero(enabled)
+            successors = rows[source] + self.delta1[transition]
+        else:
+            enabled = self._enabled(rows, self.need)
+            source, transition = np.nonzero(enabled)
+            successors = np.take(rows, source, axis=0) + np.take(self.delta, transition, axis=0)
+        if not self.proven:
+            self._check_fields(successors)
+        fired = np.asarray(enabled.any(axis=0), dtype=np.bool_)
+        dead = np.asarray(~enabled.any(axis=1), dtype=np.bool_)
+        return _Expansion(source.astype(np.int64), transition.astype(np.int64), successors,
+                          None, fired, dead)
+
+    def _check_fields(self, successors: Array) -> None:
+        # A count below twice its field's capacity stops at the guard bit (each weight is
+        # below the capacity), so a set guard bit is exactly a count that does not fit.
+        wide = successors.reshape(len(successors), self.width)
+        over = [w for w in range(self.width) if np.bitwise_or.reduce(
+            wide[:, w] & self.guard[w], initial=np.uint64(0))]
+        if not over:
+            return
+        grown = []
+        for p in range(self.n_places):
+            if self.word[p] in over:
+                bit = np.uint64(1 << (self.shift[p] + self.field_bits[p]))
+                if np.bitwise_or.reduce(wide[:, self.word[p]] & bit, initial=np.uint64(0)):
+                    grown.append(p)
+        raise Overflow(grown)
+
+    def covers(self, rows: Array, others: Array) -> BoolArray:
+        """Per row, whether it holds at least the tokens of the same row of ``others``."""
+        wide = rows.reshape(len(rows), self.width)
+        low = others.reshape(len(others), self.width)
+        out = np.ones(len(rows), dtype=np.bool_)
+        for w in range(self.width):
+            g = self.guard[w]
+            out &= (((wide[:, w] | g) - low[:, w]) & g) == g
+        return out
+
+    def predecessors(self, rows: Array) -> tuple[IntArray, IntArray, Array]:
+        # ``s = m + delta`` gives the candidate ``m = s - delta``; it is one exactly when it
+        # enables the transition (then firing it gives ``s`` back).  A candidate whose
+        # fields wrapped is no stored state, and the caller looks candidates up in the
+        # previous level.
+        wide = rows.reshape(len(rows), self.width)
+        cand = wide[:, None, :] - self.delta[None, :, :]
+        ok = np.ones(cand.shape[:2], dtype=np.bool_)
+        for w in range(self.width):
+            g = self.guard[w]
+            ok &= (((wide[:, w, None] | g) - self.post_packed[:, w]) & g) == g
+            ok &= (((cand[:, :, w] | g) - self.need[:, w]) & g) == g
+        source, transition = np.nonzero(ok)
+        found = cand[source, transition]
+        return (source.astype(np.int64), transition.astype(np.int64),
+                found[:, 0].copy() if self.width == 1 else found)
+
+    def counts(self, rows: Array) -> IntArray:
+        wide = rows.reshape(len(rows), self.width)
+        out = np.empty((len(rows), self.n_places), dtype=np.int64)
+        for p in range(self.n_places):
+            mask = np.uint64((1 << self.field_bits[p]) - 1)
+            out[:, p] = (wide[:, self.word[p]] >> np.uint64(self.shift[p])) & mask
+        return out
+
+    def max_tokens(self, rows: Array) -> int:
+        wide = rows.reshape(len(rows), self.width)
+        best = 0
+        for p in range(self.n_places):
+            mask = np.uint64((1 << self.field_bits[p]) - 1)
+            field_max = ((wide[:, self.word[p]] >> np.uint64(self.shift[p])) & mask).max(
+                initial=np.uint64(0))
+            best = max(best, int(field_max))
+        return best
+
+
 def fast_path_applies(net: Net) -> bool:
     """Whether the bitset representation can start: an ordinary net, a 1-safe initial marking."""
     return net.is_ordinary and net.initial.is_safe()
 
 
 # -- the search ------------------------------------------------------------------------
+
+
+class Overflow(Exception):
+    """Internal: a count outgrew its guessed field; the search restarts with wider fields."""
+
+    def __init__(self, places: Sequence[int]) -> None:
+        super().__init__(f"places {list(places)} outgrew their fields")
+        self.places = list(places)
 
 
 class LeftSafeWorld(Exception):
@@ -648,14 +895,27 @@ class Search:
         cover: bool = False,
         until_all_fired: bool = False,
         start: float | None = None,
+        bounds: Sequence[int] | None = None,
+        widths: Sequence[int] | None = None,
     ) -> None:
         self.net = net
         self.budget = budget
-        self.rep: _Rep = _Bits(net, hashed) if bits else _Counts(net, hashed)
+        self.rep: _Rep
+        if bits:
+            self.rep = _Bits(net, hashed)
+        elif bounds is not None and _Packed.fits(net, bounds):
+            self.rep = _Packed(net, bounds, hashed)
+        elif bounds is None and widths is not None:
+            self.rep = _Packed(net, [(1 << b) - 1 for b in widths], hashed, proven=False)
+        else:
+            self.rep = _Counts(net, hashed)
         self.deadlock = deadlock
         self.unsafe = unsafe
         self.check = check
-        self.cover = cover
+        # A structurally bounded net covers no ancestor: the test could only cost time.
+        self.cover = cover and bounds is None and not bits
+        # Parent pointers: on the count path, and wherever the covering test walks the tree.
+        self.tree = self.rep.kind == "counts" or self.cover
         self.until_all_fired = until_all_fired
         self.start = time.monotonic() if start is None else start
         self.progress = _Progress(progress, self.start)
@@ -663,6 +923,8 @@ class Search:
         self.offsets: list[int] = [0]
         self.parents: list[IntArray] = []
         self.via: list[IntArray] = []
+        #: Per level ``j * _COVER_STRIDE``, each state's ancestor ``_COVER_STRIDE`` levels up.
+        self.skips: dict[int, IntArray] = {}
         self.visited = _KeySet(self.rep.keying)
         self.states = 0
         self.edges = 0
@@ -674,20 +936,28 @@ class Search:
         self.reason: str | None = None
         self.hit: Hit | None = None
         self.peak_bytes = 0
+        self.resident_at_start = resident_bytes()
         self.seconds = 0.0
 
     # -- bookkeeping -------------------------------------------------------------------
 
     def _held(self) -> int:
         held = self.visited.nbytes + sum(a.nbytes for a in self.levels)
+        held += sum(a.nbytes for a in self.skips.values())
         return held + sum(a.nbytes for a in self.parents) + sum(a.nbytes for a in self.via)
 
+    def _memory(self, extra: int = 0) -> int:
+        """Bytes this search holds: resident growth, or its arrays where those say more."""
+        grown = resident_bytes() - self.resident_at_start
+        return max(grown, self._held() + extra)
+
     def _over_budget(self, extra: int) -> str | None:
-        held = self._held() + extra
+        held = self._memory(extra)
         self.peak_bytes = max(self.peak_bytes, held)
         b = self.budget
         if b.max_memory is not None and held > b.max_memory:
-            return f"max_memory={b.max_memory} bytes reached (about {held} bytes held)"
+            return (f"max_memory={b.max_memory} bytes reached (about {held} bytes of memory "
+                    f"held)")
         if b.timeout is not None and time.monotonic() - self.start > b.timeout:
             return f"timeout={b.timeout:g} s reached"
         return None
@@ -705,7 +975,9 @@ class Search:
             self.parents.append(parents)
             self.via.append(via)
         rows = self.rep.rows(keys)
-        if self.rep.kind == "counts":
+        if isinstance(self.rep, _Packed):
+            self.max_tokens = max(self.max_tokens, self.rep.max_tokens(rows))
+        elif self.rep.kind == "counts":
             self.max_tokens = max(self.max_tokens, int(rows.max(initial=0)))
         elif np.any(rows != 0):
             self.max_tokens = max(self.max_tokens, 1)
@@ -723,19 +995,40 @@ class Search:
         return False
 
     def _covering(self, level: int) -> bool:
-        """Whether a state of ``level`` strictly covers one of its BFS-tree ancestors."""
+        """Whether a state of ``level`` strictly covers its parent or an ancestor on a
+        level that is a multiple of ``_COVER_STRIDE``."""
         rows = self.rep.rows(self.levels[level])
+        k = _COVER_STRIDE
         anc = self.parents[level - 1]
-        for d in range(level - 1, -1, -1):
-            arows = np.take(self.rep.rows(self.levels[d]), anc, axis=0)
-            covers = (rows >= arows).all(axis=1)
-            if covers.any():
-                i = int(np.flatnonzero(covers)[0])
-                self.hit = Hit("cover", level, i, ancestor=(d, int(anc[i])))
+        d = level - 1
+        if self._covers(rows, level, d, anc):
+            return True
+        sampled = (d // k) * k
+        while d > sampled:
+            anc = self.parents[d - 1][anc]
+            d -= 1
+        if level % k == 0:
+            self.skips[level] = anc
+        while True:
+            if d != level - 1 and self._covers(rows, level, d, anc):
                 return True
-            if d > 0:
-                anc = self.parents[d - 1][anc]
-        return False
+            if d == 0:
+                return False
+            anc = self.skips[d][anc]
+            d -= k
+
+    def _covers(self, rows: Array, level: int, d: int, anc: IntArray) -> bool:
+        arows = np.take(self.rep.rows(self.levels[d]), anc, axis=0)
+        # Distinct states: covering is strict wherever it holds.
+        if isinstance(self.rep, _Packed):
+            covers = self.rep.covers(rows, arows)
+        else:
+            covers = np.asarray((rows >= arows).all(axis=1), dtype=np.bool_)
+        if not covers.any():
+            return False
+        i = int(np.flatnonzero(covers)[0])
+        self.hit = Hit("cover", level, i, ancestor=(d, int(anc[i])))
+        return True
 
     # -- the level loop ----------------------------------------------------------------
 
@@ -761,7 +1054,7 @@ class Search:
                 rows = rep.rows(frontier[lo: lo + rows_per_chunk])
                 # Only the count path needs the pairs in order (parents); the first
                 # clash is picked by (source, transition) below.
-                exp = rep.expand(rows, ordered=rep.kind == "counts")
+                exp = rep.expand(rows, ordered=self.tree)
                 self.edges += len(exp.transition)
                 self.fired |= exp.fired
                 dead = exp.dead
@@ -783,7 +1076,7 @@ class Search:
                     self.complete = False
                     return self._finish()
                 keys = rep.keys(exp.successors)
-                if rep.kind == "counts":
+                if self.tree:
                     order = rep.keying.order(keys)
                     skeys = np.take(keys, order, axis=0)
                     first = rep.keying.firsts(skeys)
@@ -811,7 +1104,7 @@ class Search:
                     return self._finish()
                 self.progress.update(self.states, len(frontier), level)
             merged = np.concatenate(parts)
-            if rep.kind == "counts":
+            if self.tree:
                 parents_all = np.concatenate(part_parents)
                 via_all = np.concatenate(part_via)
                 order = rep.keying.order(merged)
@@ -840,7 +1133,7 @@ class Search:
             self._add_level(new, new_parents, new_via)
             if self._check_new(level + 1):
                 return self._finish()
-            if self.cover and self.rep.kind == "counts" and self._covering(level + 1):
+            if self.cover and self._covering(level + 1):
                 self._stop("unbounded: a marking strictly covers an ancestor")
                 return self._finish()
 
@@ -857,7 +1150,7 @@ class Search:
 
     def _finish(self) -> Search:
         self.seconds = time.monotonic() - self.start
-        self.peak_bytes = max(self.peak_bytes, self._held())
+        self.peak_bytes = max(self.peak_bytes, self._memory())
         frontier = len(self.levels[-1]) if self.levels else 0
         self.progress.update(self.states, frontier, len(self.levels) - 1, final=True)
         return self
@@ -874,7 +1167,7 @@ class Search:
     def trace(self, level: int, index: int) -> list[int]:
         """A shortest firing sequence from the initial marking to state ``(level, index)``."""
         steps: list[int] = []
-        if self.rep.kind == "counts":
+        if self.tree:
             for d in range(level, 0, -1):
                 steps.append(int(self.via[d - 1][index]))
                 index = int(self.parents[d - 1][index])
@@ -901,6 +1194,9 @@ class Search:
     def key_of(self, marking: Sequence[int]) -> Array | None:
         """The key of ``marking`` in this search's representation (``None`` if it has none)."""
         if self.rep.kind == "bits" and any(n > 1 for n in marking):
+            return None
+        if isinstance(self.rep, _Packed) and any(
+                n >= 1 << b for n, b in zip(marking, self.rep.field_bits, strict=True)):
             return None
         return self.rep.initial(self.net.with_initial(marking))
 
@@ -931,29 +1227,54 @@ def search(
 
     The bitset path starts when it applies (and ``counts`` does not ask for token counts
     from the start); if it meets an unsafe step and the caller did not ask to stop there
-    (``stop_unsafe``), the search restarts on the count path.  Hashed keys are tried first
-    and byte keys after a hash collision.  Restarts count the time already spent against the
-    timeout.
+    (``stop_unsafe``), the search restarts on the count path.  There, a structurally
+    bounded net (:func:`~petriflow.check._bounds.structural_bounds`) packs its counts into
+    bit fields and skips the covering test; any other keeps one int64 per place and tests
+    covering.  Hashed keys are tried first and byte keys after a hash collision.  Restarts
+    count the time already spent against the timeout.
     """
     start = time.monotonic()
 
-    def run(bits: bool, hashed: bool) -> Search:
+    def run(bits: bool, hashed: bool, bounds: Sequence[int] | None,
+            widths: Sequence[int] | None) -> Search:
         return Search(net, budget, bits=bits, hashed=hashed, progress=progress,
                       deadlock=deadlock, unsafe="stop" if stop_unsafe else "raise",
                       check=check, cover=cover, until_all_fired=until_all_fired,
-                      start=start).run()
+                      start=start, bounds=bounds, widths=widths).run()
 
-    def keyed(bits: bool) -> Search:
+    def keyed(bits: bool, bounds: Sequence[int] | None = None,
+              widths: Sequence[int] | None = None) -> Search:
         try:
-            return run(bits, True)
+            return run(bits, True, bounds, widths)
         except Collision:
-            return run(bits, False)
+            return run(bits, False, bounds, widths)
 
     if fast_path_applies(net) and not counts:
         try:
             return keyed(True)
         except LeftSafeWorld:
             pass
+    from petriflow.check._bounds import structural_bounds
+
+    refuse_beyond_int64(net)  # before the incidence matrix that the bounds are read from
+    bounds = structural_bounds(net)
+    if bounds is not None:
+        return keyed(False, bounds=bounds)
+    # No invariant bounds the net: guess fields a few bits wider than what the initial
+    # marking and the weights need, and double a place's field each time it overflows.
+    top = [0] * len(net.places)
+    for table in (net.pre, net.post, net.read):
+        for arcs in table:
+            for p, w in arcs:
+                top[p] = max(top[p], w)
+    widths = [max(_GUESS_BITS, max(m, w).bit_length() + 2)
+              for m, w in zip(net.initial, top, strict=True)]
+    while all(b <= _MAX_FIELD_BITS for b in widths):
+        try:
+            return keyed(False, widths=widths)
+        except Overflow as grown:
+            for p in grown.places:
+                widths[p] *= 2
     return keyed(False)
 
 
@@ -1005,9 +1326,9 @@ def explore(
     net : Net
         Any place/transition net (weights and read arcs included).
     max_states, timeout, max_memory : int, float, int, optional
-        Budgets: markings stored, seconds, and estimated bytes held (default: three
-        quarters of the memory available).  Past one the answer is incomplete, with the
-        numbers reached.
+        Budgets: markings stored, seconds, and bytes of memory the search may add to the
+        process's resident size (default: half the memory available).  Past one the
+        answer is incomplete, with the numbers reached.
     progress : bool, optional
         ``True`` always reports on stderr, ``False`` never, ``None`` (default) once the run
         has lasted about three seconds.

@@ -2,7 +2,9 @@
 
 Each sub-command lives in a module of its own (``_info.py``, ``_render.py`` ...) that
 defines ``register(subparsers)``; :func:`main` wires them and decides what every ending of
-a command looks like, so CI logs show the cause, not a traceback:
+a command looks like, so CI logs show the cause, not a traceback.  Only the sub-command
+named on the command line is imported (all of them for the top-level help or a mistyped
+name, none for ``--version``), so a command pays for what it uses.  How a command ends:
 
 * bad input (a petriflow error, a file that cannot be read, a refused argument): one line
   ``petriflow COMMAND: error: ...`` and exit status 2; a graph file whose own code raised
@@ -24,7 +26,6 @@ import traceback
 import warnings
 from collections.abc import Callable, Sequence
 
-from petriflow import __version__
 from petriflow.cli._args import Parser
 from petriflow.errors import GraphFileError, PetriflowError, PetriflowWarning
 
@@ -44,14 +45,35 @@ EXIT_BROKEN_PIPE = 141
 _COMMANDS: tuple[str, ...] = ("info", "render", "export", "check", "equiv", "run")
 
 
-def _parser() -> argparse.ArgumentParser:
+class _Version(argparse.Action):
+    """``--version``: reads the package metadata only when asked (it is slow to load)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: object, option_string: str | None = None) -> None:
+        from petriflow import __version__
+
+        print(f"petriflow {__version__}")
+        parser.exit()
+
+
+def _commands(argv: Sequence[str]) -> Sequence[str]:
+    """The sub-command modules ``argv`` needs registered to be parsed (and answered)."""
+    if argv and argv[0] in _COMMANDS:
+        return (argv[0],)
+    if "--version" in argv and not {"-h", "--help"} & set(argv):
+        return ()
+    return _COMMANDS
+
+
+def _parser(commands: Sequence[str] = _COMMANDS) -> argparse.ArgumentParser:
     parser = Parser(
         prog="petriflow",
         description="Compile robot dataflow graphs to Petri nets, prove them, render and run them.",
     )
-    parser.add_argument("--version", action="version", version=f"petriflow {__version__}")
+    parser.add_argument("--version", action=_Version, nargs=0,
+                        help="show program's version number and exit")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in _COMMANDS:
+    for name in commands:
         importlib.import_module(f"petriflow.cli._{name}").register(subparsers)
     return parser
 
@@ -65,8 +87,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     >>> main(["check", "--timeout", "inf", "net.pnml"])
     2
     """
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        parser = _parser()
+        parser = _parser(_commands(argv))
         try:
             args = parser.parse_args(argv)
         except SystemExit as stop:  # --help, --version, or an argument refused
@@ -115,6 +138,8 @@ def _command(args: argparse.Namespace) -> int:
               f"command runs it", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception:
+        from petriflow import __version__
+
         print(f"{command}: internal error (a bug of petriflow {__version__}):", file=sys.stderr)
         traceback.print_exc(file=sys.stderr)
         print(f"{command}: please report it, with the command line and its input files, at "

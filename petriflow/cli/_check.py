@@ -43,7 +43,6 @@ from petriflow.cli._load import load_nets
 from petriflow.cli._output import output_paths
 from petriflow.errors import CheckError, ExportError
 from petriflow.nets import Net
-from petriflow.nets.render import DRAWING_SUFFIXES
 
 __all__ = ["register"]
 
@@ -234,6 +233,10 @@ def _json(name: str, file: str, prop: str, result: Result) -> str:
         "how": _how(result.stats),
         "reason": result.reason,
         "stats": {"states": result.stats.states, "edges": result.stats.edges,
+                  "edges_counted": ("edges explored before the search stopped"
+                                    if result.stats.stopped
+                                    else "every edge of the states searched"),
+                  "stopped": result.stats.stopped,
                   "seconds": round(result.stats.seconds, 6),
                   "peak_bytes": result.stats.peak_bytes},
         "trace": None if trace is None else list(trace.names),
@@ -263,6 +266,8 @@ def _render(net: Net, name: str, result: Result, path: Path) -> None:
 def run(args: argparse.Namespace) -> int:
     """Check every chosen property of every net in ``args.file``; the exit status."""
     properties = _properties(args.property)
+    if args.render_trace is not None:
+        from petriflow.nets.render import DRAWING_SUFFIXES  # graphviz: only when drawing
     if args.render_trace is not None and not args.render_trace.lower().endswith(
             DRAWING_SUFFIXES):
         # refused before the search, which may take long, not after it

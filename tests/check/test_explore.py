@@ -12,10 +12,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from petriflow.check import _explore, explore, reachability_graph
+from petriflow.check import (
+    _explore,
+    check_bounded,
+    check_deadlock,
+    explore,
+    reachability_graph,
+)
 from petriflow.check._explore import Budget, default_max_memory, fast_path_applies
 from petriflow.errors import CheckError
-from petriflow.nets import Net, NetBuilder, enabled, fire
+from petriflow.nets import Net, NetBuilder, enabled, fire, fire_sequence
 
 
 def toggles(n: int, prefix: str = "") -> Net:
@@ -93,11 +99,12 @@ def test_net_without_transitions_or_places() -> None:
     assert (space.states, space.edges, space.deadlocks, space.max_tokens) == (1, 0, 1, 0)
 
 
-def test_weights_take_the_count_path() -> None:
+def test_weights_take_the_packed_count_path() -> None:
+    # Bounded by the invariant p + q (no transition adds a token): counts in bit fields.
     net = Net.from_arcs(pre={"split": {"p": 2}, "join": ["q", "q"]}, post={"split": {"q": 2}},
                         initial={"p": 4})
     space = explore(net)
-    assert space.method == "counts" and space.complete
+    assert space.method == "packed" and space.complete
     assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
     assert space.safe is False and space.bounded is True
 
@@ -117,7 +124,7 @@ def test_unsafe_ordinary_net_falls_back_to_counts() -> None:
                         initial={"p": 1, "q": 1})
     assert fast_path_applies(net)
     space = explore(net)
-    assert space.method == "counts" and space.safe is False and space.max_tokens == 2
+    assert space.method == "packed" and space.safe is False and space.max_tokens == 2
     assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
 
 
@@ -127,6 +134,79 @@ def test_unbounded_net_is_detected_not_looped_on() -> None:
     space = explore(grow)
     assert not space.complete and space.bounded is False and space.safe is False
     assert space.reason is not None and space.reason.startswith("unbounded")
+
+
+def test_an_unbounded_weighted_net_keeps_the_covering_test() -> None:
+    grow = Net.from_arcs(pre={"t": {"p": 2}, "u": ["q"]}, post={"t": {"p": 2, "q": 3},
+                                                                "u": ["r"]},
+                         initial={"p": 2})
+    s = _explore.search(grow, Budget.of(), cover=True)
+    assert isinstance(s.rep, _explore._Packed) and not s.rep.proven and s.cover
+    space = explore(grow)
+    assert space.method == "packed" and space.bounded is False
+    assert space.reason is not None and space.reason.startswith("unbounded")
+
+
+def test_packed_counts_span_several_words() -> None:
+    # Ten places that may each hold 1000 tokens: 11 bits a field, two words.
+    pre = {f"t{i}": {f"p{i}": 500} for i in range(10)}
+    post = {f"t{i}": {f"p{(i + 1) % 10}": 500} for i in range(10)}
+    net = Net.from_arcs(pre=pre, post=post, initial={"p0": 1000})
+    s = _explore.search(net, Budget.of())
+    assert isinstance(s.rep, _explore._Packed) and s.rep.width == 2
+    space = explore(net)
+    assert space.method == "packed" and space.max_tokens == 1000
+    assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
+    r = check_deadlock(net, por=False)
+    assert r.holds
+
+
+def test_packed_traces_replay_and_are_shortest() -> None:
+    net = Net.from_arcs(pre={"fill": {"pool": 3}, "pour": {"jar": 2}, "spill": {"jar": 5},
+                             "drain": {"pool": 2}},
+                        post={"fill": {"jar": 3}, "pour": {"pool": 2}, "spill": {"out": 5},
+                              "drain": {"out": 2}},
+                        initial={"pool": 9})
+    assert naive(net)[2] > 0
+    r = check_deadlock(net, por=False)
+    assert r.violated and r.trace is not None
+    assert fire_sequence(net, r.trace.transitions) == r.trace.final
+    assert not enabled(net, r.trace.final)
+    g = reachability_graph(net)
+    assert g.space.method == "packed"
+    dead = [int(i) for i in g.deadlocks()]
+    assert len(r.trace) == min(int(g.depth[i]) for i in dead)
+
+
+def test_a_pump_behind_a_prefix_is_found_through_the_sampled_levels() -> None:
+    # Three steps in, a five-step cycle adds a token to q: its first covering pair is at
+    # levels 3 and 8, neither a multiple of the stride nor a parent; the pair at levels 8
+    # and 13 is, and it proves the net unbounded.
+    names = ["s0", "s1", "s2", "c0", "c1", "c2", "c3", "c4"]
+    pre = {f"t{i}": [names[i]] for i in range(8)}
+    post = {f"t{i}": [names[i + 1]] for i in range(7)} | {"t7": ["c0", "q"]}
+    net = Net.from_arcs(pre=pre, post=post, initial={"s0": 1})
+    assert _explore._COVER_STRIDE == 8
+    s = _explore.search(net, Budget.of(), cover=True)
+    assert s.rep.kind == "packed" and s.hit is not None and s.hit.kind == "cover"
+    assert s.hit.level == 13 and s.hit.ancestor is not None and s.hit.ancestor[0] == 8
+    assert explore(net).bounded is False
+    r = check_bounded(net, 2)
+    assert r.violated and r.trace is not None and max(r.trace.final) == 3
+    assert fire_sequence(net, r.trace.transitions) == r.trace.final
+
+
+def test_guessed_fields_widen_when_a_count_outgrows_them() -> None:
+    # No invariant bounds this net (mint could add to p, were `never` ever marked), so the
+    # fields are guessed; q's first one (6 bits) overflows at 64 tokens and is doubled.
+    net = Net.from_arcs(pre={"move": ["p"]}, post={"move": ["q"], "mint": ["p"]},
+                        read={"mint": ["never"]}, initial={"p": 200})
+    s = _explore.search(net, Budget.of(), cover=True)
+    assert isinstance(s.rep, _explore._Packed) and not s.rep.proven
+    assert s.rep.field_bits[net.place_id("q")] == 12 and s.complete
+    space = explore(net)
+    assert (space.states, space.max_tokens, space.bounded) == (201, 200, True)
+    assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
 
 
 def test_source_transition_is_unbounded() -> None:
@@ -153,6 +233,26 @@ def test_memory_ceiling_is_inconclusive() -> None:
     assert not space.complete and space.states < 2**16
     assert space.reason is not None and "max_memory" in space.reason
     assert space.peak_bytes > 20_000
+
+
+def test_memory_is_measured_from_the_resident_size(monkeypatch: pytest.MonkeyPatch) -> None:
+    # The arrays of a 2**12-state search are a few kilobytes; a process whose resident size
+    # grows by 64 MiB per look must still stop at a 100 MiB budget.
+    grown = iter(range(0, 1 << 40, 64 << 20))
+    monkeypatch.setattr(_explore, "resident_bytes", lambda: next(grown))
+    space = explore(toggles(12), max_memory=100 << 20)
+    assert not space.complete
+    assert space.reason is not None and "max_memory=104857600 bytes reached" in space.reason
+    assert space.peak_bytes > 100 << 20
+
+
+def test_a_tiny_memory_budget_leaves_a_deadlock_check_inconclusive() -> None:
+    r = check_deadlock(toggles(16), por=False, max_memory=4096)
+    assert r.inconclusive and r.reason is not None and "max_memory=4096 bytes" in r.reason
+
+
+def test_the_default_memory_budget_is_a_safe_share_of_what_is_available() -> None:
+    assert 0 < default_max_memory() <= _explore._available_bytes() * 0.6
 
 
 def test_bad_budgets_are_refused() -> None:
@@ -208,7 +308,7 @@ def test_reachability_graph_of_a_count_net() -> None:
     net = Net.from_arcs(pre={"a": {"p": 2}, "b": ["q"]}, post={"a": ["q"], "b": ["p"]},
                         initial={"p": 3})
     g = reachability_graph(net)
-    assert g.space.method == "counts"
+    assert g.space.method == "packed"
     assert len(g) == naive(net)[0]
     for s, t, d in zip(g.sources, g.transitions, g.targets, strict=True):
         assert fire(net, g.marking(int(s)), int(t)) == g.marking(int(d))
