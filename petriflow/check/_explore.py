@@ -629,8 +629,12 @@ class Search:
         cover: bool = False,
         until_all_fired: bool = False,
         start: float | None = None,
+        tick: Callable[[], None] | None = None,
     ) -> None:
         self.net = net
+        #: Called after every chunk: a portfolio runs its other methods there, and stops
+        #: this search by raising.
+        self.tick = tick
         self.budget = budget
         self.rep: _Rep = _Bits(net, hashed) if bits else _Counts(net, hashed)
         self.deadlock = deadlock
@@ -790,6 +794,8 @@ class Search:
                 if reason is not None:
                     self._stop(reason)
                     return self._finish()
+                if self.tick is not None:
+                    self.tick()
                 self.progress.update(self.states, len(frontier), level)
             merged = np.concatenate(parts)
             if rep.kind == "counts":
@@ -907,6 +913,7 @@ def search(
     cover: bool = False,
     until_all_fired: bool = False,
     counts: bool = False,
+    tick: Callable[[], None] | None = None,
 ) -> Search:
     """Run a search on the fastest representation that is exact for ``net``.
 
@@ -914,7 +921,7 @@ def search(
     from the start); if it meets an unsafe step and the caller did not ask to stop there
     (``stop_unsafe``), the search restarts on the count path.  Hashed keys are tried first
     and byte keys after a hash collision.  Restarts count the time already spent against the
-    timeout.
+    timeout.  ``tick`` is called after every chunk of work (see :class:`Search`).
     """
     start = time.monotonic()
 
@@ -922,7 +929,7 @@ def search(
         return Search(net, budget, bits=bits, hashed=hashed, progress=progress,
                       deadlock=deadlock, unsafe="stop" if stop_unsafe else "raise",
                       check=check, cover=cover, until_all_fired=until_all_fired,
-                      start=start).run()
+                      start=start, tick=tick).run()
 
     def keyed(bits: bool) -> Search:
         try:

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from petriflow.nets import Marking, Net
 
-__all__ = ["Result", "Stats", "Trace", "Verdict"]
+__all__ = ["Result", "Run", "Stats", "Trace", "Verdict"]
 
 
 class Verdict(enum.Enum):
@@ -63,12 +63,36 @@ class Stats:
 
 
 @dataclass(frozen=True, slots=True)
+class Run:
+    """One method's part in a check: which it was, how long it ran, what it concluded.
+
+    ``outcome`` is ``"holds"`` or ``"violated"`` (it decided), ``"shortened"`` (a
+    breadth-first search replaced a violation's trace by a shortest one), ``"no proof"``
+    (a structural test that does not apply or found no proof), ``"stopped"`` (another
+    method decided first, or the budget ran out) or ``"inconclusive"``.
+
+    >>> Run("dfs", 0.25, "violated", states=1200)
+    Run(method='dfs', seconds=0.25, outcome='violated', states=1200)
+    """
+
+    method: str
+    seconds: float
+    outcome: str
+    states: int = 0
+
+
+@dataclass(frozen=True, slots=True)
 class Result:
     """The answer to one property of one net.
 
     ``trace`` is the shortest witness when ``verdict`` is ``VIOLATED`` (``None`` for
     structural refutations that have none); ``reason`` says which budget ran out when it is
     ``INCONCLUSIVE``, or what a structural proof showed.
+
+    ``runs`` lists the methods a check ran under its one budget, in the order they
+    started, with their times (empty when one method alone was asked for); ``stats.method``
+    names the one that decided.  ``shortest`` says whether a violation's trace is a
+    shortest one (``None`` where there is no trace).
     """
 
     property: str
@@ -77,6 +101,8 @@ class Result:
     trace: Trace | None = None
     reason: str | None = None
     details: dict[str, object] = field(default_factory=dict)
+    runs: tuple[Run, ...] = ()
+    shortest: bool | None = None
 
     @builtins.property
     def holds(self) -> bool:

@@ -123,6 +123,10 @@ class _Engine(abc.ABC, Generic[S]):
         """The transitions ``m`` enables, as a bitmask over transition indices."""
 
     @abc.abstractmethod
+    def enabled_among(self, m: S, candidates: int) -> int:
+        """Which of ``candidates`` (a bitmask over transitions) ``m`` enables."""
+
+    @abc.abstractmethod
     def fire(self, m: S, t: int) -> S:
         """The marking after ``t`` fires in ``m`` (``t`` is enabled)."""
 
@@ -198,6 +202,14 @@ class _Bits(_Engine[int]):
                 mask |= 1 << t
         return mask
 
+    def enabled_among(self, m: int, candidates: int) -> int:
+        need = self.need
+        mask = 0
+        for t in _bits_of(candidates):
+            if m & need[t] == need[t]:
+                mask |= 1 << t
+        return mask
+
     def fire(self, m: int, t: int) -> int:
         kept = m & ~self.pre[t]
         if kept & self.post[t]:
@@ -235,6 +247,14 @@ class _Counts(_Engine[tuple[int, ...]]):
         mask = 0
         for t, need in enumerate(self.need):
             if all(m[p] >= w for p, w in need):
+                mask |= 1 << t
+        return mask
+
+    def enabled_among(self, m: tuple[int, ...], candidates: int) -> int:
+        need = self.need
+        mask = 0
+        for t in _bits_of(candidates):
+            if all(m[p] >= w for p, w in need[t]):
                 mask |= 1 << t
         return mask
 
@@ -289,6 +309,7 @@ def _search(
     max_memory: int | None,
     proviso: bool,
     started: float,
+    tick: Callable[[], None] | None = None,
 ) -> Result:
     net = engine.net
     deadline = None if timeout is None else started + timeout
@@ -320,8 +341,11 @@ def _search(
     head = 0
     while head < len(states):
         m = states[head]
-        if deadline is not None and time.monotonic() > deadline:
-            return inconclusive(f"timeout={timeout:g} s reached")
+        if head & 255 == 0:
+            if deadline is not None and time.monotonic() > deadline:
+                return inconclusive(f"timeout={timeout:g} s reached")
+            if tick is not None:
+                tick()
         enabled = engine.enabled(m)
         seen_enabled |= enabled
         if not enabled:
@@ -369,6 +393,7 @@ def find_deadlock_por(
     timeout: float | None = None,
     max_memory: int | None = None,
     proviso: bool = False,
+    tick: Callable[[], None] | None = None,
 ) -> Result:
     """Search for a reachable deadlock over the stubborn-set reduced state space.
 
@@ -388,6 +413,9 @@ def find_deadlock_por(
     proviso : bool
         Add the cycle proviso, which also preserves fireability of every transition
         (``details["enabled"]``); see the module docstring.
+    tick : callable, optional
+        Called every few hundred markings: a portfolio runs its other methods there and
+        stops this search by raising.
 
     Returns
     -------
@@ -412,7 +440,8 @@ def find_deadlock_por(
     if net.is_ordinary and safe_start:
         try:
             return _search(_Bits(net), terminal, max_states, timeout, max_memory, proviso,
-                           started)
+                           started, tick)
         except _Unsafe:
             pass
-    return _search(_Counts(net), terminal, max_states, timeout, max_memory, proviso, started)
+    return _search(_Counts(net), terminal, max_states, timeout, max_memory, proviso, started,
+                   tick)

@@ -15,7 +15,6 @@ dead transitions, home markings and reversibility, and invariants over places su
 
 from __future__ import annotations
 
-import importlib.util
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
@@ -177,15 +176,6 @@ def _less_time(budget: Budget, spent: float) -> Budget:
     return Budget(budget.max_states, left, budget.max_memory, budget.max_depth)
 
 
-def _find_deadlock_por() -> Callable[..., Result] | None:
-    if importlib.util.find_spec("petriflow.check._stubborn") is None:
-        return None
-    from petriflow.check import _stubborn
-
-    found: Callable[..., Result] = _stubborn.find_deadlock_por
-    return found
-
-
 # -- the properties --------------------------------------------------------------------
 
 
@@ -194,12 +184,22 @@ def check_deadlock(
     *,
     terminal: TerminalSpec = None,
     por: bool = True,
+    dfs: bool = True,
+    structural: bool = False,
     max_states: int | None = None,
     timeout: float | None = None,
     max_memory: int | None = None,
     progress: bool | None = None,
+    on_found: Callable[[Result], None] | None = None,
 ) -> Result:
     """Whether no reachable marking is dead (enables nothing) without being terminal.
+
+    The methods allowed run as one portfolio under the one budget (see
+    :mod:`petriflow.check._portfolio`): structural proofs, a depth-first search, and a
+    breadth-first search, reduced by stubborn sets where a short probe sees them reduce.
+    ``Result.runs`` says which ran and for how long; a deadlock found first by a search
+    whose traces need not be shortest is searched again breadth-first for a shortest
+    trace in the time left (``Result.shortest`` says whether that succeeded).
 
     Parameters
     ----------
@@ -211,60 +211,52 @@ def check_deadlock(
         the places whose role is ``"final"`` (the final states of a compiled FSM,
         SEMANTICS.md section 9) are terminal; pass ``()`` to allow no dead marking at all.
     por : bool
-        First search the stubborn-set reduced space (``find_deadlock_por``); a deadlock it
-        finds is searched again breadth-first for a shortest trace.
+        Let stubborn sets reduce the searches (``find_deadlock_por``, and the depth-first
+        search's successors).
+    dfs : bool
+        Run a depth-first search for a deadlock beside the breadth-first one.
+    structural : bool
+        Try the structural proofs (siphons and traps, the state equation) too.  They rule
+        out every dead marking, terminal ones included.
     max_states, timeout, max_memory, progress
-        Budgets and progress, as for :func:`~petriflow.check.explore`.
+        Budgets and progress, as for :func:`~petriflow.check.explore`; ``timeout`` and
+        ``max_memory`` bound the whole check, ``max_states`` each search.
+    on_found : callable, optional
+        Called with the first violation found when shortening it takes a while (the
+        answer, reported at once).
 
     Returns
     -------
     Result
-        Property ``"deadlock"``; ``violated`` with a shortest trace to a deadlock.
+        Property ``"deadlock"``; ``violated`` with a trace to a deadlock.
 
     Examples
     --------
     >>> net = Net.from_arcs(pre={"a": ["p"]}, post={"a": ["done"]}, initial={"p": 1})
     >>> r = check_deadlock(net)
-    >>> r.verdict, r.trace.names
-    (Verdict.VIOLATED, ('a',))
+    >>> r.verdict, r.trace.names, r.shortest
+    (Verdict.VIOLATED, ('a',), True)
     >>> check_deadlock(net, terminal=["done"]).verdict
     Verdict.HOLDS
     """
+    from petriflow.check._portfolio import check_deadlock_portfolio
+
     budget = Budget.of(max_states, timeout, max_memory)
     if terminal is None:
         terminal = [p.name for p in net.places if p.role == "final"] or None
     elif not callable(terminal) and not isinstance(terminal, str):
         terminal = tuple(terminal) or None
     mask = _terminal_mask(net, terminal)
-    por_answer: Result | None = None
-    por_search = _find_deadlock_por() if por else None
-    if por_search is not None:
+    is_terminal: Callable[[Marking], bool] | None = None
+    if terminal is not None:
 
         def is_terminal(marking: Marking) -> bool:
             row = np.asarray([list(marking)], dtype=np.int64)
             return bool(mask(row)[0])
 
-        por_answer = por_search(net, terminal=None if terminal is None else is_terminal,
-                                max_states=max_states, timeout=timeout,
-                                max_memory=budget.max_memory)
-        if por_answer.holds:
-            return Result("deadlock", Verdict.HOLDS, por_answer.stats,
-                          details=dict(por_answer.details))
-        budget = _less_time(budget, por_answer.stats.seconds)
-    s = search(net, budget, progress=progress, deadlock=mask, cover=True)
-    if s.hit is not None and s.hit.kind == "deadlock":
-        return Result("deadlock", Verdict.VIOLATED, _stats(s),
-                      trace=_trace(s, s.hit.level, s.hit.index))
-    if s.complete:
-        if por_answer is not None and por_answer.violated:
-            raise AssertionError("the reduced search found a deadlock the full one did not")
-        return Result("deadlock", Verdict.HOLDS, _stats(s))
-    if por_answer is not None and por_answer.violated:
-        # A real deadlock, but the breadth-first search ran out before confirming that no
-        # shorter one exists.
-        return Result("deadlock", Verdict.VIOLATED, por_answer.stats,
-                      trace=por_answer.trace, reason=s.reason, details={"shortest": False})
-    return _inconclusive("deadlock", s)
+    return check_deadlock_portfolio(net, mask=mask, terminal=is_terminal, budget=budget,
+                                    por=por, dfs=dfs, structural=structural,
+                                    progress=progress, on_found=on_found)
 
 
 def check_bounded(
@@ -304,6 +296,8 @@ def check_bounded(
 def check_safe(
     net: Net,
     *,
+    dfs: bool = True,
+    structural: bool = False,
     max_states: int | None = None,
     timeout: float | None = None,
     max_memory: int | None = None,
@@ -311,10 +305,14 @@ def check_safe(
 ) -> Result:
     """Whether the net is 1-safe: no reachable marking puts two tokens on one place.
 
+    The methods allowed share the one budget, as for :func:`check_deadlock`: the place
+    invariant proof (``structural``), a depth-first search for an unsafe step (``dfs``)
+    and the breadth-first search, which also shortens what the depth-first one finds.
+
     Returns
     -------
     Result
-        Property ``"safe"``; ``violated`` with a shortest trace to an unsafe marking.
+        Property ``"safe"``; ``violated`` with a trace to an unsafe marking.
 
     Examples
     --------
@@ -323,10 +321,21 @@ def check_safe(
     >>> r.verdict, r.trace.names, r.details["place"]
     (Verdict.VIOLATED, ('t',), 'q')
     """
-    return _bounded(net, 1, "safe", Budget.of(max_states, timeout, max_memory), progress)
+    from petriflow.check._portfolio import check_safe_portfolio
+
+    budget = Budget.of(max_states, timeout, max_memory)
+    if not dfs and not structural:
+        return _bounded(net, 1, "safe", budget, progress)
+
+    def full_check(b: Budget, tick: Callable[[], None] | None) -> Result:
+        return _bounded(net, 1, "safe", b, progress, tick)
+
+    return check_safe_portfolio(net, full_check=full_check, budget=budget, dfs=dfs,
+                                structural=structural)
 
 
-def _bounded(net: Net, k: int, name: str, budget: Budget, progress: bool | None) -> Result:
+def _bounded(net: Net, k: int, name: str, budget: Budget, progress: bool | None,
+             tick: Callable[[], None] | None = None) -> Result:
     def over(level: int, counts: IntArray) -> int | None:
         bad = np.flatnonzero(counts.max(axis=1, initial=0) > k)
         return int(bad[0]) if len(bad) else None
@@ -337,18 +346,19 @@ def _bounded(net: Net, k: int, name: str, budget: Budget, progress: bool | None)
                       details={"k": k, "place": place, **details})
 
     s = search(net, budget, progress=progress, check=over, cover=True, stop_unsafe=k >= 1,
-               counts=k == 0)
+               counts=k == 0, tick=tick)
     if s.hit is not None and s.hit.kind == "unsafe" and s.hit.transition is not None:
         if k == 1:
             return violated(s, _trace(s, s.hit.level, s.hit.index, (s.hit.transition,)))
-        s = search(net, budget, progress=progress, check=over, cover=True, counts=True)
+        s = search(net, budget, progress=progress, check=over, cover=True, counts=True,
+                   tick=tick)
     if s.hit is not None and s.hit.kind == "state":
         return violated(s, _trace(s, s.hit.level, s.hit.index))
     if s.hit is not None and s.hit.kind == "cover" and s.hit.ancestor is not None:
         pumped = _pumped(s, k)
         left = _less_time(budget, s.seconds)
         deeper = Budget(left.max_states, left.timeout, left.max_memory, len(pumped))
-        again = search(net, deeper, progress=progress, check=over, counts=True)
+        again = search(net, deeper, progress=progress, check=over, counts=True, tick=tick)
         if again.hit is not None and again.hit.kind == "state":
             return violated(again, _trace(again, again.hit.level, again.hit.index),
                             unbounded=True)

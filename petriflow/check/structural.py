@@ -164,6 +164,12 @@ def find_siphon_without_marked_trap(net: Net) -> frozenset[str] | None:
     >>> sorted(find_siphon_without_marked_trap(net))
     ['p']
     """
+    return _siphon_query(net, None)[1]
+
+
+def _siphon_query(net: Net, timeout: float | None) -> tuple[str, frozenset[str] | None]:
+    """z3's answer (``"sat"``: a siphon without a marked trap, ``"unsat"``: none,
+    ``"unknown"``: no answer within ``timeout`` seconds) and the siphon found."""
     inputs, outputs = _flow(net)
     n_p = len(net.places)
     d = [z3.Bool(f"d{p}") for p in range(n_p)]
@@ -174,6 +180,8 @@ def find_siphon_without_marked_trap(net: Net) -> frozenset[str] | None:
         for p in places:
             consumers[p].append(t)
     solver = z3.Solver()
+    if timeout is not None:
+        solver.set("timeout", max(1, int(timeout * 1000)))
     solver.add(_any(d))
     for t in range(len(net.transitions)):
         feeds = _any([d[q] for q in inputs[t]])
@@ -188,11 +196,12 @@ def find_siphon_without_marked_trap(net: Net) -> frozenset[str] | None:
         solver.add(z3.Implies(removed[p], z3.And(d[p], _any(ways))))
         if net.initial[p]:
             solver.add(z3.Implies(d[p], removed[p]))
-    if solver.check() != z3.sat:
-        return None
+    answer = solver.check()
+    if answer != z3.sat:
+        return ("unsat" if answer == z3.unsat else "unknown"), None
     model = solver.model()
-    return frozenset(net.places[p].name for p in range(n_p)
-                     if z3.is_true(model.eval(d[p], model_completion=True)))
+    return "sat", frozenset(net.places[p].name for p in range(n_p)
+                            if z3.is_true(model.eval(d[p], model_completion=True)))
 
 
 def has_siphon_trap_property(net: Net) -> bool:
@@ -206,8 +215,11 @@ def has_siphon_trap_property(net: Net) -> bool:
     return find_siphon_without_marked_trap(net) is None
 
 
-def prove_deadlock_free(net: Net) -> Result | None:
+def prove_deadlock_free(net: Net, *, timeout: float | None = None) -> Result | None:
     """A structural proof that no dead marking is reachable, or ``None`` where none applies.
+
+    ``timeout`` bounds the one z3 query (seconds; ``None``: no bound); no answer within it
+    gives ``None`` as well.
 
     The criterion: ``net`` is ordinary, has a transition, and has the siphon-trap property.
     Why it proves deadlock freedom (Commoner's argument, read arcs expanded as above): let
@@ -231,7 +243,7 @@ def prove_deadlock_free(net: Net) -> Result | None:
     if not net.is_ordinary or not net.transitions:
         return None
     started = time.monotonic()
-    if not has_siphon_trap_property(net):
+    if _siphon_query(net, timeout)[0] != "unsat":
         return None
     stats = Stats(seconds=time.monotonic() - started, method="structural:siphon-trap")
     return Result("deadlock", Verdict.HOLDS, stats,
@@ -267,7 +279,7 @@ def prove_live(net: Net) -> Result | None:
                   details={"dead": []})
 
 
-def prove_safe(net: Net) -> Result | None:
+def prove_safe(net: Net, *, timeout: float | None = 30.0) -> Result | None:
     """A proof from place invariants that ``net`` is 1-safe, or ``None`` where none applies.
 
     A place invariant ``y`` with ``y_p > 0`` bounds ``m(p) <= (y · m0) / y_p`` in every
@@ -275,8 +287,8 @@ def prove_safe(net: Net) -> Result | None:
     1; :func:`~petriflow.check.find_unsafe_candidates` looks for them one linear query
     per place (the basis of :func:`place_invariants` would find the same bounds, but
     compiled graphs have hundreds of minimal invariants), and asks the state equation of
-    a place on none of them.  A place neither bounds, or z3 running out of time, gives
-    ``None``.
+    a place on none of them.  A place neither bounds, or z3 running out of ``timeout``
+    seconds, gives ``None``.
 
     >>> net = Net.from_arcs(pre={"go": ["idle"], "back": ["busy"]},
     ...                     post={"go": ["busy"], "back": ["idle"]}, initial={"idle": 1})
@@ -284,7 +296,7 @@ def prove_safe(net: Net) -> Result | None:
     'place invariants (and the state equation) bound every place by 1 token'
     """
     started = time.monotonic()
-    if find_unsafe_candidates(net) != ():
+    if find_unsafe_candidates(net, timeout=timeout) != ():
         return None
     stats = Stats(seconds=time.monotonic() - started, method="structural:invariant")
     return Result("safe", Verdict.HOLDS, stats,

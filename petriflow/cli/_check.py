@@ -26,12 +26,11 @@ from petriflow.check import (
     check_reversible,
     check_safe,
     find_dead_transitions,
-    prove_deadlock_free_by_state_equation,
 )
 from petriflow.check._explore import default_max_memory
 from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
-from petriflow.check.structural import prove_deadlock_free, prove_live, prove_safe
+from petriflow.check.structural import prove_live
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
 from petriflow.cli._equiv import detail_lines, fsm_equivalence
 from petriflow.cli._load import load_nets
@@ -117,25 +116,36 @@ def _load(args: argparse.Namespace) -> list[tuple[str, Net]]:
             for name, graph in load_graphs(args.file)]
 
 
+def _timeout(args: argparse.Namespace) -> float | None:
+    """What is left of ``--timeout``, which bounds the whole command."""
+    deadline: float | None = getattr(args, "deadline", None)
+    if deadline is None:
+        return None
+    return max(deadline - time.monotonic(), 1e-3)
+
+
+def _found(name: str) -> Callable[[Result], None]:
+    def report(result: Result) -> None:
+        steps = len(result.trace) if result.trace is not None else 0
+        method = _LABELS.get(result.stats.method, result.stats.method)
+        print(f"petriflow check: {name}: {result.property} violated ({method} found a trace "
+              f"of {steps} steps after {result.stats.states} states); searching "
+              f"breadth-first for a shortest one", file=sys.stderr)
+
+    return report
+
+
 def _deadlock(net: Net, args: argparse.Namespace) -> Result:
-    if not args.no_structural:
-        proof = prove_deadlock_free(net)
-        if proof is None:
-            # bounded even without --timeout: the integer query may be hard on large nets
-            proof = prove_deadlock_free_by_state_equation(
-                net, timeout=10.0 if args.timeout is None else args.timeout)
-        if proof is not None:
-            return proof
-    return check_deadlock(net, por=not args.no_por, progress=False,
-                          max_states=args.max_states, timeout=args.timeout)
+    # One portfolio under the one budget: the structural proofs get slices of it too, so a
+    # large net's z3 query cannot starve the searches (see petriflow.check._portfolio).
+    return check_deadlock(net, por=not args.no_por, structural=not args.no_structural,
+                          progress=False, max_states=args.max_states, timeout=_timeout(args),
+                          on_found=_found(net.name))
 
 
 def _safe(net: Net, args: argparse.Namespace) -> Result:
-    if not args.no_structural:
-        proof = prove_safe(net)
-        if proof is not None:
-            return proof
-    return check_safe(net, progress=False, max_states=args.max_states, timeout=args.timeout)
+    return check_safe(net, structural=not args.no_structural, progress=False,
+                      max_states=args.max_states, timeout=_timeout(args))
 
 
 def _live(net: Net, args: argparse.Namespace) -> Result:
@@ -143,13 +153,13 @@ def _live(net: Net, args: argparse.Namespace) -> Result:
         proof = prove_live(net)
         if proof is not None:
             return proof
-    timeout: float | None = args.timeout
+    timeout = _timeout(args)
     if not args.no_por:
         started = time.monotonic()
         # With the cycle proviso, the reduced graph sees every transition the full one sees
         # enabled; accepting every dead marking makes the search cover the whole graph.
         reduced = find_deadlock_por(net, terminal=lambda m: True, proviso=True,
-                                    max_states=args.max_states, timeout=args.timeout,
+                                    max_states=args.max_states, timeout=timeout,
                                     max_memory=default_max_memory())
         if reduced.holds:
             seen = set(reduced.details["enabled"])  # type: ignore[call-overload]
@@ -164,7 +174,7 @@ def _live(net: Net, args: argparse.Namespace) -> Result:
 
 def _reversible(net: Net, args: argparse.Namespace) -> Result:
     return check_reversible(net, progress=False, max_states=args.max_states,
-                            timeout=args.timeout)
+                            timeout=_timeout(args))
 
 
 _CHECKS: dict[str, Callable[[Net, argparse.Namespace], Result]] = {
@@ -176,30 +186,48 @@ _CHECKS: dict[str, Callable[[Net, argparse.Namespace], Result]] = {
 }
 
 
+_LABELS = {"explicit": "full search", "explicit+por": "reduced search",
+           "dfs": "depth-first search", "dfs+por": "reduced depth-first search"}
+
+
 def _how(stats: Stats) -> str:
     if stats.method.startswith("structural:"):
         return f"structural: {stats.method.split(':', 1)[1]}"
-    reduced = stats.method == "explicit+por" or stats.method.endswith("+reduced")
-    search = "reduced search" if reduced else "full search"
+    reduced = stats.method.endswith("+reduced")
+    search = "reduced search" if reduced else _LABELS.get(stats.method, stats.method)
     return f"{search}, {stats.states} states"
+
+
+def _ran(result: Result) -> str:
+    """The methods a portfolio ran, when more than one did: ``; ran <method> <s> <outcome>``."""
+    if len(result.runs) < 2:
+        return ""
+    parts = [f"{_LABELS.get(r.method, r.method.removeprefix('structural:'))} "
+             f"{r.seconds:.2f} s {r.outcome}" for r in result.runs]
+    return "; ran " + ", ".join(parts)
 
 
 def _human(name: str, prop: str, result: Result) -> list[str]:
     head = f"{name}: {prop:<10}"
     if result.verdict is Verdict.HOLDS:
-        return [f"{head} holds  ({_how(result.stats)})"]
+        return [f"{head} holds  ({_how(result.stats)}{_ran(result)})"]
     if result.verdict is Verdict.INCONCLUSIVE:
-        return [f"{head} inconclusive: {result.stats.states} states, {result.reason}"]
+        ran = _ran(result)
+        return [f"{head} inconclusive: {result.stats.states} states, {result.reason}"
+                f"{'  (' + ran[2:] + ')' if ran else ''}"]
     dead = result.details.get("dead")
     if result.trace is None:
         what = f"dead transitions {', '.join(map(str, dead))}" if isinstance(dead, list) else ""
-        return [f"{head} violated{': ' + what if what else ''}  ({_how(result.stats)})"]
+        return [f"{head} violated{': ' + what if what else ''}  ({_how(result.stats)}"
+                f"{_ran(result)})"]
     trace = result.trace
     place = result.details.get("place")
     extra = f": place {place} gets two tokens" if prop == "safe" and place else ""
     steps = f"{len(trace)} step" + ("" if len(trace) == 1 else "s")
-    shorter = "; a shorter trace may exist" if result.details.get("shortest") is False else ""
-    lines = [f"{head} violated after {steps}{extra}  ({_how(result.stats)}{shorter})"]
+    shorter = ("; a shorter trace may exist"
+               if result.shortest is False or result.details.get("shortest") is False else "")
+    lines = [f"{head} violated after {steps}{extra}  ({_how(result.stats)}{shorter}"
+             f"{_ran(result)})"]
     lines += detail_lines(result, graph_follows=True)
     lines += [f"    {line}" for line in explain_trace(trace)]
     ending = "dead marking" if prop == "deadlock" else "final marking"
@@ -225,6 +253,9 @@ def _json(name: str, file: str, prop: str, result: Result) -> str:
         "explained": None if trace is None else explain_trace(trace),
         "final": None if trace is None else explain_marking(trace.net, trace.final),
         "details": result.details,
+        "shortest": result.shortest,
+        "methods": [{"method": r.method, "seconds": round(r.seconds, 6), "outcome": r.outcome,
+                     "states": r.states} for r in result.runs],
     }
     return json.dumps(record, ensure_ascii=False, default=_jsonable)
 
@@ -252,6 +283,8 @@ def run(args: argparse.Namespace) -> int:
     """Check every chosen property of every net in ``args.file``; the exit status."""
     properties = _properties(args.property)
     _check_budget(args)
+    # --timeout bounds the whole command: every check gets what is left of it.
+    args.deadline = None if args.timeout is None else time.monotonic() + args.timeout
     nets = _load(args)
     verdicts: set[Verdict] = set()
     for name, net in nets:

@@ -77,7 +77,9 @@ def test_stubborn_sets_follow_one_interleaving_of_the_branches() -> None:
 def test_width_16_is_proved_deadlock_free_by_stubborn_sets_and_structurally() -> None:
     net = FJ.forkjoin(16)
     result = check_deadlock(net, por=True, progress=False)
-    assert result.holds and result.stats.method == "explicit+por"
+    # The depth-first probe along stubborn sets covers the reduced space at once.
+    assert result.holds and result.stats.method == "dfs+por"
+    assert find_deadlock_por(net).holds
     proof = prove_deadlock_free(net)
     assert proof is not None and proof.holds
 

@@ -93,7 +93,14 @@ def test_por_deadlock_kept_when_the_full_search_runs_out() -> None:
     r = check_deadlock(net, max_states=100)
     assert r.violated and r.details["shortest"] is False and r.trace is not None
     replays(net, r.trace)
-    assert check_deadlock(net, max_states=100, por=False).inconclusive
+    assert r.shortest is False
+    # The breadth-first search alone runs out; beside it, the depth-first one goes deep.
+    assert check_deadlock(net, max_states=100, por=False, dfs=False).inconclusive
+    deep = check_deadlock(net, max_states=100, por=False)
+    assert deep.violated and deep.shortest is False and deep.trace is not None
+    replays(net, deep.trace)
+    assert [(r.method, r.outcome) for r in deep.runs] == [("dfs", "violated"),
+                                                          ("explicit", "stopped")]
 
 
 def test_deadlock_of_an_unbounded_net_is_inconclusive() -> None:

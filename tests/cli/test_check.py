@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -43,6 +44,13 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, list[str],
     return code, out.splitlines(), err
 
 
+def ran_methods(ran: str) -> list[tuple[str, str]]:
+    """``(method, outcome)`` of each part of a ``; ran ...`` suffix."""
+    parts = ran.removesuffix(")").split(", ")
+    found = [re.fullmatch(r"(.+) (\d+\.\d\d) s (.+)", part) for part in parts]
+    return [(m.group(1), m.group(3)) for m in found if m is not None]
+
+
 def test_a_cycle_holds_structurally(cycle: str, capsys: pytest.CaptureFixture[str]) -> None:
     code, lines, err = run(capsys, cycle)
     assert code == 0 and err == ""
@@ -58,19 +66,26 @@ def test_without_structural_proofs_the_searches_decide(
     code, lines, _ = run(capsys, cycle, "--no-structural", "--property",
                          "deadlock,safe,live,reversible")
     assert code == 0
-    assert lines == ["cycle: deadlock   holds  (reduced search, 2 states)",
-                     "cycle: safe       holds  (full search, 2 states)",
+    assert lines == ["cycle: deadlock   holds  (reduced depth-first search, 2 states)",
+                     "cycle: safe       holds  (depth-first search, 2 states)",
                      "cycle: live       holds  (reduced search, 2 states)",
                      "cycle: reversible holds  (full search, 2 states)"]
     code, lines, _ = run(capsys, cycle, "--no-structural", "--no-por", "--property", "deadlock")
-    assert lines == ["cycle: deadlock   holds  (full search, 2 states)"]
+    assert lines == ["cycle: deadlock   holds  (depth-first search, 2 states)"]
 
 
 def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFixture[str]) -> None:
     code, lines, _ = run(capsys, stuck, "--property", "deadlock,live")
     assert code == 1
-    assert lines == [
-        "stuck: deadlock   violated after 2 steps  (full search, 3 states)",
+    head, ran = lines[0].split("; ran ")
+    assert head == "stuck: deadlock   violated after 2 steps  (full search, 3 states"
+    # The portfolio's methods in turn: the proofs fail, the depth-first search finds the
+    # deadlock, the full search shortens its trace (here it already was shortest).
+    assert ran_methods(ran) == [
+        ("siphon-trap", "no proof"), ("state-equation", "no proof"),
+        ("reduced depth-first search", "violated"), ("full search", "shortened")]
+    assert lines[1:] == [
+
         "    1. a fired",
         "    2. b fired",
         "  dead marking:",
@@ -111,7 +126,8 @@ def test_a_budget_gives_inconclusive(tmp_path: Path, capsys: pytest.CaptureFixtu
     argv = [pnml(tmp_path, toggles), "--property", "deadlock", "--max-states", "50",
             "--no-structural"]
     code, lines, _ = run(capsys, *argv)
-    assert code == 0 and lines == ["toggles: deadlock   holds  (reduced search, 12 states)"]
+    assert code == 0 and lines == ["toggles: deadlock   holds  (reduced depth-first search, "
+                                   "12 states)"]
     code, lines, _ = run(capsys, *argv, "--no-por")
     assert code == 3
     assert lines[0].startswith("toggles: deadlock   inconclusive: ")
@@ -200,9 +216,16 @@ def test_kanban_is_proved_deadlock_free_without_exploring(
 def test_a_reduced_trace_says_when_it_may_not_be_shortest(
     mcc_models: dict[str, MccModel], capsys: pytest.CaptureFixture[str]
 ) -> None:
-    # The reduced search finds a deadlock in 65536 states; the full one runs out first.
+    # The reduced depth-first search finds a deadlock in 17 states (the reduced
+    # breadth-first one in 65536); the full one runs out before it confirms the shortest.
     path = str(mcc_models["Referendum-PT-0015"].path)
     code, lines, _ = run(capsys, path, "--property", "deadlock", "--max-states", "70000")
     assert code == 1
-    assert lines[0].endswith("violated after 16 steps  (reduced search, 65536 states; "
-                             "a shorter trace may exist)")
+    assert ("violated after 16 steps  (reduced depth-first search, 17 states; "
+            "a shorter trace may exist; ran ") in lines[0]
+    assert ran_methods(lines[0].split("; ran ")[1])[-1] == ("full search", "stopped")
+    code, lines, _ = run(capsys, path, "--property", "deadlock", "--max-states", "70000",
+                         "--json")
+    record = json.loads(lines[0])
+    assert record["shortest"] is False and record["method"] == "dfs+por"
+    assert [m["outcome"] for m in record["methods"]][-2:] == ["violated", "stopped"]

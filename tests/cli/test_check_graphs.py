@@ -47,6 +47,14 @@ FIG_TRACE = [
 ]
 
 
+def without_runs(lines: list[str]) -> list[str]:
+    """The lines with the ``; ran ...`` list of methods cut from the verdict lines, after
+    checking that a depth-first search found the deadlock and the full search shortened it."""
+    head, ran = lines[0].split("; ran ")
+    assert "depth-first search" in ran and ran.endswith(" s shortened)"), ran
+    return [head + ")", *lines[1:]]
+
+
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, list[str], str]:
     code = main(["check", *argv])
     out, err = capsys.readouterr()
@@ -95,13 +103,13 @@ def test_figure_3_17_forced_pruning_deadlocks_with_a_trace_in_graph_terms(
 ) -> None:
     code, lines, err = run(capsys, FIG, "--prune", "relay")
     assert (code, err) == (1, "")
-    assert lines == FIG_TRACE
+    assert without_runs(lines) == FIG_TRACE
 
 
 def test_figure_3_17_reduced_and_full_search_agree(capsys: pytest.CaptureFixture[str]) -> None:
     code, lines, _ = run(capsys, FIG, "--prune", "relay", "--no-structural", "--no-por",
                          "--property", "deadlock")
-    assert code == 1 and lines == FIG_TRACE[:-1]
+    assert code == 1 and without_runs(lines) == FIG_TRACE[:-1]
 
 
 def test_figure_3_17_as_json(capsys: pytest.CaptureFixture[str]) -> None:

@@ -1,0 +1,492 @@
+"""A portfolio of methods under one budget: structural proofs, reduced, full and depth-first search.
+
+No method is best on every net.  A structural proof answers instantly or never; a
+breadth-first search (reduced by stubborn sets, or full) proves absence of a violation
+fastest and gives shortest witnesses, but must store whole levels before it goes deeper;
+a depth-first search reaches a deep violation after storing little more than its path.
+Run one after the other with a budget each, the first can spend the budget of the one that
+would answer.  So they share **one** deadline and memory budget:
+
+1. On a small net (up to ``_SMALL`` places and transitions) the structural proofs go
+   first, each with a short slice of the budget: z3 answers them in milliseconds there.
+2. A depth-first probe follows stubborn sets (full successor sets without ``por``) for a
+   few tens of milliseconds.  It decides shallow and small cases outright, and it
+   measures how much stubborn sets reduce: the share of enabled transitions it followed.
+3. The main search is breadth-first: reduced when the probe saw stubborn sets reduce
+   (``followed / enabled < _REDUCES``), full otherwise.  After each of its chunks the
+   other methods get their share of the time spent so far: the depth-first search
+   ``_DFS_SHARE`` and the structural proofs ``_STRUCTURAL_SHARE`` (retried with a doubled
+   z3 timeout each time, on nets where they did not go first).  The main search thus keeps
+   at least ``1 - _DFS_SHARE - _STRUCTURAL_SHARE`` of the time.
+4. A violation found by a method whose witnesses need not be shortest is reported at once
+   (``on_found``, after ``_NOTIFY_AFTER`` seconds of shortening) and then shortened by the
+   full breadth-first search, bounded by the witness's length, in the time left; the
+   result says whether the trace is the shortest (:attr:`Result.shortest`).
+5. Where the main search stops on a budget other than time (states, memory, an unbounded
+   net) the depth-first search goes on with the time left.
+
+Answers stay exact: ``holds`` only from a proof or a complete (reduced) exploration,
+``violated`` only with a trace that fires on the net, otherwise ``inconclusive``.
+:attr:`Result.runs` says which methods ran, for how long, and with what outcome.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from petriflow.check._dfs import DepthFirst
+from petriflow.check._explore import Budget, Search, search
+from petriflow.check._result import Result, Run, Stats, Trace, Verdict
+from petriflow.nets import Marking, Net, fire_sequence
+
+__all__ = ["check_deadlock_portfolio", "check_safe_portfolio"]
+
+IntArray = np.ndarray
+#: Places plus transitions up to which structural proofs go first.
+_SMALL = 200
+#: Seconds of the depth-first probe (and at most this share of a timeout).
+_PROBE = 0.03
+_PROBE_SHARE = 0.02
+#: Shares of the main search's elapsed time that the other methods get.
+_DFS_SHARE = 0.08
+_STRUCTURAL_SHARE = 0.05
+#: The first z3 timeout of a structural proof run from the main search.
+_FIRST_PROOF = 0.05
+#: A probe that followed fewer than this share of the enabled transitions reduces.
+_REDUCES = 0.9
+#: Seconds of shortening after which a violation already found is reported.
+_NOTIFY_AFTER = 1.0
+#: Seconds the depth-first search at least goes on after the main search stopped short.
+_GO_ON = 0.2
+#: The share of the memory budget the depth-first search may hold.
+_DFS_MEMORY = 4
+
+Proof = Callable[[Net, float | None], Result | None]
+
+
+class _Decided(Exception):
+    """Raised from a tick to stop the main search: another method decided."""
+
+    def __init__(self, result: Result) -> None:
+        super().__init__(result.verdict.value)
+        self.result = result
+
+
+class _Clock:
+    """The one deadline of a check."""
+
+    def __init__(self, timeout: float | None) -> None:
+        self.start = time.monotonic()
+        self.end = None if timeout is None else self.start + timeout
+
+    def left(self) -> float | None:
+        return None if self.end is None else max(0.0, self.end - time.monotonic())
+
+    def elapsed(self) -> float:
+        return time.monotonic() - self.start
+
+    def slice(self, seconds: float, share: float) -> float:
+        """``seconds``, or ``share`` of what is left if that is less."""
+        left = self.left()
+        return seconds if left is None else max(1e-3, min(seconds, share * left))
+
+
+class _Structural:
+    """Structural proofs tried in turn; one given up as inapplicable is not asked again."""
+
+    def __init__(self, proofs: list[tuple[str, Proof]]) -> None:
+        self.todo = list(proofs)
+        self.timeouts = {name: _FIRST_PROOF for name, _ in proofs}
+        self.spent = 0.0
+
+    @property
+    def done(self) -> bool:
+        return not self.todo
+
+    def attempt(self, net: Net, limit: float | None, runs: list[Run]) -> Result | None:
+        """Try each remaining proof once (z3 bounded by ``limit``, else its own timeout)."""
+        for name, proof in list(self.todo):
+            timeout = self.timeouts[name] if limit is None else limit
+            started = time.monotonic()
+            answer = proof(net, timeout)
+            took = time.monotonic() - started
+            self.spent += took
+            if answer is not None:
+                runs.append(Run(answer.stats.method, took, "holds"))
+                return answer
+            # z3 keeps to its timeout, so a quicker "no" is a definite one.
+            timed_out = took >= 0.9 * timeout
+            runs.append(Run(f"structural:{name}", took, "stopped" if timed_out else "no proof"))
+            if timed_out:
+                self.timeouts[name] = 2 * timeout
+            else:
+                self.todo.remove((name, proof))
+        return None
+
+
+class _Portfolio:
+    """One check of one net: the methods, their shares and what each found."""
+
+    def __init__(
+        self,
+        net: Net,
+        name: str,
+        budget: Budget,
+        clock: _Clock,
+        dfs: DepthFirst | None,
+        structural: _Structural | None,
+        on_found: Callable[[Result], None] | None,
+    ) -> None:
+        self.net = net
+        self.name = name
+        self.budget = budget
+        self.clock = clock
+        self.dfs = dfs
+        self.structural = structural
+        self.on_found = on_found
+        self.runs: list[Run] = []
+        self.dfs_seconds = 0.0
+        #: A violation found by a method whose trace need not be shortest.
+        self.found: Result | None = None
+        self.found_at = 0.0
+        self.notified = False
+        self.main_start = 0.0
+        self.main_is_full = False
+
+    # -- the depth-first search --------------------------------------------------------
+
+    def run_dfs(self, seconds: float | None) -> Result | None:
+        """Give the depth-first search ``seconds`` (``None``: until it stops); its answer."""
+        dfs = self.dfs
+        if dfs is None or dfs.done:
+            return None
+        deadline = None if seconds is None else time.monotonic() + seconds
+        if self.clock.end is not None:
+            deadline = self.clock.end if deadline is None else min(deadline, self.clock.end)
+        before = dfs.seconds
+        dfs.run(deadline)
+        self.dfs_seconds += dfs.seconds - before
+        return self.dfs_answer()
+
+    def dfs_answer(self) -> Result | None:
+        dfs = self.dfs
+        if dfs is None:
+            return None
+        stats = Stats(dfs.states, dfs.edges, dfs.seconds, dfs.peak_bytes, dfs.method)
+        if dfs.trace is not None:
+            return Result(self.name, Verdict.VIOLATED, stats, trace=dfs.trace,
+                          details={"shortest": False}, shortest=False)
+        if dfs.complete:
+            return Result(self.name, Verdict.HOLDS, stats)
+        return None
+
+    def dfs_run(self, outcome: str) -> Run:
+        dfs = self.dfs
+        if dfs is None:
+            raise AssertionError("no depth-first search ran")
+        return Run(dfs.method, self.dfs_seconds, outcome, dfs.states)
+
+    # -- the tick between chunks of the main search ------------------------------------
+
+    def tick(self) -> None:
+        now = time.monotonic()
+        if self.found is not None:
+            if (not self.notified and self.on_found is not None
+                    and now - self.found_at > _NOTIFY_AFTER):
+                self.notified = True
+                self.on_found(self.found)
+            return
+        spent = now - self.main_start
+        if self.dfs is not None and not self.dfs.done:
+            owed = _DFS_SHARE * spent - self.dfs_seconds
+            if owed > 2e-3:
+                answer = self.run_dfs(owed)
+                if answer is not None:
+                    self.decided(answer)
+        if self.structural is not None and not self.structural.done:
+            owed = _STRUCTURAL_SHARE * spent - self.structural.spent
+            pending = min(self.structural.timeouts[n] for n, _ in self.structural.todo)
+            if owed >= pending:
+                proof = self.structural.attempt(self.net, None, self.runs)
+                if proof is not None:
+                    raise _Decided(proof)
+
+    def decided(self, answer: Result) -> None:
+        """Another method decided during the main search."""
+        if answer.holds or not self.main_is_full:
+            raise _Decided(answer)
+        # The main search is the full breadth-first one: it goes on, as the shortening.
+        self.found = answer
+        self.found_at = time.monotonic()
+
+
+def _merge_runs(result: Result, runs: list[Run]) -> Result:
+    return replace(result, runs=tuple(runs))
+
+
+def _shorten(
+    p: _Portfolio,
+    found: Result,
+    run_full: Callable[[Budget, Callable[[], None] | None], Search],
+    witness: Callable[[Search], Trace | None],
+) -> Result:
+    """Replace ``found``'s trace by a shortest one, within the time left."""
+    if found.trace is None:
+        raise AssertionError("only a violation with a trace is shortened")
+    p.found = found
+    p.found_at = time.monotonic()
+    left = p.clock.left()
+    if left is not None and left <= 0:
+        return _merge_runs(found, p.runs)
+    # A dead marking at depth d shows when level d is expanded: d + 1 levels.
+    budget = Budget(p.budget.max_states, left, p.budget.max_memory, len(found.trace) + 1)
+    started = time.monotonic()
+    s = run_full(budget, p.tick)
+    trace = witness(s)
+    took = time.monotonic() - started
+    if trace is not None:
+        p.runs.append(Run("explicit", took, "shortened", s.states))
+        return _merge_runs(Result(p.name, Verdict.VIOLATED, _stats(s), trace=trace,
+                                  details=dict(found.details, shortest=True),
+                                  shortest=True), p.runs)
+    if s.complete or (s.reason is not None and "max_depth" in s.reason):
+        raise AssertionError(f"the breadth-first search found no witness within the "
+                             f"{len(found.trace)} steps of the one found")
+    p.runs.append(Run("explicit", took, "stopped", s.states))
+    return _merge_runs(replace(found, reason=s.reason), p.runs)
+
+
+def _more(clock: _Clock) -> float | None:
+    """How long the depth-first search goes on after the main search stopped on a budget
+    other than time: the time left, or without a timeout as long again as the check took
+    so far (at least ``_GO_ON`` seconds), so that it ends."""
+    return clock.left() if clock.end is not None else max(clock.elapsed(), _GO_ON)
+
+
+def _stats(s: Search) -> Stats:
+    return Stats(states=s.states, edges=s.edges, seconds=s.seconds, peak_bytes=s.peak_bytes,
+                 method="explicit")
+
+
+def _check_trace(net: Net, trace: Trace) -> None:
+    if fire_sequence(net, trace.transitions) != trace.final:
+        raise AssertionError(f"the witness of net {net.name!r} does not fire to its marking")
+
+
+# -- deadlocks -------------------------------------------------------------------------
+
+
+def check_deadlock_portfolio(
+    net: Net,
+    *,
+    mask: Callable[[IntArray], IntArray],
+    terminal: Callable[[Marking], bool] | None,
+    budget: Budget,
+    por: bool,
+    dfs: bool,
+    structural: bool,
+    progress: bool | None,
+    on_found: Callable[[Result], None] | None = None,
+) -> Result:
+    """Decide deadlock freedom with every method allowed, under ``budget``."""
+    from petriflow.check import _stubborn
+    from petriflow.check._linear import prove_deadlock_free_by_state_equation
+    from petriflow.check.structural import prove_deadlock_free
+
+    clock = _Clock(budget.timeout)
+    proofs: list[tuple[str, Proof]] = [
+        ("siphon-trap", lambda n, t: prove_deadlock_free(n, timeout=t)),
+        ("state-equation", lambda n, t: prove_deadlock_free_by_state_equation(n, timeout=t)),
+    ]
+    search_dfs = DepthFirst(net, "deadlock", terminal=terminal, reduced=por,
+                            max_states=budget.max_states,
+                            max_memory=(budget.max_memory or 0) // _DFS_MEMORY or None
+                            ) if dfs else None
+    p = _Portfolio(net, "deadlock", budget, clock, search_dfs,
+                   _Structural(proofs) if structural else None, on_found)
+    small = len(net.places) + len(net.transitions) <= _SMALL
+
+    def full(b: Budget, tick: Callable[[], None] | None) -> Search:
+        return search(net, b, progress=progress, deadlock=mask, cover=True, tick=tick)
+
+    def dead(s: Search) -> Trace | None:
+        if s.hit is None or s.hit.kind != "deadlock":
+            return None
+        trace = Trace(net, tuple(s.trace(s.hit.level, s.hit.index)),
+                      s.marking(s.hit.level, s.hit.index))
+        return trace
+
+    def violated(answer: Result) -> Result:
+        if answer.trace is None:
+            raise AssertionError("a deadlock comes with its trace")
+        _check_trace(net, answer.trace)
+        return _shorten(p, answer, full, dead)
+
+    if p.structural is not None and small:
+        proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
+        if proof is not None:
+            return _merge_runs(proof, p.runs)
+    reduces = por
+    if p.dfs is not None:
+        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE))
+        if answer is not None:
+            p.runs.append(p.dfs_run(answer.verdict.value))
+            return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
+        if por and p.dfs.enabled_sum:
+            reduces = p.dfs.followed_sum < _REDUCES * p.dfs.enabled_sum
+    p.main_start = time.monotonic()
+    left = clock.left()
+    main_budget = Budget(budget.max_states, left if left is None else max(left, 1e-3),
+                         budget.max_memory, budget.max_depth)
+    try:
+        if reduces:
+            main = _stubborn.find_deadlock_por(
+                net, terminal=terminal, max_states=budget.max_states, timeout=main_budget.timeout,
+                max_memory=budget.max_memory, tick=p.tick)
+            outcome = main.verdict.value if not main.inconclusive else "stopped"
+            p.runs.append(Run("explicit+por", time.monotonic() - p.main_start, outcome,
+                              main.stats.states))
+            if main.holds:
+                if p.dfs is not None:
+                    p.runs.append(p.dfs_run("stopped"))
+                return _merge_runs(main, p.runs)
+            if main.violated:
+                if p.dfs is not None:
+                    p.runs.append(p.dfs_run("stopped"))
+                return violated(main)
+            stopped_reason = main.reason
+            main_result: Result | None = main
+        else:
+            p.main_is_full = True
+            s = full(main_budget, p.tick)
+            trace = dead(s)
+            took = time.monotonic() - p.main_start
+            if p.found is not None:
+                # The depth-first search found a deadlock; this search went on to shorten it.
+                p.runs.append(p.dfs_run("violated"))
+                if trace is not None:
+                    p.runs.append(Run("explicit", took, "shortened", s.states))
+                    return _merge_runs(Result("deadlock", Verdict.VIOLATED, _stats(s),
+                                              trace=trace, shortest=True), p.runs)
+                p.runs.append(Run("explicit", took, "stopped", s.states))
+                return _merge_runs(replace(p.found, reason=s.reason), p.runs)
+            if trace is not None:
+                p.runs.append(Run("explicit", took, "violated", s.states))
+                if p.dfs is not None:
+                    p.runs.append(p.dfs_run("stopped"))
+                return _merge_runs(Result("deadlock", Verdict.VIOLATED, _stats(s), trace=trace,
+                                          shortest=True), p.runs)
+            if s.complete:
+                p.runs.append(Run("explicit", took, "holds", s.states))
+                if p.dfs is not None:
+                    p.runs.append(p.dfs_run("stopped"))
+                return _merge_runs(Result("deadlock", Verdict.HOLDS, _stats(s)), p.runs)
+            p.runs.append(Run("explicit", took, "stopped", s.states))
+            stopped_reason = s.reason
+            main_result = Result("deadlock", Verdict.INCONCLUSIVE, _stats(s), reason=s.reason)
+    except _Decided as stop:
+        took = time.monotonic() - p.main_start
+        p.runs.append(Run("explicit+por" if reduces else "explicit", took, "stopped"))
+        answer = stop.result
+        if answer.stats.method.startswith("structural:"):
+            if p.dfs is not None:
+                p.runs.append(p.dfs_run("stopped"))
+            return _merge_runs(answer, p.runs)
+        p.runs.append(p.dfs_run(answer.verdict.value))
+        return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
+    # The main search stopped on a budget: the depth-first search may still decide.
+    if p.dfs is not None and not p.dfs.done and (clock.left() is None or clock.left()):
+        answer = p.run_dfs(_more(clock))
+        if answer is not None:
+            p.runs.append(p.dfs_run(answer.verdict.value))
+            return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
+    if p.dfs is not None:
+        p.runs.append(p.dfs_run("stopped"))
+    if main_result is None:
+        raise AssertionError("the main search left no answer")
+    return _merge_runs(replace(main_result, reason=stopped_reason), p.runs)
+
+
+# -- 1-safety and bounds ---------------------------------------------------------------
+
+
+def check_safe_portfolio(
+    net: Net,
+    *,
+    full_check: Callable[[Budget, Callable[[], None] | None], Result],
+    budget: Budget,
+    dfs: bool,
+    structural: bool,
+) -> Result:
+    """Decide 1-safety: the invariant proof, a depth-first search and ``full_check`` (the
+    breadth-first search, which also shortens) under ``budget``."""
+    from petriflow.check.structural import prove_safe
+
+    clock = _Clock(budget.timeout)
+    proofs: list[tuple[str, Proof]] = [("invariant", lambda n, t: prove_safe(n, timeout=t))]
+    search_dfs = DepthFirst(net, "bound", k=1, max_states=budget.max_states,
+                            max_memory=(budget.max_memory or 0) // _DFS_MEMORY or None
+                            ) if dfs else None
+    p = _Portfolio(net, "safe", budget, clock, search_dfs,
+                   _Structural(proofs) if structural else None, None)
+    small = len(net.places) + len(net.transitions) <= _SMALL
+    if p.structural is not None and small:
+        proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
+        if proof is not None:
+            return _merge_runs(proof, p.runs)
+    found: Result | None = None
+    if p.dfs is not None:
+        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE))
+        if answer is not None:
+            p.runs.append(p.dfs_run(answer.verdict.value))
+            if answer.holds:
+                return _merge_runs(replace(answer, property="safe"), p.runs)
+            found = answer
+    p.main_start = time.monotonic()
+    p.main_is_full = True
+    if found is not None:
+        p.found, p.found_at = found, time.monotonic()
+    left = clock.left()
+    main_budget = Budget(budget.max_states, left if left is None else max(left, 1e-3),
+                         budget.max_memory, budget.max_depth)
+    try:
+        result = full_check(main_budget, p.tick)
+    except _Decided as stop:
+        p.runs.append(Run("explicit", time.monotonic() - p.main_start, "stopped"))
+        if p.dfs is not None:
+            p.runs.append(p.dfs_run(stop.result.verdict.value if not
+                                    stop.result.stats.method.startswith("structural:")
+                                    else "stopped"))
+        return _merge_runs(replace(stop.result, property="safe"), p.runs)
+    took = time.monotonic() - p.main_start
+    found = found or p.found
+    if result.inconclusive and found is not None and found.trace is not None:
+        p.runs.append(Run("explicit", took, "stopped", result.stats.states))
+        place = net.places[int(np.argmax(found.trace.final))].name
+        return _merge_runs(replace(found, property="safe", reason=result.reason,
+                                   details={"k": 1, "place": place, "shortest": False}),
+                           p.runs)
+    if found is not None and result.violated:
+        p.runs.append(Run("explicit", took, "shortened", result.stats.states))
+        return _merge_runs(replace(result, shortest=True), p.runs)
+    outcome = result.verdict.value if not result.inconclusive else "stopped"
+    p.runs.append(Run("explicit", took, outcome, result.stats.states))
+    if result.inconclusive and p.dfs is not None and not p.dfs.done:
+        answer = p.run_dfs(_more(clock))
+        if answer is not None:
+            p.runs.append(p.dfs_run(answer.verdict.value))
+            if answer.holds:
+                return _merge_runs(replace(answer, property="safe"), p.runs)
+            if answer.trace is not None:
+                place = net.places[int(np.argmax(answer.trace.final))].name
+                return _merge_runs(replace(answer, property="safe",
+                                           details={"k": 1, "place": place,
+                                                    "shortest": False}), p.runs)
+    elif p.dfs is not None:
+        p.runs.append(p.dfs_run("stopped"))
+    shortest = True if result.violated else None
+    return _merge_runs(replace(result, shortest=shortest), p.runs)
