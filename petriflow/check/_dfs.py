@@ -42,7 +42,7 @@ __all__ = ["DepthFirst"]
 #: Estimated bytes one visited marking costs beyond the marking itself (its set entry).
 _ENTRY_BYTES = 72
 #: Firings between two looks at the clock.
-_CHECK_EVERY = 512
+_CHECK_EVERY = 64
 
 MarkingPredicate = Callable[[Marking], bool]
 GOALS = ("deadlock", "bound", "predicate")

@@ -629,11 +629,11 @@ class Search:
         cover: bool = False,
         until_all_fired: bool = False,
         start: float | None = None,
-        tick: Callable[[], None] | None = None,
+        tick: Callable[[int], None] | None = None,
     ) -> None:
         self.net = net
-        #: Called after every chunk: a portfolio runs its other methods there, and stops
-        #: this search by raising.
+        #: Called with the states stored so far after every chunk: a portfolio runs its
+        #: other methods there, and stops this search by raising.
         self.tick = tick
         self.budget = budget
         self.rep: _Rep = _Bits(net, hashed) if bits else _Counts(net, hashed)
@@ -795,7 +795,7 @@ class Search:
                     self._stop(reason)
                     return self._finish()
                 if self.tick is not None:
-                    self.tick()
+                    self.tick(self.states)
                 self.progress.update(self.states, len(frontier), level)
             merged = np.concatenate(parts)
             if rep.kind == "counts":
@@ -913,7 +913,7 @@ def search(
     cover: bool = False,
     until_all_fired: bool = False,
     counts: bool = False,
-    tick: Callable[[], None] | None = None,
+    tick: Callable[[int], None] | None = None,
 ) -> Search:
     """Run a search on the fastest representation that is exact for ``net``.
 

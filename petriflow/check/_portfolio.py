@@ -9,15 +9,16 @@ would answer.  So they share **one** deadline and memory budget:
 
 1. On a small net (up to ``_SMALL`` places and transitions) the structural proofs go
    first, each with a short slice of the budget: z3 answers them in milliseconds there.
-2. A depth-first probe follows stubborn sets (full successor sets without ``por``) for a
-   few tens of milliseconds.  It decides shallow and small cases outright, and it
-   measures how much stubborn sets reduce: the share of enabled transitions it followed.
-3. The main search is breadth-first: reduced when the probe saw stubborn sets reduce
-   (``followed / enabled < _REDUCES``), full otherwise.  After each of its chunks the
-   other methods get their share of the time spent so far: the depth-first search
-   ``_DFS_SHARE`` and the structural proofs ``_STRUCTURAL_SHARE`` (retried with a doubled
-   z3 timeout each time, on nets where they did not go first).  The main search thus keeps
-   at least ``1 - _DFS_SHARE - _STRUCTURAL_SHARE`` of the time.
+2. A full breadth-first search runs for ``_PROBE`` seconds: it settles small spaces, with
+   shortest traces.  Then a depth-first probe as long, along stubborn sets (full
+   successor sets without ``por``): it decides shallow and small reduced cases.
+3. The main search is breadth-first: reduced when stubborn sets thin the space enough to
+   pay for their cost per marking, full otherwise (:func:`_probe_reduction`).  After each
+   of its chunks the other methods get their share of the time spent so far: the
+   depth-first search ``_DFS_SHARE`` (up to ``_DFS_MOST`` while it stores markings faster
+   than the main search does: both then explore alike, and the faster is the likelier to
+   finish) and the structural proofs ``_STRUCTURAL_SHARE`` (retried with a doubled z3
+   timeout each time, on nets where they did not go first).
 4. A violation found by a method whose witnesses need not be shortest is reported at once
    (``on_found``, after ``_NOTIFY_AFTER`` seconds of shortening) and then shortened by the
    full breadth-first search, bounded by the witness's length, in the time left; the
@@ -41,6 +42,7 @@ import numpy as np
 from petriflow.check._dfs import DepthFirst
 from petriflow.check._explore import Budget, Search, search
 from petriflow.check._result import Result, Run, Stats, Trace, Verdict
+from petriflow.check._stubborn_bfs import reduced_search
 from petriflow.nets import Marking, Net, fire_sequence
 
 __all__ = ["check_deadlock_portfolio", "check_safe_portfolio"]
@@ -49,15 +51,16 @@ IntArray = np.ndarray
 #: Places plus transitions up to which structural proofs go first.
 _SMALL = 200
 #: Seconds of the depth-first probe (and at most this share of a timeout).
-_PROBE = 0.03
+_PROBE = 0.01
 _PROBE_SHARE = 0.02
 #: Shares of the main search's elapsed time that the other methods get.
 _DFS_SHARE = 0.08
+_DFS_MOST = 0.5
 _STRUCTURAL_SHARE = 0.05
 #: The first z3 timeout of a structural proof run from the main search.
 _FIRST_PROOF = 0.05
-#: A probe that followed fewer than this share of the enabled transitions reduces.
-_REDUCES = 0.9
+#: How many times deeper the reduced probe must get to be chosen.
+_THINNER = 2
 #: Seconds of shortening after which a violation already found is reported.
 _NOTIFY_AFTER = 1.0
 #: Seconds the depth-first search at least goes on after the main search stopped short.
@@ -192,7 +195,20 @@ class _Portfolio:
 
     # -- the tick between chunks of the main search ------------------------------------
 
-    def tick(self) -> None:
+    def share(self, main_states: int, spent: float) -> float:
+        """The depth-first search's share of the time: ``_DFS_SHARE``, or more (up to
+        ``_DFS_MOST``) while it stores markings faster than the main search, as on a
+        reduced space that is one long narrow path, where levels hold a marking or two."""
+        dfs = self.dfs
+        if dfs is None or dfs.seconds <= 0 or spent <= 0:
+            return _DFS_SHARE
+        own = dfs.states / dfs.seconds
+        # The wall time since the main search started holds the others' slices too.
+        others = self.dfs_seconds + (self.structural.spent if self.structural else 0.0)
+        main = main_states / max(spent - others, 1e-6)
+        return min(_DFS_MOST, max(_DFS_SHARE, own / (own + main) if own + main else 0.0))
+
+    def tick(self, main_states: int) -> None:
         now = time.monotonic()
         if self.found is not None:
             if (not self.notified and self.on_found is not None
@@ -202,7 +218,8 @@ class _Portfolio:
             return
         spent = now - self.main_start
         if self.dfs is not None and not self.dfs.done:
-            owed = _DFS_SHARE * spent - self.dfs_seconds
+            share = self.share(main_states, spent)
+            owed = share * spent - self.dfs_seconds
             if owed > 2e-3:
                 answer = self.run_dfs(owed)
                 if answer is not None:
@@ -231,7 +248,7 @@ def _merge_runs(result: Result, runs: list[Run]) -> Result:
 def _shorten(
     p: _Portfolio,
     found: Result,
-    run_full: Callable[[Budget, Callable[[], None] | None], Search],
+    run_full: Callable[[Budget, Callable[[int], None] | None], Search],
     witness: Callable[[Search], Trace | None],
 ) -> Result:
     """Replace ``found``'s trace by a shortest one, within the time left."""
@@ -280,6 +297,32 @@ def _check_trace(net: Net, trace: Trace) -> None:
 # -- deadlocks -------------------------------------------------------------------------
 
 
+def _probe_reduction(
+    net: Net, terminal: Callable[[Marking], bool] | None, clock: _Clock, budget: Budget,
+    full: Search, runs: list[Run],
+) -> Result | bool:
+    """Whether stubborn sets thin the space enough to pay for their cost per marking.
+
+    ``full`` is the full search's probe; the reduced search runs on as many markings (at
+    most ``_PROBE`` seconds), and is chosen when it got at least ``_THINNER`` times as deep
+    on as many markings: its levels are then that much narrower.  A probe that decides
+    (a small reduced space) answers instead.
+    """
+    started = time.monotonic()
+    reduced = reduced_search(net, terminal=terminal, max_states=max(1, full.states),
+                             timeout=clock.slice(_PROBE, _PROBE_SHARE),
+                             max_memory=budget.max_memory)
+    runs.append(Run("explicit+por", time.monotonic() - started,
+                    "stopped" if reduced.inconclusive else reduced.verdict.value,
+                    reduced.stats.states))
+    if not reduced.inconclusive:
+        return reduced
+    depth = reduced.details.get("levels")
+    # The full search's depth on as many markings as the reduced one stored.
+    full_depth = int(np.searchsorted(np.asarray(full.offsets), reduced.stats.states))
+    return isinstance(depth, int) and depth >= _THINNER * max(1, full_depth)
+
+
 def check_deadlock_portfolio(
     net: Net,
     *,
@@ -293,7 +336,6 @@ def check_deadlock_portfolio(
     on_found: Callable[[Result], None] | None = None,
 ) -> Result:
     """Decide deadlock freedom with every method allowed, under ``budget``."""
-    from petriflow.check import _stubborn
     from petriflow.check._linear import prove_deadlock_free_by_state_equation
     from petriflow.check.structural import prove_deadlock_free
 
@@ -310,7 +352,7 @@ def check_deadlock_portfolio(
                    _Structural(proofs) if structural else None, on_found)
     small = len(net.places) + len(net.transitions) <= _SMALL
 
-    def full(b: Budget, tick: Callable[[], None] | None) -> Search:
+    def full(b: Budget, tick: Callable[[int], None] | None) -> Search:
         return search(net, b, progress=progress, deadlock=mask, cover=True, tick=tick)
 
     def dead(s: Search) -> Trace | None:
@@ -330,21 +372,39 @@ def check_deadlock_portfolio(
         proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
         if proof is not None:
             return _merge_runs(proof, p.runs)
-    reduces = por
+    # A full search of a few milliseconds settles small spaces, with a shortest trace.
+    started = time.monotonic()
+    first = full(Budget(budget.max_states, clock.slice(_PROBE, _PROBE_SHARE),
+                        budget.max_memory), None)
+    trace = dead(first)
+    took = time.monotonic() - started
+    if trace is not None or first.complete:
+        p.runs.append(Run("explicit", took, "holds" if trace is None else "violated",
+                          first.states))
+        verdict = Verdict.HOLDS if trace is None else Verdict.VIOLATED
+        return _merge_runs(Result("deadlock", verdict, _stats(first), trace=trace,
+                                  shortest=None if trace is None else True), p.runs)
+    p.runs.append(Run("explicit", took, "stopped", first.states))
+    reduces = False
     if p.dfs is not None:
         answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE))
         if answer is not None:
             p.runs.append(p.dfs_run(answer.verdict.value))
             return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
-        if por and p.dfs.enabled_sum:
-            reduces = p.dfs.followed_sum < _REDUCES * p.dfs.enabled_sum
+    if por:
+        probe = _probe_reduction(net, terminal, clock, budget, first, p.runs)
+        if isinstance(probe, Result):
+            if p.dfs is not None:
+                p.runs.append(p.dfs_run("stopped"))
+            return _merge_runs(probe, p.runs) if probe.holds else violated(probe)
+        reduces = probe
     p.main_start = time.monotonic()
     left = clock.left()
     main_budget = Budget(budget.max_states, left if left is None else max(left, 1e-3),
                          budget.max_memory, budget.max_depth)
     try:
         if reduces:
-            main = _stubborn.find_deadlock_por(
+            main = reduced_search(
                 net, terminal=terminal, max_states=budget.max_states, timeout=main_budget.timeout,
                 max_memory=budget.max_memory, tick=p.tick)
             outcome = main.verdict.value if not main.inconclusive else "stopped"
@@ -417,7 +477,7 @@ def check_deadlock_portfolio(
 def check_safe_portfolio(
     net: Net,
     *,
-    full_check: Callable[[Budget, Callable[[], None] | None], Result],
+    full_check: Callable[[Budget, Callable[[int], None] | None], Result],
     budget: Budget,
     dfs: bool,
     structural: bool,

@@ -309,7 +309,7 @@ def _search(
     max_memory: int | None,
     proviso: bool,
     started: float,
-    tick: Callable[[], None] | None = None,
+    tick: Callable[[int], None] | None = None,
 ) -> Result:
     net = engine.net
     deadline = None if timeout is None else started + timeout
@@ -345,7 +345,7 @@ def _search(
             if deadline is not None and time.monotonic() > deadline:
                 return inconclusive(f"timeout={timeout:g} s reached")
             if tick is not None:
-                tick()
+                tick(len(states))
         enabled = engine.enabled(m)
         seen_enabled |= enabled
         if not enabled:
@@ -393,7 +393,7 @@ def find_deadlock_por(
     timeout: float | None = None,
     max_memory: int | None = None,
     proviso: bool = False,
-    tick: Callable[[], None] | None = None,
+    tick: Callable[[int], None] | None = None,
 ) -> Result:
     """Search for a reachable deadlock over the stubborn-set reduced state space.
 
@@ -414,8 +414,8 @@ def find_deadlock_por(
         Add the cycle proviso, which also preserves fireability of every transition
         (``details["enabled"]``); see the module docstring.
     tick : callable, optional
-        Called every few hundred markings: a portfolio runs its other methods there and
-        stops this search by raising.
+        Called with the markings visited so far, every few hundred of them: a portfolio
+        runs its other methods there and stops this search by raising.
 
     Returns
     -------

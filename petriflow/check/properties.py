@@ -327,7 +327,7 @@ def check_safe(
     if not dfs and not structural:
         return _bounded(net, 1, "safe", budget, progress)
 
-    def full_check(b: Budget, tick: Callable[[], None] | None) -> Result:
+    def full_check(b: Budget, tick: Callable[[int], None] | None) -> Result:
         return _bounded(net, 1, "safe", b, progress, tick)
 
     return check_safe_portfolio(net, full_check=full_check, budget=budget, dfs=dfs,
@@ -335,7 +335,7 @@ def check_safe(
 
 
 def _bounded(net: Net, k: int, name: str, budget: Budget, progress: bool | None,
-             tick: Callable[[], None] | None = None) -> Result:
+             tick: Callable[[int], None] | None = None) -> Result:
     def over(level: int, counts: IntArray) -> int | None:
         bad = np.flatnonzero(counts.max(axis=1, initial=0) > k)
         return int(bad[0]) if len(bad) else None

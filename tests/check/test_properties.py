@@ -99,8 +99,8 @@ def test_por_deadlock_kept_when_the_full_search_runs_out() -> None:
     deep = check_deadlock(net, max_states=100, por=False)
     assert deep.violated and deep.shortest is False and deep.trace is not None
     replays(net, deep.trace)
-    assert [(r.method, r.outcome) for r in deep.runs] == [("dfs", "violated"),
-                                                          ("explicit", "stopped")]
+    assert [(r.method, r.outcome) for r in deep.runs] == [
+        ("explicit", "stopped"), ("dfs", "violated"), ("explicit", "stopped")]
 
 
 def test_deadlock_of_an_unbounded_net_is_inconclusive() -> None:

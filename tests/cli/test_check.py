@@ -66,12 +66,12 @@ def test_without_structural_proofs_the_searches_decide(
     code, lines, _ = run(capsys, cycle, "--no-structural", "--property",
                          "deadlock,safe,live,reversible")
     assert code == 0
-    assert lines == ["cycle: deadlock   holds  (reduced depth-first search, 2 states)",
+    assert lines == ["cycle: deadlock   holds  (full search, 2 states)",
                      "cycle: safe       holds  (depth-first search, 2 states)",
                      "cycle: live       holds  (reduced search, 2 states)",
                      "cycle: reversible holds  (full search, 2 states)"]
     code, lines, _ = run(capsys, cycle, "--no-structural", "--no-por", "--property", "deadlock")
-    assert lines == ["cycle: deadlock   holds  (depth-first search, 2 states)"]
+    assert lines == ["cycle: deadlock   holds  (full search, 2 states)"]
 
 
 def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFixture[str]) -> None:
@@ -79,11 +79,11 @@ def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFi
     assert code == 1
     head, ran = lines[0].split("; ran ")
     assert head == "stuck: deadlock   violated after 2 steps  (full search, 3 states"
-    # The portfolio's methods in turn: the proofs fail, the depth-first search finds the
-    # deadlock, the full search shortens its trace (here it already was shortest).
+    # The portfolio's methods in turn: the proofs fail, the full search's first
+    # milliseconds find the deadlock.
     assert ran_methods(ran) == [
         ("siphon-trap", "no proof"), ("state-equation", "no proof"),
-        ("reduced depth-first search", "violated"), ("full search", "shortened")]
+        ("full search", "violated")]
     assert lines[1:] == [
 
         "    1. a fired",
@@ -126,8 +126,10 @@ def test_a_budget_gives_inconclusive(tmp_path: Path, capsys: pytest.CaptureFixtu
     argv = [pnml(tmp_path, toggles), "--property", "deadlock", "--max-states", "50",
             "--no-structural"]
     code, lines, _ = run(capsys, *argv)
-    assert code == 0 and lines == ["toggles: deadlock   holds  (reduced depth-first search, "
-                                   "12 states)"]
+    head, ran = lines[0].split("; ran ")
+    assert code == 0 and head == "toggles: deadlock   holds  (reduced depth-first search, 12 states"
+    assert ran_methods(ran) == [("full search", "stopped"),
+                                ("reduced depth-first search", "holds")]
     code, lines, _ = run(capsys, *argv, "--no-por")
     assert code == 3
     assert lines[0].startswith("toggles: deadlock   inconclusive: ")

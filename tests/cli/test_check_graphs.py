@@ -48,10 +48,12 @@ FIG_TRACE = [
 
 
 def without_runs(lines: list[str]) -> list[str]:
-    """The lines with the ``; ran ...`` list of methods cut from the verdict lines, after
-    checking that a depth-first search found the deadlock and the full search shortened it."""
+    """The lines with the ``; ran ...`` list of methods cut from the first, after checking
+    that the full search decided."""
+    if "; ran " not in lines[0]:
+        return lines
     head, ran = lines[0].split("; ran ")
-    assert "depth-first search" in ran and ran.endswith(" s shortened)"), ran
+    assert ran.endswith(" s violated)") and "full search" in ran.rsplit(", ", 1)[-1], ran
     return [head + ")", *lines[1:]]
 
 
