@@ -41,6 +41,8 @@ __all__ = ["DepthFirst"]
 
 #: Estimated bytes one visited marking costs beyond the marking itself (its set entry).
 _ENTRY_BYTES = 72
+#: Seeds of stubborn sets tried per marking (those with the fewest dependents).
+_SEEDS = 3
 #: Firings between two looks at the clock.
 _CHECK_EVERY = 64
 
@@ -181,7 +183,7 @@ class DepthFirst:
             if self.terminal is None or not self.terminal(marking):
                 self._found(m)
                 return
-        follow = engine.stubborn(m, en) if self.reduced and en else en
+        follow = engine.stubborn(m, en, _SEEDS) if self.reduced and en else en
         self.enabled_sum += en.bit_count()
         self.followed_sum += follow.bit_count()
         self._enabled.append(en)

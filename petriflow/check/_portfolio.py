@@ -14,15 +14,19 @@ would answer.  So they share **one** deadline and memory budget:
    successor sets without ``por``): it decides shallow and small reduced cases.
 3. The main search is breadth-first: reduced when stubborn sets thin the space enough to
    pay for their cost per marking, full otherwise (:func:`_probe_reduction`).  After each
-   of its chunks the other methods get their share of the time spent so far: the
-   depth-first search ``_DFS_SHARE`` (up to ``_DFS_MOST`` while it stores markings faster
-   than the main search does: both then explore alike, and the faster is the likelier to
-   finish) and the structural proofs ``_STRUCTURAL_SHARE`` (retried with a doubled z3
-   timeout each time, on nets where they did not go first).
+   of its chunks the other methods get their share of the time spent so far.  The
+   depth-first search gets ``_DFS_SHARE``, more (up to ``_DFS_MOST``) while it stores
+   markings faster than the main search does (both then explore alike, and the faster is
+   the likelier to finish), and its first ``_DFS_GRACE`` seconds on top (a violation a
+   few hundred steps deep is then found in well under a second).  The structural proofs
+   get ``_STRUCTURAL_SHARE`` (retried with a doubled z3 timeout each time, on nets where
+   they did not go first).
 4. A violation found by a method whose witnesses need not be shortest is reported at once
    (``on_found``, after ``_NOTIFY_AFTER`` seconds of shortening) and then shortened by the
-   full breadth-first search, bounded by the witness's length, in the time left; the
-   result says whether the trace is the shortest (:attr:`Result.shortest`).
+   full breadth-first search, bounded by the witness's length, in the time left (without
+   a timeout: ``_SHORTEN`` seconds or ``_SHORTEN_FACTOR`` times as long as the check took
+   until then, whichever is longer); the result says whether the trace is the shortest
+   (:attr:`Result.shortest`).
 5. Where the main search stops on a budget other than time (states, memory, an unbounded
    net) the depth-first search goes on with the time left.
 
@@ -61,6 +65,13 @@ _STRUCTURAL_SHARE = 0.05
 _FIRST_PROOF = 0.05
 #: How many times deeper the reduced probe must get to be chosen.
 _THINNER = 2
+#: Without a timeout, a violation found is shortened for at most this many seconds, or
+#: this many times as long as it took to find it, whichever is longer.
+_SHORTEN = 5.0
+_SHORTEN_FACTOR = 2.0
+#: Seconds of the main search during which the depth-first search may take as much time
+#: again as the main search (its share comes on top).
+_DFS_GRACE = 0.25
 #: Seconds of shortening after which a violation already found is reported.
 _NOTIFY_AFTER = 1.0
 #: Seconds the depth-first search at least goes on after the main search stopped short.
@@ -104,7 +115,13 @@ class _Structural:
     def __init__(self, proofs: list[tuple[str, Proof]]) -> None:
         self.todo = list(proofs)
         self.timeouts = {name: _FIRST_PROOF for name, _ in proofs}
+        #: What each attempt last cost: z3 bounds its search, not the building of the query.
+        self.costs = {name: 0.0 for name, _ in proofs}
         self.spent = 0.0
+
+    def next_cost(self) -> float:
+        """The least time the next attempt is expected to take."""
+        return min(max(self.timeouts[n], self.costs[n]) for n, _ in self.todo)
 
     @property
     def done(self) -> bool:
@@ -118,6 +135,7 @@ class _Structural:
             answer = proof(net, timeout)
             took = time.monotonic() - started
             self.spent += took
+            self.costs[name] = took
             if answer is not None:
                 runs.append(Run(answer.stats.method, took, "holds"))
                 return answer
@@ -159,6 +177,9 @@ class _Portfolio:
         self.notified = False
         self.main_start = 0.0
         self.main_is_full = False
+        self.main_states = 0
+        #: Without a timeout, how long a violation found is shortened (see _shorten_limit).
+        self.shorten_limit = _SHORTEN
 
     # -- the depth-first search --------------------------------------------------------
 
@@ -209,25 +230,27 @@ class _Portfolio:
         return min(_DFS_MOST, max(_DFS_SHARE, own / (own + main) if own + main else 0.0))
 
     def tick(self, main_states: int) -> None:
+        self.main_states = main_states
         now = time.monotonic()
         if self.found is not None:
             if (not self.notified and self.on_found is not None
                     and now - self.found_at > _NOTIFY_AFTER):
                 self.notified = True
                 self.on_found(self.found)
+            if self.clock.end is None and now - self.found_at > self.shorten_limit:
+                raise _Decided(self.found)
             return
         spent = now - self.main_start
         if self.dfs is not None and not self.dfs.done:
             share = self.share(main_states, spent)
-            owed = share * spent - self.dfs_seconds
+            owed = share * spent + min(spent, _DFS_GRACE) - self.dfs_seconds
             if owed > 2e-3:
                 answer = self.run_dfs(owed)
                 if answer is not None:
                     self.decided(answer)
         if self.structural is not None and not self.structural.done:
             owed = _STRUCTURAL_SHARE * spent - self.structural.spent
-            pending = min(self.structural.timeouts[n] for n, _ in self.structural.todo)
-            if owed >= pending:
+            if owed >= self.structural.next_cost():
                 proof = self.structural.attempt(self.net, None, self.runs)
                 if proof is not None:
                     raise _Decided(proof)
@@ -239,6 +262,7 @@ class _Portfolio:
         # The main search is the full breadth-first one: it goes on, as the shortening.
         self.found = answer
         self.found_at = time.monotonic()
+        self.shorten_limit = max(_SHORTEN, _SHORTEN_FACTOR * self.clock.elapsed())
 
 
 def _merge_runs(result: Result, runs: list[Run]) -> Result:
@@ -256,9 +280,12 @@ def _shorten(
         raise AssertionError("only a violation with a trace is shortened")
     p.found = found
     p.found_at = time.monotonic()
+    p.shorten_limit = max(_SHORTEN, _SHORTEN_FACTOR * p.clock.elapsed())
     left = p.clock.left()
     if left is not None and left <= 0:
         return _merge_runs(found, p.runs)
+    if left is None:
+        left = p.shorten_limit
     # A dead marking at depth d shows when level d is expanded: d + 1 levels.
     budget = Budget(p.budget.max_states, left, p.budget.max_memory, len(found.trace) + 1)
     started = time.monotonic()
@@ -450,8 +477,15 @@ def check_deadlock_portfolio(
             main_result = Result("deadlock", Verdict.INCONCLUSIVE, _stats(s), reason=s.reason)
     except _Decided as stop:
         took = time.monotonic() - p.main_start
-        p.runs.append(Run("explicit+por" if reduces else "explicit", took, "stopped"))
         answer = stop.result
+        if answer is p.found:
+            # The shortening ran out of the time it gets without a timeout.
+            p.runs.append(p.dfs_run("violated"))
+            p.runs.append(Run("explicit", took, "stopped", p.main_states))
+            return _merge_runs(replace(answer, reason=f"the breadth-first search for a "
+                                       f"shorter trace stopped after {took:.1f} s"), p.runs)
+        p.runs.append(Run("explicit+por" if reduces else "explicit", took, "stopped",
+                          p.main_states))
         if answer.stats.method.startswith("structural:"):
             if p.dfs is not None:
                 p.runs.append(p.dfs_run("stopped"))

@@ -110,6 +110,12 @@ class _Engine(abc.ABC, Generic[S]):
         self.dependent: tuple[int, ...] = tuple(dependent)
         #: Per place: its producers, what (D2) adds when it is the scapegoat.
         self.producers: tuple[int, ...] = tuple(producers)
+        #: Per transition, its place when ordered by how many dependents (then by index).
+        by_rank = sorted(range(len(net.transitions)), key=lambda t: (dependent[t].bit_count(), t))
+        rank = [0] * len(by_rank)
+        for i, t in enumerate(by_rank):
+            rank[t] = i
+        self.rank: tuple[int, ...] = tuple(rank)
         #: Per place: the transitions that consume or read it.
         self.touching: tuple[int, ...] = tuple(c | r for c, r in zip(consumers, readers,
                                                                      strict=True))
@@ -166,10 +172,18 @@ class _Engine(abc.ABC, Generic[S]):
                 stack.extend(_bits_of(add))
         return None if count >= limit else members & enabled
 
-    def stubborn(self, m: S, enabled: int) -> int:
-        """The enabled members of a small stubborn set of ``m`` (``enabled`` is not 0)."""
+    def stubborn(self, m: S, enabled: int, tries: int | None = None) -> int:
+        """The enabled members of a small stubborn set of ``m`` (``enabled`` is not 0).
+
+        Every enabled transition is tried as the seed, in index order; with ``tries``, only
+        that many, those with the fewest dependents first (a closure can cost hundreds of
+        steps, as where a transition reads a place that the last of a long chain
+        consumes).
+        """
         best, best_count = enabled, enabled.bit_count()
-        for seed in _bits_of(enabled):
+        seeds = (_bits_of(enabled) if tries is None
+                 else sorted(_bits_of(enabled), key=self.rank.__getitem__)[:tries])
+        for seed in seeds:
             if best_count == 1:
                 break
             found = self.closure(m, enabled, seed, best_count)
