@@ -1,7 +1,8 @@
 """The model checker: explore nets, decide properties, explain the answers.
 
 Every answer is a :class:`Result` with a three-valued :class:`Verdict`; a violated property
-carries the shortest witness :class:`Trace`.
+carries a witness :class:`Trace` (:attr:`Result.shortest` says whether it is a shortest
+one), and :attr:`Result.runs` lists the methods a check ran (:class:`Run`).
 """
 
 from petriflow.check._explore import ReachabilityGraph, StateSpace, explore, reachability_graph
@@ -11,7 +12,7 @@ from petriflow.check._linear import (
     prove_deadlock_free_by_state_equation,
 )
 from petriflow.check._reduce import REDUCED, reduced_graph
-from petriflow.check._result import Result, Stats, Trace, Verdict
+from petriflow.check._result import Result, Run, Stats, Trace, Verdict
 from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
 from petriflow.check.equivalence import (
@@ -58,6 +59,7 @@ __all__ = [
     "PlaceInvariant",
     "ReachabilityGraph",
     "Result",
+    "Run",
     "StateSpace",
     "Stats",
     "Trace",

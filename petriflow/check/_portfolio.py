@@ -399,6 +399,19 @@ def check_deadlock_portfolio(
         proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
         if proof is not None:
             return _merge_runs(proof, p.runs)
+    if not por and p.dfs is None and p.structural is None:
+        # One method alone: no probes.
+        s = full(budget, None)
+        trace = dead(s)
+        outcome = ("violated" if trace is not None else "holds" if s.complete
+                   else "stopped")
+        p.runs.append(Run("explicit", s.seconds, outcome, s.states))
+        verdict = (Verdict.VIOLATED if trace is not None else Verdict.HOLDS if s.complete
+                   else Verdict.INCONCLUSIVE)
+        return _merge_runs(Result("deadlock", verdict, _stats(s), trace=trace,
+                                  reason=None if verdict is not Verdict.INCONCLUSIVE
+                                  else s.reason,
+                                  shortest=True if trace is not None else None), p.runs)
     # A full search of a few milliseconds settles small spaces, with a shortest trace.
     started = time.monotonic()
     first = full(Budget(budget.max_states, clock.slice(_PROBE, _PROBE_SHARE),

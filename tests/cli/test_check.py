@@ -231,3 +231,64 @@ def test_a_reduced_trace_says_when_it_may_not_be_shortest(
     record = json.loads(lines[0])
     assert record["shortest"] is False and record["method"] == "dfs+por"
     assert [m["outcome"] for m in record["methods"]][-2:] == ["violated", "stopped"]
+
+
+CHAIN = '''
+from petriflow import Graph, node
+
+
+@node
+def src() -> int:
+    return 0
+
+
+@node
+def stage(x: int) -> int:
+    return x
+
+
+@node
+def sink(x: int) -> None:
+    pass
+
+
+graph = Graph("chain")
+prev = graph.add(src, "n0").out
+for i in range(1, 59):
+    s = graph.add(stage, f"n{i}")
+    graph.connect(prev, s.x)
+    prev = s.out
+graph.connect(prev, graph.add(sink, "n59").x)
+'''
+
+
+def test_a_60_node_chain_is_answered_by_a_search_not_a_slow_proof(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Its siphon-trap and invariant queries took z3 15 s each; 475 markings settle both.
+    path = tmp_path / "chain.py"
+    path.write_text(CHAIN)
+    code, lines, _ = run(capsys, str(path), "--json")
+    assert code == 0
+    deadlock, safe = (json.loads(line) for line in lines)
+    assert deadlock["verdict"] == safe["verdict"] == "holds"
+    assert deadlock["method"] in ("dfs+por", "explicit") and deadlock["stats"]["states"] == 475
+    assert safe["method"] in ("dfs", "explicit") and safe["stats"]["states"] == 475
+    assert not any(m["method"].startswith("structural:") for m in deadlock["methods"])
+
+
+def test_a_small_timeout_still_finds_the_philosophers_deadlock(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    from philosophers import philosophers
+
+    path = pnml(tmp_path, philosophers(12))
+    code, lines, _ = run(capsys, path, "--property", "deadlock", "--timeout", "5", "--json")
+    assert code == 1
+    record = json.loads(lines[0])
+    assert record["verdict"] == "violated" and len(record["trace"]) >= 12
+    assert record["shortest"] in (True, False)
+    assert [m["outcome"] for m in record["methods"]].count("violated") >= 1

@@ -1,0 +1,84 @@
+"""Tests of the portfolio under one budget (petriflow/check/_portfolio.py)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from petriflow.check import Run, check_deadlock, check_safe
+from petriflow.nets import Net, enabled, fire_sequence
+from tests.properties.strategies import nets, safe_nets
+from tests.properties.test_explore import LIMIT, naive
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+
+from deepdeadlock import deep_deadlock
+from philosophers import philosophers
+
+
+def test_a_small_timeout_is_not_spent_by_one_method() -> None:
+    # Once, the stubborn-set search spent the whole budget here and left the full search
+    # 1e-6 s; now a depth-first search finds the deadlock within the same budget.
+    result = check_deadlock(philosophers(12), structural=True, timeout=2.0, progress=False)
+    assert result.violated and result.trace is not None
+    assert not enabled(result.trace.net, fire_sequence(result.trace.net,
+                                                       result.trace.transitions))
+
+
+def test_the_runs_say_which_method_decided_and_how_long_each_ran() -> None:
+    result = check_deadlock(philosophers(8), progress=False)
+    assert result.violated and result.shortest is True
+    assert all(isinstance(r, Run) and r.seconds >= 0 for r in result.runs)
+    outcomes = [(r.method, r.outcome) for r in result.runs]
+    assert ("dfs+por", "violated") in outcomes and outcomes[-1] == ("explicit", "shortened")
+    assert result.trace is not None and len(result.trace) == 8  # shortest: one fork each
+
+
+def test_a_trace_not_confirmed_shortest_says_so() -> None:
+    result = check_deadlock(philosophers(8), max_states=500, progress=False)
+    assert result.violated and result.shortest is False
+    assert result.details["shortest"] is False
+    assert result.runs[-1].outcome == "stopped"
+
+
+def test_a_deep_deadlock_is_found_by_the_depth_first_search() -> None:
+    net = deep_deadlock(0)
+    result = check_deadlock(net, max_states=200_000, progress=False)
+    assert result.violated and result.stats.method == "dfs+por"
+    assert result.trace is not None and len(result.trace) > 500
+    assert not enabled(net, fire_sequence(net, result.trace.transitions))
+    assert result.shortest is False  # the full search cannot confirm it in 200,000 states
+
+
+def test_without_the_depth_first_search_the_full_search_decides() -> None:
+    result = check_deadlock(philosophers(5), por=False, dfs=False, progress=False)
+    assert result.violated and [r.method for r in result.runs] == ["explicit"]
+
+
+def test_safety_from_the_portfolio() -> None:
+    unsafe = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q", "r"]}, initial={"p": 1, "q": 1})
+    result = check_safe(unsafe, structural=True)
+    assert result.violated and result.details["place"] == "q" and result.shortest is True
+    assert check_safe(philosophers(6), structural=True).stats.method == "structural:invariant"
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.one_of(nets(), safe_nets()), st.booleans())
+def test_portfolio_verdicts_equal_the_full_search(net: Net, por: bool) -> None:
+    truth = naive(net)
+    result = check_deadlock(net, por=por, max_states=4 * LIMIT, progress=False)
+    safe = check_safe(net, max_states=4 * LIMIT, progress=False)
+    for r in (result, safe):
+        if r.trace is not None:
+            assert fire_sequence(net, r.trace.transitions) == r.trace.final
+    if truth is None:
+        return
+    dead = [m for m in truth if not enabled(net, m)]
+    assert result.violated is bool(dead) and result.holds is not bool(dead)
+    if dead and result.shortest:
+        assert result.trace is not None
+        assert len(result.trace) == min(truth[m] for m in dead)
+    assert safe.violated is any(not m.is_safe() for m in truth)
