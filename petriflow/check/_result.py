@@ -50,9 +50,11 @@ class Trace:
 class Stats:
     """What a check cost and how it decided.
 
-    ``method`` says how the answer was reached: ``"explicit"`` (full exploration),
-    ``"explicit+por"`` (stubborn-set reduced exploration), or ``"structural:<proof>"``
-    (``siphon-trap``, ``state-equation``, ``invariant``) for proofs that explore nothing.
+    ``method`` says how the answer was reached: ``"explicit"`` (full breadth-first
+    exploration), ``"explicit+por"`` (stubborn-set reduced exploration), ``"dfs"`` or
+    ``"dfs+por"`` (depth-first search, in full or along stubborn sets), or
+    ``"structural:<proof>"`` (``siphon-trap``, ``state-equation``, ``invariant``) for
+    proofs that explore nothing.
     """
 
     states: int = 0

@@ -1,11 +1,13 @@
 """``petriflow check FILE``: prove or refute properties of each net, saying how.
 
-Per net and property the cheapest sound method goes first: a structural proof (siphons
-and traps, then the state equation, for deadlocks; siphons and traps for liveness of
-free-choice nets; place invariants for 1-safety), then the stubborn-set reduced
-search (deadlocks; dead transitions with the cycle proviso), then the full breadth-first
-search, which also gives the shortest trace of a violation.  Each answer says which one
-decided it.  Exit status: 0 every property holds, 1 one is violated, 3 one is
+Deadlocks and 1-safety are decided by a portfolio under one budget
+(:mod:`petriflow.check._portfolio`): structural proofs (siphons and traps, the state
+equation; place invariants for 1-safety), a depth-first search, and the breadth-first
+search (reduced by stubborn sets where that pays), which also shortens the trace of a
+violation found depth-first.  ``--timeout`` bounds the whole command.  Liveness tries the
+siphon-trap proof for free-choice nets, then the reduced search with the cycle proviso,
+then the full search.  Each answer says which method decided it and, where several ran,
+how long each did.  Exit status: 0 every property holds, 1 one is violated, 3 one is
 inconclusive and none violated, 2 bad input.
 """
 
@@ -48,8 +50,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser = subparsers.add_parser(
         "check",
         help="prove deadlock freedom, 1-safety, liveness, reversibility of the nets in a file",
-        description="Check properties of each net in FILE: structural proofs first, then the "
-        "stubborn-set reduced search, then the full search. Exit status 0: all hold, "
+        description="Check properties of each net in FILE: structural proofs, depth-first, "
+        "stubborn-set reduced and full searches under one budget. Exit status 0: all hold, "
         "1: one is violated, 3: one is inconclusive (a budget ran out), 2: bad input.",
     )
     parser.add_argument("file", metavar="FILE", help="a .pnml file")
@@ -61,7 +63,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("--max-states", type=int, default=None, metavar="N",
                         help="stop a search after N states (answer: inconclusive)")
     parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
-                        help="stop each property's search after SECONDS (answer: inconclusive)")
+                        help="stop the whole command after SECONDS (what is left: inconclusive)")
     parser.add_argument("--no-por", action="store_true",
                         help="skip the stubborn-set reduced search (fsm-equivalence: explore "
                         "the full state space)")
