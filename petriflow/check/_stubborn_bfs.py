@@ -133,20 +133,12 @@ class _Tables:
         return out
 
     def seeds(self, enabled: BoolArray) -> tuple[IntArray, IntArray]:
-        """Per row, its ``_SEEDS`` enabled transitions of fewest dependents: ``(row, seed)``."""
-        n_rows, n_t = enabled.shape
-        if n_t <= _SEEDS:
-            row_of, seed = np.nonzero(enabled)
-            return row_of.astype(np.int64), seed.astype(np.int64)
-        # Rank the enabled transitions by (dependents, index); disabled ones sort last.
-        score = np.where(enabled, self.rank[None, :], n_t)
-        top = np.argpartition(score, _SEEDS - 1, axis=1)[:, :_SEEDS]
-        top_score = np.take_along_axis(score, top, axis=1)
-        row_of = np.repeat(np.arange(n_rows, dtype=np.int64), _SEEDS)
-        flat_score = top_score.ravel()
-        keep = flat_score < n_t
-        order = np.lexsort((flat_score[keep], row_of[keep]))
-        return row_of[keep][order], self.by_rank[flat_score[keep][order]]
+        """Per row, its ``_SEEDS`` enabled transitions of fewest dependents: ``(row, seed)``,
+        by row, then rank."""
+        by_rank = enabled[:, self.by_rank]
+        first = by_rank & (np.cumsum(by_rank, axis=1, dtype=np.int32) <= _SEEDS)
+        row_of, position = np.nonzero(first)
+        return row_of.astype(np.int64), self.by_rank[position]
 
     def stubborn(self, enabled: BoolArray, counts: IntArray) -> BoolArray:
         """Per row of ``enabled`` (a row enables something), the enabled members of a small
@@ -157,7 +149,8 @@ class _Tables:
         jobs = np.arange(n_jobs, dtype=np.int64)
         # Flat (job, transition) cells: 2-D fancy indexing costs several times more.
         members = np.zeros(n_jobs * n_t, dtype=np.bool_)
-        stamp = np.zeros(n_jobs * n_t, dtype=np.int64)
+        # Only cells written in a round are read back in it: no need to clear.
+        stamp = np.empty(n_jobs * n_t, dtype=np.int64)
         flat_enabled = enabled.ravel()
         members[jobs * n_t + seed] = True
         width = enabled.sum(axis=1)

@@ -29,12 +29,13 @@ def test_a_small_timeout_is_not_spent_by_one_method() -> None:
 
 
 def test_the_runs_say_which_method_decided_and_how_long_each_ran() -> None:
-    result = check_deadlock(philosophers(8), progress=False)
+    # 3**12 markings: more than the full search's first milliseconds reach.
+    result = check_deadlock(philosophers(12), progress=False)
     assert result.violated and result.shortest is True
     assert all(isinstance(r, Run) and r.seconds >= 0 for r in result.runs)
     outcomes = [(r.method, r.outcome) for r in result.runs]
     assert ("dfs+por", "violated") in outcomes and outcomes[-1] == ("explicit", "shortened")
-    assert result.trace is not None and len(result.trace) == 8  # shortest: one fork each
+    assert result.trace is not None and len(result.trace) == 12  # shortest: one fork each
 
 
 def test_a_trace_not_confirmed_shortest_says_so() -> None:
