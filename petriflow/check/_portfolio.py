@@ -68,7 +68,7 @@ _THINNER = 2
 #: Without a timeout, a violation found is shortened for at most this many seconds, or
 #: this many times as long as it took to find it, whichever is longer.
 _SHORTEN = 5.0
-_SHORTEN_FACTOR = 2.0
+_SHORTEN_FACTOR = 1.0
 #: Seconds of the main search during which the depth-first search may take as much time
 #: again as the main search (its share comes on top).
 _DFS_GRACE = 0.25
