@@ -552,6 +552,8 @@ def check_safe_portfolio(
             p.runs.append(p.dfs_run(answer.verdict.value))
             if answer.holds:
                 return _merge_runs(replace(answer, property="safe"), p.runs)
+            if answer.trace is not None:
+                _check_trace(net, answer.trace)
             found = answer
     p.main_start = time.monotonic()
     p.main_is_full = True
@@ -589,6 +591,7 @@ def check_safe_portfolio(
             if answer.holds:
                 return _merge_runs(replace(answer, property="safe"), p.runs)
             if answer.trace is not None:
+                _check_trace(net, answer.trace)
                 place = net.places[int(np.argmax(answer.trace.final))].name
                 return _merge_runs(replace(answer, property="safe",
                                            details={"k": 1, "place": place,
