@@ -5,7 +5,8 @@ breadth-first search (reduced by stubborn sets, or full) proves absence of a vio
 fastest and gives shortest witnesses, but must store whole levels before it goes deeper;
 a depth-first search reaches a deep violation after storing little more than its path.
 Run one after the other with a budget each, the first can spend the budget of the one that
-would answer.  So they share **one** deadline and memory budget:
+would answer.  So they share **one** deadline and memory budget (the depth-first search
+may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
 
 1. On a small net (up to ``_SMALL`` places and transitions) the structural proofs go
    first, each with a short slice of the budget: z3 answers them in milliseconds there.
@@ -304,6 +305,14 @@ def _shorten(
     return _merge_runs(replace(found, reason=s.reason), p.runs)
 
 
+def _breadth_first_share(budget: Budget, dfs: DepthFirst | None) -> Budget:
+    """The budget of the breadth-first searches: the memory the depth-first one may not
+    hold (it holds at most ``1 / _DFS_MEMORY`` of it)."""
+    if dfs is None or dfs.max_memory is None or budget.max_memory is None:
+        return budget
+    return replace(budget, max_memory=max(1, budget.max_memory - dfs.max_memory))
+
+
 def _more(clock: _Clock) -> float | None:
     """How long the depth-first search goes on after the main search stopped on a budget
     other than time: the time left, or without a timeout as long again as the check took
@@ -375,6 +384,7 @@ def check_deadlock_portfolio(
                             max_states=budget.max_states,
                             max_memory=(budget.max_memory or 0) // _DFS_MEMORY or None
                             ) if dfs else None
+    budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "deadlock", budget, clock, search_dfs,
                    _Structural(proofs) if structural else None, on_found)
     small = len(net.places) + len(net.transitions) <= _SMALL
@@ -538,6 +548,7 @@ def check_safe_portfolio(
     search_dfs = DepthFirst(net, "bound", k=1, max_states=budget.max_states,
                             max_memory=(budget.max_memory or 0) // _DFS_MEMORY or None
                             ) if dfs else None
+    budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "safe", budget, clock, search_dfs,
                    _Structural(proofs) if structural else None, None)
     small = len(net.places) + len(net.transitions) <= _SMALL
