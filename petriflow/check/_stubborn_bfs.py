@@ -159,8 +159,12 @@ class _Tables:
         # A closure's key orders it against its row's others: fewer enabled members
         # first, then the better-ranked seed (jobs come in rank order within a row).
         best = np.full(n_rows, np.iinfo(np.int64).max, dtype=np.int64)
-        active = ~full
-        fj, ft = jobs[active], seed[active]
+        # The bookkeeping of a round touches only the jobs still growing, not all of them.
+        grown = np.full(n_jobs, -1, dtype=np.int64)
+        kept = np.full(n_jobs, -1, dtype=np.int64)
+        growing = jobs[~full]
+        fj, ft = growing, seed[~full]
+        rounds = 0
         while len(fj):
             rows = row_of[fj]
             codes = ft.copy()
@@ -178,20 +182,27 @@ class _Tables:
             once = stamp[cell] == ids
             nj, target, cell = nj[once], target[once], cell[once]
             members[cell] = True
-            grew = flat_enabled[row_of[nj] * n_t + target]
-            count += np.bincount(nj[grew], minlength=n_jobs)
-            # A closure with every enabled transition is no reduction: stop growing it.
-            full |= count >= width[row_of]
-            still = np.zeros(n_jobs, dtype=np.bool_)
-            still[nj] = True
-            finished = active & ~still & ~full
-            if finished.any():
-                done = np.flatnonzero(finished)
+            added = nj[flat_enabled[row_of[nj] * n_t + target]]
+            if len(added) > n_jobs // 4:
+                count += np.bincount(added, minlength=n_jobs)
+            elif len(added):
+                np.add.at(count, added, 1)
+            grown[nj] = rounds
+            # A job that added nothing has its closure: it competes for its row.
+            done = growing[grown[growing] != rounds]
+            if len(done):
                 np.minimum.at(best, row_of[done], count[done] * n_jobs + done)
-            # Counts only grow: a closure already behind a finished one cannot win.
-            active = still & ~full & (count * n_jobs + jobs < best[row_of])
-            keep = active[nj]
+            growing = growing[grown[growing] == rounds]
+            # A closure with every enabled transition is no reduction, and counts only
+            # grow: one already behind a finished closure of its row cannot win.
+            go_on = count[growing] < width[row_of[growing]]
+            full[growing[~go_on]] = True
+            growing = growing[go_on]
+            growing = growing[count[growing] * n_jobs + growing < best[row_of[growing]]]
+            kept[growing] = rounds
+            keep = kept[nj] == rounds
             fj, ft = nj[keep], target[keep]
+            rounds += 1
         chosen = enabled.copy()
         won = best < np.iinfo(np.int64).max
         winners = best[won] % n_jobs
