@@ -1,9 +1,10 @@
 """The model checker: explore nets, decide properties, explain the answers.
 
 Every answer is a :class:`Result` with a three-valued :class:`Verdict`; a violated property
-carries the shortest witness :class:`Trace`.  The equivalence checks and labelled transition
-systems (and scipy behind them) are imported when first used, so that a property check
-does not pay for them.
+carries a witness :class:`Trace` (:attr:`Result.shortest` says whether it is a shortest
+one), and :attr:`Result.runs` lists the methods a check ran (:class:`Run`).  The
+equivalence checks and labelled transition systems (and scipy behind them) are imported
+when first used, so that a property check does not pay for them.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from petriflow.check._linear import (
     find_unsafe_candidates,
     prove_deadlock_free_by_state_equation,
 )
-from petriflow.check._result import Result, Stats, Trace, Verdict
+from petriflow.check._result import Result, Run, Stats, Trace, Verdict
 from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
 from petriflow.check.properties import (
@@ -90,6 +91,7 @@ __all__ = [
     "PlaceInvariant",
     "ReachabilityGraph",
     "Result",
+    "Run",
     "StateSpace",
     "Stats",
     "Trace",

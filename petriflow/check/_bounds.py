@@ -23,7 +23,7 @@ import numpy as np
 
 from petriflow.nets import Net
 
-__all__ = ["structural_bounds"]
+__all__ = ["UNBOUNDED", "may_grow_without_bound", "structural_bounds"]
 
 #: Seconds the per-place tightening may take in all; the single ``y`` stays the answer for
 #: the places not reached by then.
@@ -62,6 +62,23 @@ def structural_bounds(net: Net, *, tighten_above_bits: int = 64) -> tuple[int, .
     if sum(_bits(b) for b in bounds) > tighten_above_bits:
         bounds = _tightened(incidence, initial, bounds)
     return tuple(bounds)
+
+
+#: The reason a search gives when a marking it reached strictly covers one of its ancestors
+#: on the path that reached it: the firings between them can repeat for ever, each time
+#: adding tokens (Karp and Miller, 1969), so the net is unbounded.
+UNBOUNDED = "unbounded: a marking strictly covers an ancestor"
+
+
+def may_grow_without_bound(net: Net) -> bool:
+    """Whether no positive place sub-invariant bounds ``net`` (one exact query, no
+    tightening): a search on token counts then needs a covering test to be sure to end.
+
+    >>> may_grow_without_bound(Net.from_arcs(pre={"t": ["p"]}, post={"t": ["p", "q"]},
+    ...                                      initial={"p": 1}))
+    True
+    """
+    return structural_bounds(net, tighten_above_bits=1 << 62) is None
 
 
 def _bits(bound: int) -> int:

@@ -72,6 +72,7 @@ from typing import Any, TextIO
 import numpy as np
 import numpy.typing as npt
 
+from petriflow.check._bounds import UNBOUNDED
 from petriflow.errors import CheckError
 from petriflow.nets import Marking, Net
 
@@ -897,8 +898,12 @@ class Search:
         start: float | None = None,
         bounds: Sequence[int] | None = None,
         widths: Sequence[int] | None = None,
+        tick: Callable[[int], None] | None = None,
     ) -> None:
         self.net = net
+        #: Called with the states stored so far after every chunk: a portfolio runs its
+        #: other methods there, and stops this search by raising.
+        self.tick = tick
         self.budget = budget
         self.rep: _Rep
         if bits:
@@ -1102,6 +1107,8 @@ class Search:
                 if reason is not None:
                     self._stop(reason)
                     return self._finish()
+                if self.tick is not None:
+                    self.tick(self.states)
                 self.progress.update(self.states, len(frontier), level)
             merged = np.concatenate(parts)
             if self.tree:
@@ -1134,7 +1141,7 @@ class Search:
             if self._check_new(level + 1):
                 return self._finish()
             if self.cover and self._covering(level + 1):
-                self._stop("unbounded: a marking strictly covers an ancestor")
+                self._stop(UNBOUNDED)
                 return self._finish()
 
     def _dead_hit(self, level: int, lo: int, rows: Array, dead: Array) -> bool:
@@ -1222,6 +1229,7 @@ def search(
     cover: bool = False,
     until_all_fired: bool = False,
     counts: bool = False,
+    tick: Callable[[int], None] | None = None,
 ) -> Search:
     """Run a search on the fastest representation that is exact for ``net``.
 
@@ -1231,7 +1239,8 @@ def search(
     bounded net (:func:`~petriflow.check._bounds.structural_bounds`) packs its counts into
     bit fields and skips the covering test; any other keeps one int64 per place and tests
     covering.  Hashed keys are tried first and byte keys after a hash collision.  Restarts
-    count the time already spent against the timeout.
+    count the time already spent against the timeout.  ``tick`` is called after every
+    chunk of work (see :class:`Search`).
     """
     start = time.monotonic()
 
@@ -1240,7 +1249,7 @@ def search(
         return Search(net, budget, bits=bits, hashed=hashed, progress=progress,
                       deadlock=deadlock, unsafe="stop" if stop_unsafe else "raise",
                       check=check, cover=cover, until_all_fired=until_all_fired,
-                      start=start, bounds=bounds, widths=widths).run()
+                      start=start, bounds=bounds, widths=widths, tick=tick).run()
 
     def keyed(bits: bool, bounds: Sequence[int] | None = None,
               widths: Sequence[int] | None = None) -> Search:

@@ -65,6 +65,7 @@ import time
 from collections.abc import Callable, Iterator
 from typing import Generic, TypeVar
 
+from petriflow.check._bounds import UNBOUNDED, may_grow_without_bound
 from petriflow.check._result import Result, Stats, Trace, Verdict
 from petriflow.errors import CheckError
 from petriflow.nets import Marking, Net
@@ -110,6 +111,12 @@ class _Engine(abc.ABC, Generic[S]):
         self.dependent: tuple[int, ...] = tuple(dependent)
         #: Per place: its producers, what (D2) adds when it is the scapegoat.
         self.producers: tuple[int, ...] = tuple(producers)
+        #: Per transition, its place when ordered by how many dependents (then by index).
+        by_rank = sorted(range(len(net.transitions)), key=lambda t: (dependent[t].bit_count(), t))
+        rank = [0] * len(by_rank)
+        for i, t in enumerate(by_rank):
+            rank[t] = i
+        self.rank: tuple[int, ...] = tuple(rank)
         #: Per place: the transitions that consume or read it.
         self.touching: tuple[int, ...] = tuple(c | r for c, r in zip(consumers, readers,
                                                                      strict=True))
@@ -121,6 +128,10 @@ class _Engine(abc.ABC, Generic[S]):
     @abc.abstractmethod
     def enabled(self, m: S) -> int:
         """The transitions ``m`` enables, as a bitmask over transition indices."""
+
+    @abc.abstractmethod
+    def enabled_among(self, m: S, candidates: int) -> int:
+        """Which of ``candidates`` (a bitmask over transitions) ``m`` enables."""
 
     @abc.abstractmethod
     def fire(self, m: S, t: int) -> S:
@@ -162,10 +173,18 @@ class _Engine(abc.ABC, Generic[S]):
                 stack.extend(_bits_of(add))
         return None if count >= limit else members & enabled
 
-    def stubborn(self, m: S, enabled: int) -> int:
-        """The enabled members of a small stubborn set of ``m`` (``enabled`` is not 0)."""
+    def stubborn(self, m: S, enabled: int, tries: int | None = None) -> int:
+        """The enabled members of a small stubborn set of ``m`` (``enabled`` is not 0).
+
+        Every enabled transition is tried as the seed, in index order; with ``tries``, only
+        that many, those with the fewest dependents first (a closure can cost hundreds of
+        steps, as where a transition reads a place that the last of a long chain
+        consumes).
+        """
         best, best_count = enabled, enabled.bit_count()
-        for seed in _bits_of(enabled):
+        seeds = (_bits_of(enabled) if tries is None
+                 else sorted(_bits_of(enabled), key=self.rank.__getitem__)[:tries])
+        for seed in seeds:
             if best_count == 1:
                 break
             found = self.closure(m, enabled, seed, best_count)
@@ -195,6 +214,14 @@ class _Bits(_Engine[int]):
         mask = 0
         for t, need in enumerate(self.need):
             if m & need == need:
+                mask |= 1 << t
+        return mask
+
+    def enabled_among(self, m: int, candidates: int) -> int:
+        need = self.need
+        mask = 0
+        for t in _bits_of(candidates):
+            if m & need[t] == need[t]:
                 mask |= 1 << t
         return mask
 
@@ -235,6 +262,14 @@ class _Counts(_Engine[tuple[int, ...]]):
         mask = 0
         for t, need in enumerate(self.need):
             if all(m[p] >= w for p, w in need):
+                mask |= 1 << t
+        return mask
+
+    def enabled_among(self, m: tuple[int, ...], candidates: int) -> int:
+        need = self.need
+        mask = 0
+        for t in _bits_of(candidates):
+            if all(m[p] >= w for p, w in need[t]):
                 mask |= 1 << t
         return mask
 
@@ -281,6 +316,16 @@ def _without_closing(
                  if not any(closes(t) for t in _bits_of(c))), enabled)
 
 
+def _covers_an_ancestor(m: S, i: int, states: list[S], parent: list[int]) -> bool:
+    """Whether counts ``m``, new (so differing from each), cover state ``i`` or one of its
+    ancestors."""
+    while i >= 0:
+        if all(a >= b for a, b in zip(m, states[i], strict=True)):  # type: ignore[call-overload]
+            return True
+        i = parent[i]
+    return False
+
+
 def _search(
     engine: _Engine[S],
     terminal: Terminal | None,
@@ -289,7 +334,12 @@ def _search(
     max_memory: int | None,
     proviso: bool,
     started: float,
+    tick: Callable[[int], None] | None = None,
+    cover: bool = False,
 ) -> Result:
+    """The reduced breadth-first search; ``cover`` adds the covering test that a net no
+    invariant bounds needs for the search to end: by Dickson's lemma every infinite path of
+    the search tree has a marking strictly covering an ancestor."""
     net = engine.net
     deadline = None if timeout is None else started + timeout
     start = engine.initial()
@@ -320,8 +370,11 @@ def _search(
     head = 0
     while head < len(states):
         m = states[head]
-        if deadline is not None and time.monotonic() > deadline:
-            return inconclusive(f"timeout={timeout:g} s reached")
+        if head & 255 == 0:
+            if deadline is not None and time.monotonic() > deadline:
+                return inconclusive(f"timeout={timeout:g} s reached")
+            if tick is not None:
+                tick(len(states))
         enabled = engine.enabled(m)
         seen_enabled |= enabled
         if not enabled:
@@ -349,6 +402,8 @@ def _search(
                 continue
             if max_states is not None and len(states) >= max_states:
                 return inconclusive(f"max_states={max_states} reached")
+            if cover and _covers_an_ancestor(successor, head, states, parent):
+                return inconclusive(UNBOUNDED)
             index[successor] = len(states)
             states.append(successor)
             parent.append(head)
@@ -369,6 +424,7 @@ def find_deadlock_por(
     timeout: float | None = None,
     max_memory: int | None = None,
     proviso: bool = False,
+    tick: Callable[[int], None] | None = None,
 ) -> Result:
     """Search for a reachable deadlock over the stubborn-set reduced state space.
 
@@ -388,6 +444,9 @@ def find_deadlock_por(
     proviso : bool
         Add the cycle proviso, which also preserves fireability of every transition
         (``details["enabled"]``); see the module docstring.
+    tick : callable, optional
+        Called with the markings visited so far, every few hundred of them: a portfolio
+        runs its other methods there and stops this search by raising.
 
     Returns
     -------
@@ -412,7 +471,8 @@ def find_deadlock_por(
     if net.is_ordinary and safe_start:
         try:
             return _search(_Bits(net), terminal, max_states, timeout, max_memory, proviso,
-                           started)
+                           started, tick)
         except _Unsafe:
             pass
-    return _search(_Counts(net), terminal, max_states, timeout, max_memory, proviso, started)
+    return _search(_Counts(net), terminal, max_states, timeout, max_memory, proviso, started,
+                   tick, cover=may_grow_without_bound(net))

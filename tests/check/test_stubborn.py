@@ -176,8 +176,10 @@ def test_unsafe_and_weighted_nets_use_token_counts() -> None:
 
 
 def test_budgets_give_inconclusive_answers_with_the_reason() -> None:
-    counter = Net.from_arcs(pre={"t": ["p"]}, post={"t": {"p": 1, "q": 1}},
-                            initial={"p": 1, "q": 2})
+    # a token moved back and forth, ten million at a time: a chain of states no stubborn
+    # set shortens (an unbounded counter now stops at once: it covers its first marking)
+    counter = Net.from_arcs(pre={"t": ["p"], "u": ["q"]}, post={"t": ["q"], "u": ["p"]},
+                            initial={"p": 10**7})
     result = find_deadlock_por(counter, max_states=50)
     assert result.verdict is Verdict.INCONCLUSIVE
     assert result.stats.states == 50
@@ -188,6 +190,10 @@ def test_budgets_give_inconclusive_answers_with_the_reason() -> None:
     result = find_deadlock_por(counter, timeout=0.01)
     assert result.verdict is Verdict.INCONCLUSIVE
     assert result.reason is not None and "timeout=0.01 s reached" in result.reason
+    pump = Net.from_arcs(pre={"t": ["p"]}, post={"t": {"p": 1, "q": 1}}, initial={"p": 1, "q": 2})
+    result = find_deadlock_por(pump)
+    assert result.verdict is Verdict.INCONCLUSIVE and result.stats.states == 1
+    assert result.reason is not None and result.reason.startswith("unbounded: a marking strictly")
 
 
 @pytest.mark.parametrize("bad", [{"max_states": 0}, {"timeout": -1}, {"max_memory": 1.5},

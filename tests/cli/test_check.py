@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -43,6 +44,13 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, list[str],
     return code, out.splitlines(), err
 
 
+def ran_methods(ran: str) -> list[tuple[str, str]]:
+    """``(method, outcome)`` of each part of a ``; ran ...`` suffix."""
+    parts = ran.removesuffix(")").split(", ")
+    found = [re.fullmatch(r"(.+) (\d+\.\d\d) s (.+)", part) for part in parts]
+    return [(m.group(1), m.group(3)) for m in found if m is not None]
+
+
 def test_a_cycle_holds_structurally(cycle: str, capsys: pytest.CaptureFixture[str]) -> None:
     code, lines, err = run(capsys, cycle)
     assert code == 0 and err == ""
@@ -58,8 +66,8 @@ def test_without_structural_proofs_the_searches_decide(
     code, lines, _ = run(capsys, cycle, "--no-structural", "--property",
                          "deadlock,safe,live,no-dead-transitions,reversible")
     assert code == 0
-    assert lines == ["cycle: deadlock   holds  (reduced search, 2 states)",
-                     "cycle: safe       holds  (full search, 2 states)",
+    assert lines == ["cycle: deadlock   holds  (full search, 2 states)",
+                     "cycle: safe       holds  (depth-first search, 2 states)",
                      "cycle: live       holds  (full search, 2 states)",
                      "cycle: no-dead-transitions holds  (reduced search, 2 states)",
                      "cycle: reversible holds  (full search, 2 states)"]
@@ -70,8 +78,15 @@ def test_without_structural_proofs_the_searches_decide(
 def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFixture[str]) -> None:
     code, lines, _ = run(capsys, stuck, "--property", "deadlock,no-dead-transitions")
     assert code == 1
-    assert lines == [
-        "stuck: deadlock   violated after 2 steps  (full search, 3 states)",
+    head, ran = lines[0].split("; ran ")
+    assert head == "stuck: deadlock   violated after 2 steps  (full search, 3 states"
+    # The portfolio's methods in turn: the proofs fail, the full search's first
+    # milliseconds find the deadlock.
+    assert ran_methods(ran) == [
+        ("siphon-trap", "no proof"), ("state-equation", "no proof"),
+        ("full search", "violated")]
+    assert lines[1:] == [
+
         "    1. a fired",
         "    2. b fired",
         "  dead marking:",
@@ -100,7 +115,7 @@ def test_live_means_every_transition_can_always_fire_again(
     code, lines, _ = run(capsys, once, "--no-structural", "--property",
                          "deadlock,no-dead-transitions,live")
     assert code == 1 and lines[:3] == [
-        "once: deadlock   holds  (reduced search, 3 states)",
+        "once: deadlock   holds  (full search, 3 states)",
         "once: no-dead-transitions holds  (reduced search, 3 states)",
         "once: live       violated after 1 step: then start can never fire again  "
         "(full search, 3 states)"]
@@ -142,7 +157,10 @@ def test_a_budget_gives_inconclusive(tmp_path: Path, capsys: pytest.CaptureFixtu
     argv = [pnml(tmp_path, toggles), "--property", "deadlock", "--max-states", "50",
             "--no-structural"]
     code, lines, _ = run(capsys, *argv)
-    assert code == 0 and lines == ["toggles: deadlock   holds  (reduced search, 12 states)"]
+    head, ran = lines[0].split("; ran ")
+    assert code == 0 and head == "toggles: deadlock   holds  (reduced depth-first search, 12 states"
+    assert ran_methods(ran) == [("full search", "stopped"),
+                                ("reduced depth-first search", "holds")]
     code, lines, _ = run(capsys, *argv, "--no-por")
     assert code == 3
     assert lines[0].startswith("toggles: deadlock   inconclusive: ")
@@ -237,9 +255,90 @@ def test_kanban_is_proved_deadlock_free_without_exploring(
 def test_a_reduced_trace_says_when_it_may_not_be_shortest(
     mcc_models: dict[str, MccModel], capsys: pytest.CaptureFixture[str]
 ) -> None:
-    # The reduced search finds a deadlock in 65536 states; the full one runs out first.
+    # The reduced depth-first search finds a deadlock in 17 states (the reduced
+    # breadth-first one in 65536); the full one runs out before it confirms the shortest.
     path = str(mcc_models["Referendum-PT-0015"].path)
     code, lines, _ = run(capsys, path, "--property", "deadlock", "--max-states", "70000")
     assert code == 1
-    assert lines[0].endswith("violated after 16 steps  (reduced search, 65536 states; "
-                             "a shorter trace may exist)")
+    assert ("violated after 16 steps  (reduced depth-first search, 17 states; "
+            "a shorter trace may exist; ran ") in lines[0]
+    assert ran_methods(lines[0].split("; ran ")[1])[-1] == ("full search", "stopped")
+    code, lines, _ = run(capsys, path, "--property", "deadlock", "--max-states", "70000",
+                         "--json")
+    record = json.loads(lines[0])
+    assert record["shortest"] is False and record["method"] == "dfs+por"
+    assert [m["outcome"] for m in record["methods"]][-2:] == ["violated", "stopped"]
+
+
+CHAIN = '''
+from petriflow import Graph, node
+
+
+@node
+def src() -> int:
+    return 0
+
+
+@node
+def stage(x: int) -> int:
+    return x
+
+
+@node
+def sink(x: int) -> None:
+    pass
+
+
+graph = Graph("chain")
+prev = graph.add(src, "n0").out
+for i in range(1, 59):
+    s = graph.add(stage, f"n{i}")
+    graph.connect(prev, s.x)
+    prev = s.out
+graph.connect(prev, graph.add(sink, "n59").x)
+'''
+
+
+def test_a_60_node_chain_is_answered_by_a_search_not_a_slow_proof(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Its siphon-trap and invariant queries took z3 15 s each; 475 markings settle both.
+    path = tmp_path / "chain.py"
+    path.write_text(CHAIN)
+    code, lines, _ = run(capsys, str(path), "--json")
+    assert code == 0
+    deadlock, safe = (json.loads(line) for line in lines)
+    assert deadlock["verdict"] == safe["verdict"] == "holds"
+    assert deadlock["method"] in ("dfs+por", "explicit") and deadlock["stats"]["states"] == 475
+    assert safe["method"] in ("dfs", "explicit") and safe["stats"]["states"] == 475
+    assert not any(m["method"].startswith("structural:") for m in deadlock["methods"])
+
+
+def test_a_small_timeout_still_finds_the_philosophers_deadlock(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    from philosophers import philosophers
+
+    path = pnml(tmp_path, philosophers(12))
+    code, lines, _ = run(capsys, path, "--property", "deadlock", "--timeout", "5", "--json")
+    assert code == 1
+    record = json.loads(lines[0])
+    assert record["verdict"] == "violated" and len(record["trace"]) >= 12
+    assert record["shortest"] in (True, False)
+    assert [m["outcome"] for m in record["methods"]].count("violated") >= 1
+
+
+@pytest.mark.parametrize("prop", ["deadlock", "no-dead-transitions"])
+def test_an_unbounded_net_is_answered_without_a_budget(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], prop: str) -> None:
+    # the stubborn-set searches have no covering test: they ran for ever on these nets
+    grow = pnml(tmp_path, Net.from_arcs(pre={"t": ["p"]}, post={"t": {"p": 2}},
+                                        initial={"p": 1}, name="grow"))
+    code, lines, _ = run(capsys, grow, "--property", prop, "--no-structural")
+    if prop == "deadlock":
+        assert code == 3 and "unbounded" in lines[0]
+    else:
+        assert code == 0 and lines[0].startswith("grow: no-dead-transitions holds")
