@@ -5,6 +5,13 @@ more, or on Ctrl-C; then a per-node profile table is printed.  ``--record FILE``
 firing record (JSON) that :func:`petriflow.runtime.replay` checks.  A live progress line goes
 to stderr when it is a terminal, or with ``--progress``.
 
+Ctrl-C ends the run after the firing and handler under way (a second one interrupts a
+handler that does not return), writes the record of what ran, prints the profile and exits
+130, as shells expect of an interrupted command; a Ctrl-C while the record is written waits
+until the file is whole.  Under ``--scheduler threaded`` the run ends at its duration even
+while a handler is still running: it cannot be killed, so its node is named on stderr and
+its thread is left to finish as the command exits.
+
 **Missions.**  A graph file defines a mission when it has, at module level,
 
 * ``MISSION_TIME``: the seconds (of the runtime's clock) the mission may take, and
@@ -24,14 +31,18 @@ a mission file run as a script (``python examples/person_following.py --plot run
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from petriflow.cli import EXIT_INTERRUPTED
 from petriflow.cli._args import Parser, count, seconds
 from petriflow.errors import ContractError, GraphFileError, NodeError, PetriflowError
 from petriflow.graph import Graph, GraphFile, load_graph_file
@@ -196,11 +207,26 @@ def run_mission_main(mission: Mission, description: str = "",
         return 2
 
 
+@contextlib.contextmanager
+def _holding_interrupts() -> Iterator[list[int]]:
+    """Hold Ctrl-C back while the block runs (a record cut off half-written would not
+    load); the list it gives collects the signals that came meanwhile."""
+    caught: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield caught
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield caught
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
              limit: float | None) -> int:
     """Run ``graph``; with a mission's ``link``, until it is finished (``limit`` seconds by
-    default).  Exit 0, or 1 when a node failed and stopped the run or the mission did not
-    finish."""
+    default).  Exit 0, 1 when a node failed and stopped the run or the mission did not
+    finish, 130 when Ctrl-C ended it."""
     clock = SimClock() if args.sim_clock else RealClock()
     show = sys.stderr.isatty() if args.progress is None else args.progress
     duration = limit if args.duration is None else args.duration
@@ -210,6 +236,7 @@ def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
                  on_error=args.on_error) as rt:
         end = None if duration is None else clock.now() + duration
         report: RunReport | None = None
+        interrupted = False
         try:
             while link is None or not link.finished:
                 left = None if args.steps is None else args.steps - rt.steps
@@ -236,12 +263,21 @@ def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
             status = 1
         except KeyboardInterrupt:
             print("\npetriflow run: interrupted", file=sys.stderr)
-        if show:
-            print(file=sys.stderr)
-        if args.record:
-            save_record(rt.record, args.record)
+            interrupted = True
+        with _holding_interrupts() as caught:
+            if show:
+                print(file=sys.stderr)
+            if args.record:
+                save_record(rt.record, args.record)
+        interrupted = interrupted or bool(caught)
+        if interrupted:
+            status = EXIT_INTERRUPTED
         wall = time.perf_counter() - began
-        reason = "interrupted" if report is None else report.reason
+        for k in () if report is None else report.running:
+            print(f"petriflow run: node {k!r} was still running when the run ended; its "
+                  f"handler cannot be stopped, so its thread is left to finish",
+                  file=sys.stderr)
+        reason = "interrupted" if interrupted or report is None else report.reason
         ending = {"dead": "nothing could fire any more", "steps": "step limit reached",
                   "duration": "time is up"}.get(reason, reason)
         if link is not None:

@@ -133,9 +133,12 @@ class Snapshot:
 class RunReport:
     """What one call of :meth:`Runtime.run` did: ``steps`` firings, why it ended
     (``reason``: ``steps``, ``duration``, ``dead``, ``stopped``, ``error``), how long it
-    took on the runtime's clock (``duration``) and on the wall clock (``wall``)."""
+    took on the runtime's clock (``duration``) and on the wall clock (``wall``), and the
+    nodes whose handler was still running on its thread when it returned (``running``:
+    the threaded scheduler does not wait for a handler past its duration)."""
 
     steps: int
     reason: Literal["steps", "duration", "dead", "stopped", "error"]
     duration: float
     wall: float
+    running: tuple[str, ...] = ()

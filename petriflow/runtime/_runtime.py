@@ -55,6 +55,10 @@ __all__ = ["Runtime"]
 Scheduler = Literal["sequential", "threaded"]
 Policy = Literal["stop", "disable"]
 
+#: Seconds of wall time a threaded run that ends by its duration (or by a Ctrl-C) still
+#: waits for the handlers under way; a handler that runs on past it is left running.
+SETTLE_GRACE = 0.1
+
 
 @dataclass(slots=True)
 class _Job:
@@ -70,6 +74,8 @@ class _Job:
     events: list[tuple[str, Any]] = field(default_factory=list)
     duration: float = 0.0
     running: bool = False
+    #: when the handler began (``time.perf_counter``), for a handler still running
+    began: float = 0.0
     #: the first contract breach of this run's node code (kept even if the code caught the
     #: ContractError it raised, so that a breach is never lost)
     breach: ContractError | None = None
@@ -145,6 +151,8 @@ class _Worker(threading.Thread):
         self.jobs: deque[_Job | None] = deque()
         self.ready = threading.Semaphore(0)
         self.runtime = runtime
+        #: a handler of this thread runs now (read by close, which must not wait for it)
+        self.busy = False
 
     def submit(self, job: _Job | None) -> None:
         self.jobs.append(job)
@@ -156,7 +164,9 @@ class _Worker(threading.Thread):
             job = self.jobs.popleft()
             if job is None:
                 return
+            self.busy = True
             self.runtime._execute(job)
+            self.busy = False
             self.runtime._finished(job)
 
 
@@ -172,6 +182,12 @@ class Runtime:
         transitions made by a ``random.Random(seed)``, so a run is reproducible.
         ``"threaded"``: node code runs on worker threads, one per thread group, while the
         token game stays on the calling thread; nodes of one group share a thread.
+        A run ends at its ``duration`` whatever the handlers do: the sequential scheduler
+        looks at the clock after every handler, the threaded one stops handing out work
+        and waits at most ``SETTLE_GRACE`` (0.1) seconds for the handlers under way.  A
+        handler cannot be killed: one still running then goes on on its thread, the
+        :class:`RunReport` names its node (``running``), and its result is taken in by the
+        next :meth:`run`.
     seed
         The seed of the choice policy.
     clock
@@ -237,6 +253,9 @@ class Runtime:
         self._param_lock = threading.Lock()
         self._stop = False
         self._interrupted = False
+        #: the token-game thread is in node code or waiting, not inside a firing: a second
+        #: Ctrl-C may raise there without breaking the marking or the record
+        self._safe = False
         self._error: PetriflowError | None = None
         self._incidents: list[Incident] = []
         self._segments: list[Segment] = []
@@ -309,11 +328,14 @@ class Runtime:
                          for p in range(n_p)]
         self._moves = plan.moves
         self._hooks: list[Callable[[int], None] | None] = [None] * n_t
+        #: the transitions after which a run looks at the clock: those that start a handler
+        self._code = [False] * n_t
         self._armed = [k != CTRL for k in plan.kinds]
         for k, live in self._live.items():
             pn = live.plan
             for t in pn.starts:
                 self._hooks[t] = partial(self._start, live)
+                self._code[t] = True
                 if live.rate is not None:
                     self._armed[t] = False
             for t in (*pn.to_places, *pn.slot_done.values()):
@@ -438,7 +460,9 @@ class Runtime:
         :meth:`stop`, a stopping failure, or a marking where nothing can happen any more.
 
         With the threaded scheduler it returns once the handlers still running have
-        finished, so that between runs no node code runs.  Raises the
+        finished, so that between runs no node code runs; after its ``duration`` or a
+        Ctrl-C it waits for them at most ``SETTLE_GRACE`` (0.1) seconds and names the nodes
+        it left running in the report's ``running``.  Raises the
         :class:`~petriflow.errors.NodeError` or :class:`~petriflow.errors.ContractError` of
         a failing node under ``on_error="stop"`` (after recording it as an incident; the
         record replays up to the failure), and ``RunError`` on every later call.
@@ -452,7 +476,7 @@ class Runtime:
                            f"{self._error}")
         if self._running:
             raise RunError(f"the graph {self.graph.name!r} is running already")
-        self._running, self._stop = True, False
+        self._running, self._stop, self._interrupted = True, False, False
         if self.scheduler == "threaded":
             self._start_workers()
         clock = self.clock
@@ -464,7 +488,8 @@ class Runtime:
             with self._graceful_interrupt():
                 fired, reason = self._loop(limit, until)
                 self._steps = base + fired
-                self._settle()
+                bounded = reason == "duration" or self._interrupted
+                self._settle(time.perf_counter() + SETTLE_GRACE if bounded else None)
         finally:
             self._running = False
         if self._interrupted:
@@ -472,7 +497,10 @@ class Runtime:
             raise KeyboardInterrupt
         if self._error is not None:
             raise self._error
-        return RunReport(fired, reason, clock.now() - began, time.perf_counter() - wall)
+        running = tuple(k for k, live in self._live.items()
+                        if live.job is not None and live.job.running)
+        return RunReport(fired, reason, clock.now() - began, time.perf_counter() - wall,
+                         running)
 
     @contextlib.contextmanager
     def _graceful_interrupt(self) -> Iterator[None]:
@@ -481,8 +509,10 @@ class Runtime:
         An interrupt landing in the middle of a firing would leave a marking and a record
         that disagree (the record would not replay).  While a run goes on in the main
         thread, the first SIGINT asks the run to stop after the firing and handler under
-        way and :meth:`run` then raises ``KeyboardInterrupt``; a second one raises at once,
-        for a handler that does not return.  A program's own SIGINT handler is left alone.
+        way and :meth:`run` then raises ``KeyboardInterrupt``; a second one raises at once
+        in node code or a wait (for a handler that does not return), and is a no-op inside
+        the token game, which returns at the next firing anyway.  A program's own SIGINT
+        handler is left alone.
         """
         if threading.current_thread() is not threading.main_thread() or \
                 signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
@@ -490,7 +520,7 @@ class Runtime:
             return
 
         def interrupt(signum: int, frame: object) -> None:
-            if self._interrupted:
+            if self._interrupted and self._safe:
                 raise KeyboardInterrupt
             self._interrupted = self._stop = True
 
@@ -509,7 +539,10 @@ class Runtime:
         rnd = self._rng.random
         record = self._firings.append if self.recording else None
         done, inbox, timers, clock = self._done, self._inbox, self._timers, self.clock
+        code = self._code
         fired, base = 0, self._steps
+        if until is not None and clock.now() >= until:
+            return fired, "duration"
         while True:
             if self._stop:
                 return fired, "error" if self._error is not None else "stopped"
@@ -527,8 +560,6 @@ class Runtime:
                 if reason is not None:
                     return fired, reason
                 continue
-            if until is not None and not fired & 63 and clock.now() >= until:
-                return fired, "duration"
             t = sched[int(rnd() * n)] if n > 1 else sched[0]
             for p in pre[t]:
                 c = marks[p] - 1
@@ -567,6 +598,11 @@ class Runtime:
             if hook is not None:
                 self._steps = base + fired  # what hooks report as the step
                 hook(t)
+                # only a handler takes time that matters: the clock is read after each one
+                # (the sequential scheduler ran it, the threaded one handed it out), never
+                # after the bookkeeping firings in between
+                if code[t] and until is not None and clock.now() >= until:
+                    return fired, "duration"
 
     def _idle(self, until: float | None,
               ) -> Literal["duration", "dead", "stopped"] | None:
@@ -579,14 +615,24 @@ class Runtime:
             with self._wake:
                 if not (self._done or self._inbox or self._stop):
                     wait = 0.05 if not self._timers else max(0.0, self._timers[0][0] - now)
-                    self._wake.wait(min(wait, 0.05))
+                    if until is not None:
+                        wait = min(wait, max(0.0, until - now))
+                    self._safe = True
+                    try:
+                        self._wake.wait(min(wait, 0.05))
+                    finally:
+                        self._safe = False
             return None
         if self._timers:
             due = self._timers[0][0]
-            if until is not None and due > until:
-                clock.sleep_until(until)
-                return "duration"
-            clock.sleep_until(due)
+            self._safe = True
+            try:
+                if until is not None and due > until:
+                    clock.sleep_until(until)
+                    return "duration"
+                clock.sleep_until(due)
+            finally:
+                self._safe = False
             return None
         if self._inbox:
             return None
@@ -612,11 +658,16 @@ class Runtime:
             self._wake.notify_all()
 
     def close(self) -> None:
-        """Stop the worker threads of the threaded scheduler (a later run starts them)."""
+        """Stop the worker threads of the threaded scheduler (a later run starts them).
+
+        A thread whose handler a run left running (see :meth:`run`) is not waited
+        for: it ends once that handler returns, and what the handler produced is dropped.
+        """
         for worker in self._workers.values():
             worker.submit(None)
         for worker in self._workers.values():
-            worker.join()
+            if not worker.busy:
+                worker.join()
         self._workers.clear()
 
     def __enter__(self) -> Runtime:
@@ -654,7 +705,9 @@ class Runtime:
             self._inflight += 1
             self._workers[live.group].submit(job)
         else:
+            self._safe = True
             self._execute(job)
+            self._safe = False
             self._complete(job)
 
     def _inputs(self, live: _Live, t: int) -> tuple[Any, ...]:
@@ -687,7 +740,7 @@ class Runtime:
         live = job.node
         obj = live.obj
         began = time.perf_counter()
-        job.running = True
+        job.began, job.running = began, True
         try:
             if job.handler == "process":
                 job.result = obj.process(*job.args)
@@ -706,13 +759,22 @@ class Runtime:
             self._done.append(job)
             self._wake.notify_all()
 
-    def _settle(self) -> None:
+    def _settle(self, deadline: float | None) -> None:
         """Wait for the handlers still running on workers and take in their results
-        (without firing), so that between runs no node code runs."""
+        (without firing), so that between runs no node code runs; with a ``deadline``
+        (``time.perf_counter``), no longer than until then."""
         while self._inflight:
             with self._wake:
                 if not self._done:
-                    self._wake.wait(0.05)
+                    wait = 0.05 if deadline is None else \
+                        min(0.05, deadline - time.perf_counter())
+                    if wait <= 0:
+                        return
+                    self._safe = True
+                    try:
+                        self._wake.wait(wait)
+                    finally:
+                        self._safe = False
             while self._done:
                 self._inflight -= 1
                 self._complete(self._done.popleft())
@@ -1244,7 +1306,12 @@ class Runtime:
         """
         if self._running:
             raise RunError("change the graph between runs: stop the run first")
-        # no handler runs now: run() waits for the workers before it returns
+        if self._inflight:
+            running = [k for k, live in self._live.items() if live.job is not None
+                       and live.job.running] or ["(one waiting for its thread)"]
+            raise RunError(f"change the graph when no handler runs: the last run ended with "
+                           f"node {running[0]!r} still running; run on until it returns",
+                           node=running[0])
         if not isinstance(graph, Graph):
             raise RunError(f"change needs a Graph, got {type(graph).__name__}")
         new = compile_graph(graph, colours=True)

@@ -1,18 +1,29 @@
 """``petriflow run`` on mission files (``petriflow/cli/_run.py``): run to the mission's end,
-draw the trajectory; the plain runs are tested in ``tests/runtime/test_run_command.py``."""
+draw the trajectory; how a run ends (its duration under a slow or a stuck handler, a real
+Ctrl-C: exit 130 with a record that replays); the plain runs are tested in
+``tests/runtime/test_run_command.py``."""
 
 from __future__ import annotations
 
+import os
 import re
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
 
 from petriflow.cli import main
 from petriflow.cli._run import Mission, find_mission, run_mission_main
+from petriflow.compile import compile_graph
 from petriflow.errors import GraphFileError
+from petriflow.graph import load_graphs
+from petriflow.runtime import load_record, replay
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
 PNG = b"\x89PNG\r\n\x1a\n"
 
 #: A robot that stands still; the mission is over after ``{finish}`` simulated seconds.
@@ -187,3 +198,89 @@ def test_a_failing_build_shows_the_files_traceback_only(tmp_path: Path,
         f'  File "{path}", line 7, in build',
         "    raise SystemExit(2)",
         "SystemExit: 2"]
+
+
+#: A source whose runs take ``{seconds}`` s each and that leaves the file ``{started}`` when
+#: it first runs, into a node that takes ``{stuck}`` s.
+SLOW_FILE = '''
+import pathlib, time
+from petriflow import Graph, node
+
+@node
+def slow() -> int:
+    pathlib.Path({started!r}).touch()
+    time.sleep({seconds})
+    return 1
+
+@node
+def stuck(x: int) -> int:
+    time.sleep({stuck})
+    return x
+
+@node
+def sink(x: int) -> None: ...
+
+graph = Graph("slow")
+graph.connect(graph.add(slow, "src").out, graph.add(stuck, "stuck").x)
+graph.connect(graph.handle("stuck").out, graph.add(sink, "sink").x)
+'''
+
+
+def _petriflow(*args: str) -> subprocess.Popen[str]:
+    """``python -m petriflow ARGS`` of this checkout, in a process of its own."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    return subprocess.Popen([sys.executable, "-m", "petriflow", *args], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_a_run_ends_at_its_duration_after_a_slow_handler(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, SLOW_FILE.format(started=str(tmp_path / "started"), seconds=1.5,
+                                            stuck=0.0), "slow.py")
+    assert main(["run", path, "--duration", "0.3", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    wall = float(out.split(" firings in ")[1].split()[0])
+    assert "(time is up)" in out and wall < 3.0  # one 1.5 s handler, not 64 firings' worth
+
+
+@pytest.mark.parametrize("scheduler", ["sequential", "threaded"])
+def test_ctrl_c_exits_130_with_a_record_that_replays(tmp_path: Path, scheduler: str) -> None:
+    started, record = tmp_path / "started", tmp_path / "run.json"
+    path = write(tmp_path, SLOW_FILE.format(started=str(started), seconds=0.005, stuck=0.0),
+                 "slow.py")
+    run = _petriflow("run", path, "--scheduler", scheduler, "--record", str(record),
+                     "--no-progress")
+    try:
+        deadline = time.monotonic() + 60
+        while not started.exists() and time.monotonic() < deadline and run.poll() is None:
+            time.sleep(0.05)
+        time.sleep(0.3)  # a run of several messages
+        run.send_signal(signal.SIGINT)
+        out, err = run.communicate(timeout=60)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.communicate()
+    assert run.returncode == 130, err
+    assert "petriflow run: interrupted" in err and "graph 'slow': " in out
+    graph = dict(load_graphs(path))["slow"]
+    loaded = load_record(record)
+    assert len(loaded.firings) > 0
+    assert len(replay(compile_graph(graph, colours=True), loaded)) > 0
+
+
+def test_the_threaded_scheduler_ends_at_its_duration_and_names_a_stuck_node(
+        tmp_path: Path) -> None:
+    path = write(tmp_path, SLOW_FILE.format(started=str(tmp_path / "started"), seconds=0.0,
+                                            stuck=120.0), "slow.py")
+    run = _petriflow("run", path, "--scheduler", "threaded", "--duration", "0.5",
+                     "--no-progress")
+    try:
+        out, err = run.communicate(timeout=60)  # it does not wait the 120 s of the handler
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.communicate()
+    assert run.returncode == 0, err
+    assert "(time is up)" in out
+    assert "petriflow run: node 'stuck' was still running when the run ended" in err
