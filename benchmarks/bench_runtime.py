@@ -1,47 +1,80 @@
-"""The runtime's speed: firings per second, overhead over direct calls, threaded speed-up.
+"""The runtime's speed against its baselines and peers, measured in interleaved rounds.
 
-Run with ``python benchmarks/bench_runtime.py`` (about half a minute).  Prints:
+Run with ``python benchmarks/bench_runtime.py`` (under a minute; ``--quick``: about 10
+seconds; ``--rounds N``: more rounds, at least 5).  Prints:
 
-1. firings per second of the sequential scheduler on a chain of trivial nodes (target:
-   at least 100,000/s);
+1. messages per second through a 10-node chain of trivial functions (a source, 8 stages,
+   a sink): petriflow's sequential and threaded schedulers, the same functions called
+   directly in a Python loop, and, when they are installed, the peers streamz, RxPY
+   (``reactivex``) and py_trees, each running a 10-node chain of the same trivial
+   functions (a peer that is missing is skipped with a note; none is a dependency);
+   targets: sequential at least streamz's messages/s, threaded at least 0.9x sequential,
+   at least 100,000 firings/s;
 2. the runtime's overhead over calling the same node functions directly, in the same order,
-   on a pipeline whose nodes each do about 1 ms of numpy work (target: under 5 %);
-3. the speed-up of the threaded scheduler over the sequential one on a graph of parallel
-   branches whose numpy work releases the GIL (bounded by the free cores).
+   on a pipeline whose nodes each do about 1 ms of numpy work (target: under 3 %);
+3. the speed-up of the threaded scheduler over the sequential one on 4 parallel branches
+   whose numpy work releases the GIL (target: at least 1.7x; never more than the cores).
 
-Every ratio compares two figures measured in this same run.
+**How the figures are made honest.**  Every contender runs once in every round, the order
+rotating from round to round, so that a noisy neighbour on the machine hurts all of them
+alike; each figure is the best and the median of the rounds with their range.  A ratio is
+taken per round (both sides measured side by side) and printed as its median and range.
+A target is ``met`` only when the worst round meets it, ``MISSED`` when even the best round
+misses it, and ``not supported by the spread`` in between.  A round that is impossible is
+noise and makes a figure unsupported: a threaded speed-up above the machine's usable cores,
+or the runtime faster than the direct calls it makes by more than the overhead to resolve.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
+import statistics
 import time
+from collections.abc import Callable, Sequence
+from importlib.metadata import version
+from typing import Any
 
 import numpy as np
 
 from petriflow.graph import Graph, node
 from petriflow.runtime import Runtime
 
+#: Nodes in the trivial chain: a source, ``CHAIN - 2`` stages and a sink.
+CHAIN = 10
+
+
+def inc(x: int) -> int:
+    return x + 1
+
+
+def first() -> int:
+    return 0
+
+
+def last(x: int) -> None:
+    return None
+
 
 @node
 def tick() -> int:
-    return 1
+    return first()
 
 
 @node
 def same(x: int) -> int:
-    return x
+    return inc(x)
 
 
 @node
 def drop(x: int) -> None:
-    return None
+    return last(x)
 
 
-def trivial_chain(length: int = 8) -> Graph:
+def trivial_chain() -> Graph:
     g = Graph("trivial")
     prev = g.add(tick, "src").out
-    for i in range(length):
+    for i in range(CHAIN - 2):
         h = g.add(same, f"n{i}")
         g.connect(prev, h.x)
         prev = h.out
@@ -49,13 +82,123 @@ def trivial_chain(length: int = 8) -> Graph:
     return g
 
 
-def firings_per_second(steps: int = 400_000) -> float:
-    rt = Runtime(trivial_chain(), record=False)
-    rt.run(steps=10_000)
-    began = time.perf_counter()
-    rt.run(steps=steps)
-    return steps / (time.perf_counter() - began)
+# -- contenders of the trivial chain: each makes a callable that pushes ``n`` messages ----
 
+Pusher = Callable[[int], None]
+
+
+def direct_pusher() -> Pusher:
+    """The same functions called in a plain loop: the floor of any runtime."""
+    def push(n: int) -> None:
+        for _ in range(n):
+            x = first()
+            for _ in range(CHAIN - 2):
+                x = inc(x)
+            last(x)
+    return push
+
+
+def streamz_pusher() -> Pusher:
+    from streamz import Stream
+
+    source = Stream()
+    stream = source
+    for _ in range(CHAIN - 2):
+        stream = stream.map(inc)
+    stream.sink(last)
+
+    def push(n: int) -> None:
+        for _ in range(n):
+            source.emit(first())
+    return push
+
+
+def rx_pusher() -> Pusher:
+    from reactivex import operators
+    from reactivex.subject import Subject
+
+    source: Subject[int] = Subject()
+    source.pipe(*[operators.map(inc) for _ in range(CHAIN - 2)]).subscribe(on_next=last)
+
+    def push(n: int) -> None:
+        for _ in range(n):
+            source.on_next(first())
+    return push
+
+
+def py_trees_pusher() -> Pusher:
+    import py_trees
+
+    class Call(py_trees.behaviour.Behaviour):  # type: ignore[misc]
+        """A behaviour that calls one trivial function on a shared value and succeeds."""
+
+        def __init__(self, name: str, box: list[Any], function: Callable[..., Any],
+                     source: bool = False) -> None:
+            super().__init__(name)
+            self.box, self.function, self.source = box, function, source
+
+        def update(self) -> Any:
+            box = self.box
+            box[0] = self.function() if self.source else self.function(box[0])
+            return py_trees.common.Status.SUCCESS
+
+    box: list[Any] = [0]
+    children = [Call("src", box, first, source=True),
+                *[Call(f"n{i}", box, inc) for i in range(CHAIN - 2)], Call("sink", box, last)]
+    root = py_trees.composites.Sequence("chain", memory=False, children=children)
+
+    def push(n: int) -> None:
+        for _ in range(n):
+            root.tick_once()
+    return push
+
+
+PEERS: dict[str, tuple[str, Callable[[], Pusher]]] = {
+    "streamz": ("streamz", streamz_pusher),
+    "RxPY": ("reactivex", rx_pusher),
+    "py_trees": ("py_trees", py_trees_pusher),
+}
+
+
+def _installed(module: str) -> bool:
+    try:
+        __import__(module)
+    except ImportError:
+        return False
+    return True
+
+
+def _rate_of(push: Pusher, budget: float) -> float:
+    """Messages per second of ``push`` over about ``budget`` seconds."""
+    batch, done = 200, 0
+    began = time.perf_counter()
+    while True:
+        push(batch)
+        done += batch
+        took = time.perf_counter() - began
+        if took >= budget:
+            return done / took
+        batch = min(batch * 2, 20_000)
+
+
+class _PetriflowChain:
+    """A runtime of the trivial chain; ``rate`` runs it for a budget, in messages/s."""
+
+    def __init__(self, scheduler: str) -> None:
+        self.rt = Runtime(trivial_chain(), scheduler=scheduler, record=False)  # type: ignore[arg-type]
+        self.rt.run(steps=5_000)  # warm up
+        self.firings = 0.0
+
+    def rate(self, budget: float) -> float:
+        rt = self.rt
+        messages, steps = rt.profile()["sink"].count, rt.steps
+        report = rt.run(duration=budget)
+        delivered = rt.profile()["sink"].count - messages
+        self.firings = (rt.steps - steps) / max(delivered, 1)
+        return delivered / report.wall
+
+
+# -- the numpy pipeline ---------------------------------------------------------------
 
 SIZE = 36_000
 
@@ -80,10 +223,13 @@ def store(x: np.ndarray) -> None:
     float(x[0])
 
 
-def pipeline(stages: int = 4) -> Graph:
+STAGES = 4
+
+
+def pipeline() -> Graph:
     g = Graph("pipeline")
     prev = g.add(camera, "camera").out
-    for i in range(stages):
+    for i in range(STAGES):
         h = g.add(stage, f"stage{i}")
         g.connect(prev, h.x)
         prev = h.out
@@ -91,43 +237,27 @@ def pipeline(stages: int = 4) -> Graph:
     return g
 
 
-def overhead(iterations: int = 150, rounds: int = 3, stages: int = 4,
-             ) -> tuple[float, float, float]:
-    """Seconds per pipeline iteration, direct and under the runtime, and the overhead."""
-    def direct() -> float:
-        began = time.perf_counter()
-        for _ in range(iterations):
-            x = camera.function()
-            for _ in range(stages):
-                x = stage.function(x)
-            store.function(x)
-        return (time.perf_counter() - began) / iterations
-
-    rt = Runtime(pipeline(stages), record=False)
-    rt.run(steps=2_000)
-    per_iteration = 2_000 / rt.profile()["store"].count
-    direct()
-    # alternate the two, so that a noisy neighbour on the machine hurts both alike
-    plain, runtime = [], []
-    for _ in range(rounds):
-        plain.append(direct())
-        done = rt.profile()["store"].count
-        began = time.perf_counter()
-        rt.run(steps=round(per_iteration * iterations))
-        runtime.append((time.perf_counter() - began) / (rt.profile()["store"].count - done))
-    best_plain, best_runtime = min(plain), min(runtime)
-    return best_plain, best_runtime, best_runtime / best_plain - 1.0
+def _direct_pipeline(iterations: int) -> float:
+    """Seconds per iteration of the pipeline's functions called directly."""
+    began = time.perf_counter()
+    for _ in range(iterations):
+        x = camera.function()
+        for _ in range(STAGES):
+            x = stage.function(x)
+        store.function(x)
+    return (time.perf_counter() - began) / iterations
 
 
-def branches(width: int) -> Graph:
-    g = Graph("parallel")
-    src = g.add(tick, "src")
-    for i in range(width):
-        b = g.add(heavy, f"branch{i}")
-        g.connect(src.out, b.x)
-        g.connect(b.out, g.add(drop, f"sink{i}").x)
-    return g
+def _runtime_pipeline(rt: Runtime, iterations: int) -> float:
+    """Seconds per iteration of the pipeline under ``rt`` (``iterations`` messages)."""
+    done = rt.profile()["store"].count
+    began = time.perf_counter()
+    while rt.profile()["store"].count < done + iterations:
+        rt.run(steps=200)
+    return (time.perf_counter() - began) / (rt.profile()["store"].count - done)
 
+
+# -- parallel branches ----------------------------------------------------------------
 
 BIG = np.linspace(0.0, 1.0, 200_000)
 
@@ -138,24 +268,80 @@ def heavy(x: int) -> int:
     return x
 
 
-def speed_up(width: int = 4, iterations: int = 20, rounds: int = 3,
-             ) -> tuple[float, float, float]:
-    """Best seconds for ``iterations`` of the parallel graph, sequential and threaded."""
-    best = {"sequential": float("inf"), "threaded": float("inf")}
-    runtimes = {s: Runtime(branches(width), scheduler=s, record=False)  # type: ignore[arg-type]
-                for s in best}
-    for rt in runtimes.values():
-        rt.run(steps=200)
-    for _ in range(rounds):  # alternating, as above
-        for scheduler, rt in runtimes.items():
-            start = rt.profile()["sink0"].count
-            began = time.perf_counter()
-            while rt.profile()["sink0"].count < start + iterations:
-                rt.run(steps=50)
-            best[scheduler] = min(best[scheduler], time.perf_counter() - began)
-    for rt in runtimes.values():
-        rt.close()
-    return best["sequential"], best["threaded"], best["sequential"] / best["threaded"]
+@node
+def nothing(x: int) -> None:
+    return None
+
+
+def branches(width: int = 4) -> Graph:
+    g = Graph("parallel")
+    src = g.add(tick, "src")
+    for i in range(width):
+        b = g.add(heavy, f"branch{i}")
+        g.connect(src.out, b.x)
+        g.connect(b.out, g.add(nothing, f"sink{i}").x)
+    return g
+
+
+def _branch_seconds(rt: Runtime, iterations: int) -> float:
+    start = rt.profile()["sink0"].count
+    began = time.perf_counter()
+    while rt.profile()["sink0"].count < start + iterations:
+        rt.run(steps=50)
+    return time.perf_counter() - began
+
+
+# -- rounds and verdicts --------------------------------------------------------------
+
+def interleave(contenders: dict[str, Callable[[], float]], rounds: int,
+               ) -> dict[str, list[float]]:
+    """Run every contender once a round, the order rotating from round to round."""
+    names = list(contenders)
+    results: dict[str, list[float]] = {n: [] for n in names}
+    for r in range(rounds):
+        shift = r % len(names)
+        for name in names[shift:] + names[:shift]:
+            results[name].append(contenders[name]())
+    return results
+
+
+def spread(values: Sequence[float], fmt: str = "{:,.0f}", *, lower: bool = False) -> str:
+    """``best B, median M, range [LO, HI]`` of one figure over the rounds (the best is the
+    lowest for a time, with ``lower``).
+
+    >>> spread([3.0, 1.0, 2.0]), spread([3.0, 1.0, 2.0], lower=True)
+    ('best 3, median 2, range [1, 3]', 'best 1, median 2, range [1, 3]')
+    """
+    best = min(values) if lower else max(values)
+    return (f"best {fmt.format(best)}, median {fmt.format(statistics.median(values))}, "
+            f"range [{fmt.format(min(values))}, {fmt.format(max(values))}]")
+
+
+def ratio_text(ratios: Sequence[float]) -> str:
+    return (f"x{statistics.median(ratios):.2f} (range x{min(ratios):.2f}-x{max(ratios):.2f} "
+            f"over {len(ratios)} rounds)")
+
+
+def verdict(values: Sequence[float], meets: Callable[[float], bool]) -> str:
+    """``met`` when every round meets the target, ``MISSED`` when none does, and ``not
+    supported by the spread`` when some do and some do not.
+
+    >>> verdict([1.2, 1.1], lambda r: r >= 1), verdict([0.9, 1.1], lambda r: r >= 1)
+    ('met', 'not supported by the spread')
+    """
+    hits = [meets(v) for v in values]
+    if all(hits):
+        return "met"
+    if not any(hits):
+        return "MISSED"
+    return "not supported by the spread"
+
+
+def usable_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 def _calibrate(target: float = 1e-3) -> int:
@@ -168,20 +354,113 @@ def _calibrate(target: float = 1e-3) -> int:
     return max(1_000, round(SIZE * target / took))
 
 
-def main() -> None:
+def chain_section(rounds: int, budget: float) -> None:
+    sequential, threaded = _PetriflowChain("sequential"), _PetriflowChain("threaded")
+    contenders: dict[str, Callable[[], float]] = {
+        "petriflow sequential": lambda: sequential.rate(budget),
+        "petriflow threaded": lambda: threaded.rate(budget),
+    }
+    pushers = {"direct calls": direct_pusher()}
+    for name, (module, make) in PEERS.items():
+        if _installed(module):
+            pushers[f"{name} {version(module)}"] = make()
+        else:
+            print(f"  {name}: skipped, '{module}' is not installed (pip install {module})")
+    for name, push in pushers.items():
+        push(1_000)  # warm up
+        contenders[name] = lambda push=push: _rate_of(push, budget)  # type: ignore[misc]
+    rates = interleave(contenders, rounds)
+    threaded.rt.close()
+    base = rates["petriflow sequential"]
+    print(f"{CHAIN}-node chain of trivial functions, messages/s, {rounds} interleaved rounds "
+          f"of {budget:.2f} s each:")
+    width = max(len(n) for n in rates)
+    for name, values in rates.items():
+        ratios = [v / b for v, b in zip(values, base, strict=True)]
+        against = "" if name == "petriflow sequential" else \
+            f"; against petriflow sequential {ratio_text(ratios)}"
+        print(f"  {name.ljust(width)}  {spread(values)}{against}")
+    firings = [r * sequential.firings for r in base]
+    print(f"  sequential firings/s ({sequential.firings:.0f} a message): {spread(firings)} "
+          f"(target >= 100,000/s: {verdict(firings, lambda f: f >= 100_000)})")
+    streamz = next((n for n in rates if n.startswith("streamz ")), None)
+    if streamz is not None:
+        ratios = [b / s for b, s in zip(base, rates[streamz], strict=True)]
+        print(f"  sequential / streamz: {ratio_text(ratios)} "
+              f"(target >= x1: {verdict(ratios, lambda r: r >= 1.0)})")
+    else:
+        print("  sequential / streamz: streamz is not installed, the target is not measured")
+    ratios = [t / b for t, b in zip(rates["petriflow threaded"], base, strict=True)]
+    print(f"  threaded / sequential: {ratio_text(ratios)} "
+          f"(target >= x0.9: {verdict(ratios, lambda r: r >= 0.9)})")
+
+
+def overhead_section(rounds: int, iterations: int) -> None:
+    rt = Runtime(pipeline(), record=False)
+    _runtime_pipeline(rt, 5)
+    _direct_pipeline(5)
+    seconds = interleave({"direct": lambda: _direct_pipeline(iterations),
+                          "runtime": lambda: _runtime_pipeline(rt, iterations)}, rounds)
+    direct, runtime = seconds["direct"], seconds["runtime"]
+    over = [r / d - 1.0 for d, r in zip(direct, runtime, strict=True)]
+    nodes = STAGES + 2
+    print(f"pipeline of {nodes} numpy nodes (about {min(direct) / nodes * 1e3:.2f} ms each), "
+          f"{rounds} interleaved rounds of {iterations} iterations, ms per iteration:")
+    print(f"  direct calls  {spread([d * 1e3 for d in direct], '{:.3f}', lower=True)}")
+    print(f"  runtime       {spread([r * 1e3 for r in runtime], '{:.3f}', lower=True)}")
+    if min(over) < -0.03:
+        # the runtime makes the very calls of the direct loop and more: a round in which it
+        # is faster by more than the target says the noise is larger than the 3% to resolve
+        judged = "not supported by the spread: a round has the runtime faster than the " \
+                 "calls it makes by more than 3%, which is noise"
+    else:
+        judged = verdict(over, lambda o: o < 0.03)
+    print(f"  overhead: median {statistics.median(over):+.2%} (range {min(over):+.2%} to "
+          f"{max(over):+.2%}; best runtime against best direct "
+          f"{min(runtime) / min(direct) - 1:+.2%}) (target < 3%: {judged})")
+
+
+def speed_up_section(rounds: int, iterations: int) -> None:
+    runtimes = {s: Runtime(branches(), scheduler=s, record=False)  # type: ignore[arg-type]
+                for s in ("sequential", "threaded")}
+    for rt in runtimes.values():
+        rt.run(steps=200)
+    seconds = interleave({s: (lambda rt=rt: _branch_seconds(rt, iterations))  # type: ignore[misc]
+                          for s, rt in runtimes.items()}, rounds)
+    for rt in runtimes.values():
+        rt.close()
+    ratios = [s / t for s, t in zip(seconds["sequential"], seconds["threaded"], strict=True)]
+    cores = usable_cores()
+    print(f"4 parallel GIL-releasing branches, {rounds} interleaved rounds of {iterations} "
+          f"iterations, seconds:")
+    for name, values in seconds.items():
+        print(f"  {name.ljust(10)}  {spread(values, '{:.3f}', lower=True)}")
+    if max(ratios) > cores:
+        judged = f"not supported by the spread: a round shows more than the {cores} usable " \
+                 f"cores allow, which is noise"
+    else:
+        judged = verdict(ratios, lambda r: r >= 1.7)
+    print(f"  speed-up threaded over sequential: {ratio_text(ratios)} on {cores} usable "
+          f"cores (target >= x1.7: {judged})")
+
+
+def main(argv: Sequence[str] | None = None) -> None:
     global SIZE
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0] if __doc__ else None)
+    parser.add_argument("--quick", action="store_true", help="short rounds (about 20 s)")
+    parser.add_argument("--rounds", type=int, default=None,
+                        help="interleaved rounds of each comparison (at least 5)")
+    args = parser.parse_args(argv)
+    rounds = max(5, args.rounds or (5 if args.quick else 7))
     SIZE = _calibrate()
-    rate = firings_per_second()
-    print(f"sequential firings per second, trivial nodes: {rate:,.0f}/s "
-          f"(target >= 100,000/s: {'met' if rate >= 100_000 else 'MISSED'})")
-    plain, runtime, extra = overhead()
-    print(f"pipeline of 6 numpy nodes ({plain / 6 * 1e3:.2f} ms each), best of 3 x 150 "
-          f"iterations: direct {plain * 1e3:.3f} ms, runtime {runtime * 1e3:.3f} ms per "
-          f"iteration, overhead {extra:+.2%} "
-          f"(target < 5%: {'met' if extra < 0.05 else 'MISSED'})")
-    seq, thr, ratio = speed_up()
-    print(f"4 parallel GIL-releasing branches, best of 3 x 20 iterations: sequential {seq:.3f} s, "
-          f"threaded {thr:.3f} s, speed-up x{ratio:.2f} on {os.cpu_count()} cores")
+    if args.quick:
+        chain_section(rounds, 0.15)
+        overhead_section(rounds, 30)
+        speed_up_section(rounds, 5)
+    else:
+        chain_section(rounds, 0.6)
+        overhead_section(rounds, 120)
+        speed_up_section(rounds, 15)
 
 
 if __name__ == "__main__":
