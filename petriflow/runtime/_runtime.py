@@ -600,8 +600,9 @@ class Runtime:
                 hook(t)
                 # only a handler takes time that matters: the clock is read after each one
                 # (the sequential scheduler ran it, the threaded one handed it out), never
-                # after the bookkeeping firings in between
-                if code[t] and until is not None and clock.now() >= until:
+                # after the bookkeeping firings in between; what is due at the very end
+                # still runs (a simulated clock stands still there until all of it has)
+                if code[t] and until is not None and clock.now() > until:
                     return fired, "duration"
 
     def _idle(self, until: float | None,
