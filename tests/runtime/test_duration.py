@@ -173,3 +173,18 @@ def test_a_second_ctrl_c_inside_the_token_game_waits_for_the_firing() -> None:
     # the interrupt was taken in: the next run goes on and ends as asked
     assert rt.run(steps=100).reason == "steps" and len(seen) > 3
     assert replay(rt.net, rt.record) == rt.marking
+
+
+@pytest.mark.usefixtures("default_sigint")
+def test_one_ctrl_c_ends_a_threaded_run_past_a_stuck_handler() -> None:
+    g, release = _stuck_graph()
+    with Runtime(g, scheduler="threaded") as rt:
+        timer = threading.Timer(0.3, signal.raise_signal, (signal.SIGINT,))
+        began = time.perf_counter()
+        with pytest.raises(KeyboardInterrupt):
+            timer.start()
+            rt.run(steps=10**9)
+        timer.join()
+        assert time.perf_counter() - began < 5.0  # not the 30 s the handler waits
+        assert rt.incidents == () and replay(rt.net, rt.record) == rt.marking
+        release.set()
