@@ -25,6 +25,12 @@ if os.environ.get("CI"):
 
 #: The repository root (the folder holding ``pyproject.toml``).
 REPO_ROOT = Path(__file__).resolve().parents[1]
+#: Why a test that needs Graphviz's ``dot`` or spin skips, and how to get the tool.
+NO_DOT = ("Graphviz's 'dot' program is not installed (Debian/Ubuntu: apt-get install graphviz; "
+          ".ci/run installs it)")
+NO_SPIN = ("spin and a C compiler (cc) are not installed (Debian/Ubuntu: apt-get install spin "
+           "gcc; .ci/run installs them)")
+
 #: The vendored Model Checking Contest nets and their published answers.
 MCC_DIR = REPO_ROOT / "benchmarks" / "mcc"
 
@@ -75,7 +81,7 @@ def requires_dot() -> str:
     """The path of Graphviz's ``dot``; skips the test when it is not installed."""
     dot = shutil.which("dot")
     if dot is None:
-        pytest.skip("Graphviz's 'dot' program is not installed")
+        pytest.skip(NO_DOT)
     return dot
 
 

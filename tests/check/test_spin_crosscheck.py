@@ -27,12 +27,12 @@ from petriflow.graph import load_graphs
 from petriflow.nets import Net, enabled
 from petriflow.nets.pnml import read_pnml
 from petriflow.nets.promela import run_spin
-from tests.conftest import MccModel
+from tests.conftest import NO_SPIN, MccModel
 from tests.properties.strategies import safe_nets
 
 pytestmark = pytest.mark.skipif(
     shutil.which("spin") is None or shutil.which("cc") is None,
-    reason="spin and a C compiler (cc) are needed to cross-check with spin",
+    reason=NO_SPIN,
 )
 
 REPO = Path(__file__).resolve().parents[2]

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from petriflow.cli import main
+from tests.conftest import NO_DOT
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 FIG = str(EXAMPLES / "figure_3_17.py")
@@ -126,7 +127,7 @@ def test_figure_3_17_as_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert (safe["verdict"], safe["trace"]) == ("holds", None)
 
 
-@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz 'dot' is not installed")
+@pytest.mark.skipif(shutil.which("dot") is None, reason=NO_DOT)
 def test_figure_3_17_render_trace_draws_the_dead_marking(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

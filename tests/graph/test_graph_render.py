@@ -10,6 +10,7 @@ import pytest
 from petriflow.errors import GraphError, GraphWarning
 from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node
 from petriflow.graph.render import render
+from tests.conftest import NO_DOT
 
 
 @node
@@ -109,6 +110,6 @@ def test_fsm_states_and_transitions() -> None:
     assert '"ctl/b" -> t' in source
 
 
-@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz's dot program is absent")
+@pytest.mark.skipif(shutil.which("dot") is None, reason=NO_DOT)
 def test_dot_accepts_the_source() -> None:
     assert _drawn(_graph()).pipe(format="svg").startswith(b"<?xml")

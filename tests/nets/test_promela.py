@@ -23,6 +23,7 @@ from petriflow.nets.promela import (
     write_promela,
 )
 from tests.conftest import MCC_DIR as MCC
+from tests.conftest import NO_SPIN
 
 KNOWN = {r["model"]: r for r in csv.DictReader((MCC / "known.csv").read_text().splitlines())}
 SMALL_MCC = ["Sudoku-PT-AN01", "ERK-PT-000001", "ShieldRVt-PT-001A", "Angiogenesis-PT-01",
@@ -30,7 +31,7 @@ SMALL_MCC = ["Sudoku-PT-AN01", "ERK-PT-000001", "ShieldRVt-PT-001A", "Angiogenes
 
 needs_spin = pytest.mark.skipif(
     shutil.which("spin") is None or shutil.which("cc") is None,
-    reason="spin and a C compiler (cc) are needed to run the Promela model",
+    reason=NO_SPIN,
 )
 
 
