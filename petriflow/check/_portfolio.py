@@ -13,6 +13,10 @@ may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
 2. A full breadth-first search runs for ``_PROBE`` seconds: it settles small spaces, with
    shortest traces.  Then a depth-first probe as long, along stubborn sets (full
    successor sets without ``por``): it decides shallow and small reduced cases.
+   On a larger net whose probes did not decide, the structural proofs then run once with
+   the z3 budgets they had before they were put in a portfolio (``_LARGE_DEADLOCK_PROOF``,
+   ``_LARGE_SAFE_PROOF``; at most half the time left): on a compiled robot graph the state
+   space is astronomic and a proof is what answers.
 3. The main search is breadth-first: reduced when stubborn sets thin the space enough to
    pay for their cost per marking, full otherwise (:func:`_probe_reduction`).  After each
    of its chunks the other methods get their share of the time spent so far.  The
@@ -63,6 +67,11 @@ _PROBE_SHARE = 0.02
 _DFS_SHARE = 0.08
 _DFS_MOST = 0.5
 _STRUCTURAL_SHARE = 0.05
+#: The z3 timeouts of the structural proofs on a net of more than ``_SMALL`` places and
+#: transitions, tried once the probes have not decided (as long as the proofs took before
+#: they were put in a portfolio: PATSY's invariant proof of 1-safety needs about 6 s).
+_LARGE_DEADLOCK_PROOF = 10.0
+_LARGE_SAFE_PROOF = 30.0
 #: The first z3 timeout of a structural proof run from the main search.
 _FIRST_PROOF = 0.05
 #: How many times deeper the reduced probe must get to be chosen.
@@ -172,6 +181,7 @@ class _Portfolio:
         self.structural = structural
         self.on_found = on_found
         self.runs: list[Run] = []
+        self.small = len(net.places) + len(net.transitions) <= _SMALL
         self.dfs_seconds = 0.0
         #: A violation found by a method whose trace need not be shortest.
         self.found: Result | None = None
@@ -215,6 +225,15 @@ class _Portfolio:
         if dfs is None:
             raise AssertionError("no depth-first search ran")
         return Run(dfs.method, self.dfs_seconds, outcome, dfs.states)
+
+    def large_net_proof(self, seconds: float) -> Result | None:
+        """On a net too large for the structural proofs to go first, once the probes have
+        not decided (its state space is not small): the proofs, with up to ``seconds`` of
+        z3 each and at most half the time left.  On a compiled robot graph they are what
+        answers (the state space is astronomic); the searches get the rest."""
+        if self.structural is None or self.structural.done or self.small:
+            return None
+        return self.structural.attempt(self.net, self.clock.slice(seconds, 0.5), self.runs)
 
     # -- the tick between chunks of the main search ------------------------------------
 
@@ -396,7 +415,6 @@ def check_deadlock_portfolio(
     budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "deadlock", budget, clock, search_dfs,
                    _Structural(proofs) if structural else None, on_found)
-    small = len(net.places) + len(net.transitions) <= _SMALL
 
     def full(b: Budget, tick: Callable[[int], None] | None) -> Search:
         return search(net, b, progress=progress, deadlock=mask, cover=True, tick=tick)
@@ -414,7 +432,7 @@ def check_deadlock_portfolio(
         _check_trace(net, answer.trace)
         return _shorten(p, answer, full, dead)
 
-    if p.structural is not None and small:
+    if p.structural is not None and p.small:
         proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
         if proof is not None:
             return _merge_runs(proof, p.runs)
@@ -457,6 +475,9 @@ def check_deadlock_portfolio(
                 p.runs.append(p.dfs_run("stopped"))
             return _merge_runs(probe, p.runs) if probe.holds else violated(probe)
         reduces = probe
+    proof = p.large_net_proof(_LARGE_DEADLOCK_PROOF)
+    if proof is not None:
+        return _merge_runs(proof, p.runs)
     p.main_start = time.monotonic()
     left = clock.left()
     main_budget = Budget(budget.max_states, left if left is None else max(left, 1e-3),
@@ -560,8 +581,7 @@ def check_safe_portfolio(
     budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "safe", budget, clock, search_dfs,
                    _Structural(proofs) if structural else None, None)
-    small = len(net.places) + len(net.transitions) <= _SMALL
-    if p.structural is not None and small:
+    if p.structural is not None and p.small:
         proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
         if proof is not None:
             return _merge_runs(proof, p.runs)
@@ -575,6 +595,10 @@ def check_safe_portfolio(
             if answer.trace is not None:
                 _check_trace(net, answer.trace)
             found = answer
+    if found is None:
+        proof = p.large_net_proof(_LARGE_SAFE_PROOF)
+        if proof is not None:
+            return _merge_runs(proof, p.runs)
     p.main_start = time.monotonic()
     p.main_is_full = True
     if found is not None:

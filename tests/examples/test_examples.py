@@ -14,6 +14,7 @@ import pytest
 from petriflow.check import (
     Verdict,
     check_deadlock,
+    check_safe,
     prove_deadlock_free_by_state_equation,
     prove_safe,
 )
@@ -56,11 +57,14 @@ def test_person_following_is_deadlock_free() -> None:
 
 
 def test_patsy_is_deadlock_free_and_safe() -> None:
-    # what petriflow check proves, without exploring (the search would take many minutes)
+    # What petriflow check proves.  The state space is astronomic: within a minute only the
+    # structural proofs answer, so the portfolio must give them their time (with a 5 %
+    # share of the searches' time, 1-safety took 270 s).
     net = compile_graph(_module("patsy_mission").graph, colours=True)
-    deadlock, safe = prove_deadlock_free_by_state_equation(net, timeout=60.0), prove_safe(net)
-    assert deadlock is not None and deadlock.verdict is Verdict.HOLDS
-    assert safe is not None and safe.verdict is Verdict.HOLDS
+    deadlock = check_deadlock(net, timeout=60.0, structural=True)
+    safe = check_safe(net, timeout=60.0, structural=True)
+    assert deadlock.holds and deadlock.stats.method == "structural:state-equation"
+    assert safe.holds and safe.stats.method == "structural:invariant"
 
 
 @pytest.mark.slow
