@@ -29,6 +29,7 @@ from petriflow.errors import RecordError
 from petriflow.graph import Event, Graph, Input, Node, Output, slot
 from petriflow.nets import Net
 from petriflow.runtime import Record, Runtime, SimClock, replay
+from tests.common_nodes import Collect, Counter
 
 EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "60"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None,
@@ -36,17 +37,6 @@ FUZZ = settings(max_examples=EXAMPLES, deadline=None,
 SOURCE = "fuzzed-run.json"
 NEST = "\x00nest\x00"  # stands for a deeply nested value until the JSON is written
 
-
-class Counter(Node):
-    out = Output(int)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.n = 0
-
-    def process(self) -> int:
-        self.n += 1
-        return self.n
 
 
 class Halve(Node):
@@ -59,11 +49,6 @@ class Halve(Node):
             self.trigger("big", x)
         return x // 2 if x % 2 == 0 else None
 
-
-class Collect(Node):
-    x = Input(object)
-
-    def process(self, x: Any) -> None: ...
 
 
 class Ear(Node):

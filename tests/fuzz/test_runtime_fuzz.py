@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 from petriflow.errors import ContractError, NodeError, RunError
 from petriflow.graph import Event, Graph, Input, Node, Output, slot
 from petriflow.runtime import Record, Runtime, SimClock, replay
+from tests.common_nodes import Collect, Counter
 
 EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "30"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None,
@@ -170,17 +171,6 @@ def slot_calls(draw: st.DrawFn) -> Call:
 
 # -- the graph ------------------------------------------------------------------------------
 
-class Counter(Node):
-    out = Output(int)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.n = 0
-
-    def process(self) -> int:
-        self.n += 1
-        return self.n
-
 
 class Pinger(Node):
     ping = Event(int, triggered_by="process")
@@ -188,11 +178,6 @@ class Pinger(Node):
     def process(self) -> None:
         self.trigger("ping", 1)
 
-
-class Collect(Node):
-    x = Input(object)
-
-    def process(self, x: Any) -> None: ...
 
 
 class Ear(Node):

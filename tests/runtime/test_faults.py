@@ -14,31 +14,11 @@ import pytest
 from petriflow.errors import ContractError, NodeError, RunError
 from petriflow.graph import Event, Graph, Input, Node, Output, slot
 from petriflow.runtime import Runtime, replay
+from tests.common_nodes import Collect, Counter
 
 SCHEDULERS = ["sequential", "threaded"]
 
 
-class Counter(Node):
-    out = Output(int)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.n = 0
-
-    def process(self) -> int:
-        self.n += 1
-        return self.n
-
-
-class Collect(Node):
-    x = Input(object)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.seen: list[Any] = []
-
-    def process(self, x: Any) -> None:
-        self.seen.append(x)
 
 
 class Mute(Exception):

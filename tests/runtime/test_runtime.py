@@ -14,18 +14,7 @@ from petriflow.errors import ContractError, GraphError, NodeError, RunError
 from petriflow.graph import Event, Graph, Input, Node, Output, Param, node, slot
 from petriflow.nets import fire, is_enabled
 from petriflow.runtime import Runtime, SimClock, replay
-
-
-class Counter(Node):
-    out = Output(int)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.n = 0
-
-    def process(self) -> int:
-        self.n += 1
-        return self.n
+from tests.common_nodes import Collect, Counter
 
 
 class Halve(Node):
@@ -40,16 +29,6 @@ class Halve(Node):
             self.trigger("big", x)
         return x // 2 if x % 2 == 0 else None
 
-
-class Collect(Node):
-    x = Input(object)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.seen: list[Any] = []
-
-    def process(self, x: Any) -> None:
-        self.seen.append(x)
 
 
 class Listener(Node):
