@@ -338,6 +338,11 @@ def _shorten(
     return _merge_runs(replace(found, reason=s.reason), p.runs)
 
 
+def _depth_first_memory(budget: Budget) -> int | None:
+    """The memory the depth-first search may hold: ``1 / _DFS_MEMORY`` of the budget."""
+    return (budget.max_memory or 0) // _DFS_MEMORY or None
+
+
 def _breadth_first_share(budget: Budget, dfs: DepthFirst | None) -> Budget:
     """The budget of the breadth-first searches: the memory the depth-first one may not
     hold (it holds at most ``1 / _DFS_MEMORY`` of it)."""
@@ -410,7 +415,7 @@ def check_deadlock_portfolio(
     ]
     search_dfs = DepthFirst(net, "deadlock", terminal=terminal, reduced=por,
                             max_states=budget.max_states,
-                            max_memory=(budget.max_memory or 0) // _DFS_MEMORY or None
+                            max_memory=_depth_first_memory(budget)
                             ) if dfs else None
     budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "deadlock", budget, clock, search_dfs,
@@ -576,7 +581,7 @@ def check_safe_portfolio(
     clock = _Clock(budget.timeout)
     proofs: list[tuple[str, Proof]] = [("invariant", lambda n, t: prove_safe(n, timeout=t))]
     search_dfs = DepthFirst(net, "bound", k=1, max_states=budget.max_states,
-                            max_memory=(budget.max_memory or 0) // _DFS_MEMORY or None
+                            max_memory=_depth_first_memory(budget)
                             ) if dfs else None
     budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "safe", budget, clock, search_dfs,

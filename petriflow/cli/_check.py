@@ -302,11 +302,11 @@ def run(args: argparse.Namespace) -> int:
     properties = _properties(args.property)
     if args.render_trace is not None:
         from petriflow.nets.render import DRAWING_SUFFIXES  # graphviz: only when drawing
-    if args.render_trace is not None and not args.render_trace.lower().endswith(
-            DRAWING_SUFFIXES):
-        # refused before the search, which may take long, not after it
-        raise ExportError(f"--render-trace {args.render_trace!r}: give a file ending in "
-                          f"{', '.join(DRAWING_SUFFIXES)}")
+
+        if not args.render_trace.lower().endswith(DRAWING_SUFFIXES):
+            # refused before the search, which may take long, not after it
+            raise ExportError(f"--render-trace {args.render_trace!r}: give a file ending in "
+                              f"{', '.join(DRAWING_SUFFIXES)}")
     # --timeout bounds the whole command: every check gets what is left of it.
     args.deadline = None if args.timeout is None else time.monotonic() + args.timeout
     nets = _load(args)
