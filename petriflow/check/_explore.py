@@ -66,7 +66,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, TextIO
 
 import numpy as np
@@ -1409,6 +1409,7 @@ class ReachabilityGraph:
     depth: IntArray
     space: StateSpace
     initial: int = 0
+    _numbers: dict[bytes, int] | None = field(default=None, repr=False, compare=False)
 
     @property
     def complete(self) -> bool:
@@ -1428,9 +1429,19 @@ class ReachabilityGraph:
         return Marking(int(n) for n in self.markings[i])
 
     def index(self, marking: Sequence[int]) -> int | None:
-        """The number of the state with this marking, or ``None`` when it is not stored."""
-        hits = np.flatnonzero((self.markings == np.asarray(marking)).all(axis=1))
-        return int(hits[0]) if len(hits) else None
+        """The number of the state with this marking, or ``None`` when it is not stored.
+
+        The first call builds a hash table of the markings (one pass); later calls are
+        constant time.
+        """
+        if self._numbers is None:
+            rows = np.ascontiguousarray(self.markings)
+            object.__setattr__(self, "_numbers", {r.tobytes(): i for i, r in enumerate(rows)})
+        assert self._numbers is not None
+        key = np.asarray(marking, dtype=self.markings.dtype)
+        if key.shape != (self.markings.shape[1],) or not np.array_equal(key, marking):
+            return None
+        return self._numbers.get(key.tobytes())
 
     def successors(self, i: int) -> list[tuple[int, int]]:
         """``(transition, target)`` for each firing out of state ``i``."""
@@ -1486,25 +1497,40 @@ def reachability_graph(
 
 
 def graph_of(s: Search) -> ReachabilityGraph:
-    """The reachability graph of a finished search (its stored states)."""
+    """The reachability graph of a finished search (its stored states).
+
+    When the edge arrays of every stored state would pass ``max_memory``, the graph keeps the
+    shallowest levels whose edges fit (at least the initial state) and says so: it is
+    incomplete, with the reason, like a graph whose search ran out of budget.
+    """
     space = space_of(s)
     n_places = len(s.net.places)
-    all_keys = np.concatenate(s.levels)
-    counts_dtype = np.uint8 if s.max_tokens < 256 else np.int64
-    edges_bytes = space.edges * 24 + all_keys.nbytes * 2 + len(all_keys) * n_places
+    stored = sum(len(keys) for keys in s.levels)
+    edges_bytes = space.edges * 24 + sum(k.nbytes for k in s.levels) * 2 + stored * n_places
     limit = s.budget.max_memory
+    levels = list(s.levels)
     if limit is not None and edges_bytes + s.peak_bytes > limit:
-        raise CheckError(f"the reachability graph of net {s.net.name!r} needs about "
-                         f"{edges_bytes + s.peak_bytes} bytes, over max_memory={limit}; "
-                         f"use explore() for its size, or raise max_memory")
+        per_state = edges_bytes / max(1, stored)
+        room = max(0.0, limit - s.peak_bytes) / per_state
+        keep = 1
+        while keep < len(levels) and s.offsets[keep] + len(levels[keep]) <= room:
+            keep += 1
+        levels = levels[:keep]
+        space = replace(space, complete=False, reason=(
+            f"max_memory={limit} bytes reached: the edges of all {stored} states need about "
+            f"{edges_bytes + s.peak_bytes} bytes; the graph holds the states to depth "
+            f"{keep - 1}"))
+    all_keys = np.concatenate(levels)
+    counts_dtype = np.uint8 if s.max_tokens < 256 else np.int64
     sorted_keys, numbers = s.global_index()
-    markings = np.empty((len(all_keys), n_places), dtype=counts_dtype)
-    depth = np.empty(len(all_keys), dtype=np.int64)
+    kept = len(all_keys)
+    markings = np.empty((kept, n_places), dtype=counts_dtype)
+    depth = np.empty(kept, dtype=np.int64)
     sources: list[IntArray] = []
     transitions: list[IntArray] = []
     targets: list[IntArray] = []
     step = max(1, _CHUNK_PAIRS // max(1, len(s.net.transitions)))
-    for level, keys in enumerate(s.levels):
+    for level, keys in enumerate(levels):
         offset = s.offsets[level]
         depth[offset: offset + len(keys)] = level
         for lo in range(0, len(keys), step):
@@ -1512,7 +1538,7 @@ def graph_of(s: Search) -> ReachabilityGraph:
             markings[offset + lo: offset + lo + len(rows)] = s.rep.counts(rows)[:, :n_places]
             exp = s.rep.expand(rows)
             dst = lookup(s, sorted_keys, numbers, s.rep.keys(exp.successors))
-            inside = dst >= 0
+            inside = (dst >= 0) & (dst < kept)
             sources.append(offset + lo + exp.source[inside])
             transitions.append(exp.transition[inside])
             targets.append(dst[inside])

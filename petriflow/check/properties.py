@@ -473,11 +473,11 @@ def check_live(
     s = search(net, budget, progress=progress, cover=True)
     if not s.complete:
         return _inconclusive("live", s)
-    try:
-        graph = graph_of(s)
-    except CheckError as error:  # the edges would not fit in max_memory
+    graph = graph_of(s)
+    if not graph.complete:  # the edges would not fit in max_memory
         return Result("live", Verdict.INCONCLUSIVE, _stats(s),
-                      reason=f"liveness needs the edges of the reachability graph: {error}")
+                      reason=f"liveness needs the edges of the reachability graph: "
+                             f"{graph.space.reason}")
     n, n_trans = len(graph), len(net.transitions)
     edges = csr_matrix((np.ones(len(graph.sources), dtype=np.int8),
                         (graph.sources, graph.targets)), shape=(n, n))

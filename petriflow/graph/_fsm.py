@@ -10,9 +10,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from petriflow.errors import GraphError
+from petriflow.graph._ref import PortRef
 
 if TYPE_CHECKING:
-    from petriflow.graph._graph import Graph, PortRef
+    from petriflow.graph._graph import Graph
 
 __all__ = ["FSM", "FsmTransition"]
 
@@ -80,8 +81,6 @@ class FSM:
         return state
 
     def _graph_ref(self, ref: object, kind: str, rule: str) -> PortRef:
-        from petriflow.graph._graph import PortRef
-
         if not isinstance(ref, PortRef) or ref.graph is not self.graph:
             raise _err(f"FSM {self.name!r}: {ref!r} is not a port of graph "
                        f"{self.graph.name!r}", self.name, None, rule)

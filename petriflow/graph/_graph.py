@@ -18,45 +18,17 @@ from petriflow.errors import GraphError, GraphWarning
 from petriflow.graph._fsm import FSM
 from petriflow.graph._node import Node, NodeSpec
 from petriflow.graph._ports import Event, Input, Output, Slot
+from petriflow.graph._ref import PortKind, PortRef
 from petriflow.graph._types import is_compatible, type_name
 
 __all__ = ["Connection", "Graph", "GraphPort", "NodeHandle", "NodeInstance", "PortRef"]
 
 Level = Literal["sdf+", "hfg", "afg"]
 LEVELS: tuple[Level, ...] = ("sdf+", "hfg", "afg")
-PortKind = Literal["input", "output", "slot", "event"]
 _ID = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 #: The graph-port kinds of section 8, and the kind each one acts as inside the graph.
 GRAPH_PORT_KINDS: Mapping[str, PortKind] = MappingProxyType(
     {"*O": "output", "*I": "input", "*E": "event", "*S": "slot"})
-
-
-@dataclass(frozen=True, slots=True, repr=False)
-class PortRef:
-    """One port of one node (or a graph port) of one graph, as ``connect`` takes it.
-
-    ``owner`` is the node id, or ``*name`` for a graph port; ``kind`` is the port kind seen
-    from inside the graph (a graph port ``*O`` acts as an output there).
-    """
-
-    graph: Graph
-    owner: str
-    port: str
-    kind: PortKind
-    type: Any
-
-    @property
-    def is_graph_port(self) -> bool:
-        """Whether this is a port of the graph itself (``*O``, ``*I``, ``*E``, ``*S``)."""
-        return self.owner.startswith("*")
-
-    @property
-    def label(self) -> str:
-        """``node.port``, or ``*port`` for a graph port: how connection ids spell it."""
-        return self.owner if self.is_graph_port else f"{self.owner}.{self.port}"
-
-    def __repr__(self) -> str:
-        return self.label
 
 
 @dataclass(frozen=True, slots=True, repr=False)

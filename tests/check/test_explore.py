@@ -320,9 +320,27 @@ def test_partial_reachability_graph_keeps_only_stored_states() -> None:
     assert int(g.targets.max()) < 10
 
 
-def test_reachability_graph_too_big_for_the_ceiling_is_refused() -> None:
-    with pytest.raises(CheckError, match="max_memory"):
-        reachability_graph(toggles(14), max_memory=4_000_000)
+def test_reachability_graph_too_big_for_the_ceiling_is_inconclusive() -> None:
+    whole = reachability_graph(toggles(14))
+    g = reachability_graph(toggles(14), max_memory=4_000_000)
+    assert not g.complete and "max_memory=4000000" in (g.space.reason or "")
+    assert "depth" in (g.space.reason or "")
+    # the states kept are the shallowest levels, with every edge between them
+    assert 1 <= len(g) < len(whole)
+    assert int(g.depth.max()) < int(whole.depth.max())
+    assert np.array_equal(g.markings, whole.markings[: len(g)])
+    inside = whole.targets < len(g)
+    inside &= whole.sources < len(g)
+    assert np.array_equal(g.targets, whole.targets[inside])
+
+
+def test_index_finds_every_stored_marking_and_nothing_else() -> None:
+    g = reachability_graph(toggles(6))
+    for i in range(len(g)):
+        assert g.index(g.marking(i)) == i
+    assert g.index([2] + [0] * 11) is None
+    assert g.index([0] * 5) is None  # another length
+    assert g.index([0.5] * 12) is None
 
 
 def test_depths_are_shortest_distances() -> None:
