@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from petriflow.geometry import Pose
 from petriflow.graph import Event, Graph, Input, Node, NodeHandle, slot
 from petriflow.nodes.fetch_nodes import (
     CubeOperators,
@@ -34,7 +35,6 @@ from petriflow.nodes.fetch_nodes import (
     FindDelivery,
     GoSignal,
 )
-from petriflow.nodes.following import Pose
 from petriflow.nodes.sim_nodes import (
     OdometrySource,
     RobotState,
@@ -43,7 +43,6 @@ from petriflow.nodes.sim_nodes import (
     bind,
 )
 from petriflow.sim import OmniRobot, Simulation, robot_day_arena
-from petriflow.sim import Pose as SimPose
 
 #: Simulated seconds the mission may take (it needs about 42 s).
 MISSION_TIME = 120.0
@@ -82,7 +81,7 @@ class Watch(Node):
             link.finish(f"cube {d.label} delivered at ({d.pose.x:.2f}, {d.pose.y:.2f})")
 
 
-def sign(pose: SimPose, standoff: float = 0.6) -> Pose:
+def sign(pose: Pose, standoff: float = 0.6) -> Pose:
     """The sign a station pose (``standoff`` in front of it, facing it) looks at: on the
     wall, its angle the normal away from the wall."""
     return Pose(pose.x + standoff * math.cos(pose.theta),

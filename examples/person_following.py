@@ -36,8 +36,9 @@ from typing import Any
 
 import _mission
 
+from petriflow.geometry import Pose
 from petriflow.graph import Graph, Input, Node, Output, Param, slot
-from petriflow.nodes.following import FollowerParams, Pose
+from petriflow.nodes.following import FollowerParams
 from petriflow.nodes.generic import Delay, first_of
 from petriflow.nodes.robot_nodes import PathFollower, PathPlanner, PersonDetector
 from petriflow.nodes.sim_nodes import (
@@ -50,7 +51,6 @@ from petriflow.nodes.sim_nodes import (
     occupancy_grid,
 )
 from petriflow.sim import LaserScanner, OmniRobot, Simulation, person_corridor
-from petriflow.sim import Pose as SimPose
 
 #: Simulated seconds the mission may take (the person needs about 23 s to the end).
 MISSION_TIME = 45.0
@@ -117,7 +117,7 @@ def build(echo: Any = None, *, heading: float = 0.0) -> tuple[Graph, SimLink]:
     world = person_corridor()
     sim = Simulation(world, seed=1)
     start = world.location("start")
-    sim.add_robot("robot", OmniRobot(pose=SimPose(start.x, start.y, heading), max_speed=1.6))
+    sim.add_robot("robot", OmniRobot(pose=Pose(start.x, start.y, heading), max_speed=1.6))
     link = SimLink(sim, dt=0.05, echo=echo)
     link.mount("robot", "laser", LaserScanner(resolution=math.radians(0.5), max_range=10.0))
     grid, origin = _grid()

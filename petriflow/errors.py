@@ -21,6 +21,7 @@ __all__ = [
     "ContractError",
     "ExportError",
     "FiringError",
+    "GeometryError",
     "GraphError",
     "GraphFileError",
     "GraphWarning",
@@ -219,6 +220,10 @@ class ParameterError(PetriflowError, ValueError):
     def __init__(self, message: str, *, parameter: str | None = None) -> None:
         super().__init__(message)
         self.parameter = parameter
+
+
+class GeometryError(PetriflowError, ValueError):
+    """A geometry value was given bad input (a coordinate that is not a finite number)."""
 
 
 class SimError(PetriflowError, ValueError):

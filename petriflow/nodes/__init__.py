@@ -12,6 +12,7 @@ perception and behaviours (:mod:`~petriflow.nodes.robot_nodes`), and the sensor 
 actuator sinks of a simulated robot (:mod:`~petriflow.nodes.sim_nodes`).
 """
 
+from petriflow.geometry import Pose
 from petriflow.nodes.following import (
     STOP,
     ApproachParams,
@@ -24,7 +25,6 @@ from petriflow.nodes.following import (
     MotionStep,
     MoveParams,
     MoveToObstacleParams,
-    Pose,
     PositionParams,
     Projection,
     Twist,

@@ -30,11 +30,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from petriflow.errors import GraphError
+from petriflow.geometry import Pose
 from petriflow.graph import Event, Input, Node, Output, Param, slot
 from petriflow.nodes.following import (
     STOP,
     MoveParams,
-    Pose,
     PositionParams,
     Twist,
     move_robot,

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petriflow.errors import ParameterError
-from petriflow.sim import wrap_angle
+from petriflow.geometry import Pose, wrap_angle
 
 __all__ = [
     "STOP",
@@ -35,7 +35,6 @@ __all__ = [
     "MotionStep",
     "MoveParams",
     "MoveToObstacleParams",
-    "Pose",
     "PositionParams",
     "Projection",
     "Twist",
@@ -60,36 +59,6 @@ def _check_params(obj: object) -> None:
                 f"{type(obj).__name__}.{f.name} must be a finite number >= 0, got {value!r}",
                 parameter=f.name,
             )
-
-
-@dataclass(frozen=True, slots=True)
-class Pose:
-    """A planar pose.
-
-    Examples
-    --------
-    >>> Pose(1.0, 2.0, 0.0).compose(Pose(1.0, 0.0, math.pi))
-    Pose(x=2.0, y=2.0, theta=3.141592653589793)
-    """
-
-    x: float
-    y: float
-    theta: float
-
-    def compose(self, relative: Pose) -> Pose:
-        """The pose ``relative`` (given in this pose's frame) in the outer frame."""
-        c, s = math.cos(self.theta), math.sin(self.theta)
-        return Pose(
-            self.x + c * relative.x - s * relative.y,
-            self.y + s * relative.x + c * relative.y,
-            self.theta + relative.theta,
-        )
-
-    def relative(self, other: Pose) -> Pose:
-        """``other`` expressed in this pose's frame (the inverse of :meth:`compose`)."""
-        c, s = math.cos(self.theta), math.sin(self.theta)
-        dx, dy = other.x - self.x, other.y - self.y
-        return Pose(c * dx + s * dy, -s * dx + c * dy, wrap_angle(other.theta - self.theta))
 
 
 @dataclass(frozen=True, slots=True)

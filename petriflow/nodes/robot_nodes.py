@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from petriflow.geometry import Pose
 from petriflow.graph import Event, Input, Node, Output, Param, slot
 from petriflow.nodes.following import (
     ApproachParams,
@@ -28,7 +29,6 @@ from petriflow.nodes.following import (
     FollowerState,
     LiftParams,
     MoveParams,
-    Pose,
     Twist,
     approach_payload,
     control_lift,

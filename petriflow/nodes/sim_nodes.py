@@ -27,10 +27,10 @@ import numpy as np
 import numpy.typing as npt
 
 from petriflow.errors import GraphError
+from petriflow.geometry import Pose
 from petriflow.graph import Input, Node, Output
-from petriflow.nodes.following import Pose, Twist
+from petriflow.nodes.following import Twist
 from petriflow.sim import DepthFrame, Simulation
-from petriflow.sim import Pose as SimPose
 
 __all__ = [
     "DepthReader",
@@ -49,10 +49,6 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
-
-
-def _pose(p: SimPose) -> Pose:
-    return Pose(p.x, p.y, p.theta)
 
 
 class SimLink:
@@ -90,7 +86,7 @@ class SimLink:
         self.lift_max = float(lift_max)
         self.log: list[tuple[float, str]] = []
         self.sensors: dict[tuple[str, str], Any] = {}
-        self._mounts: dict[tuple[str, str], tuple[SimPose, np.random.Generator]] = {}
+        self._mounts: dict[tuple[str, str], tuple[Pose, np.random.Generator]] = {}
         self.finished = False
         self._echo = echo
         self._origin: float | None = None
@@ -98,7 +94,7 @@ class SimLink:
     def __repr__(self) -> str:
         return f"SimLink({self.sim!r}, dt={self.dt!r})"
 
-    def mount(self, robot: str, name: str, sensor: Any, *, mount: SimPose | None = None,
+    def mount(self, robot: str, name: str, sensor: Any, *, mount: Pose | None = None,
               seed: int = 0) -> None:
         """Mount ``sensor`` on ``robot`` at ``mount`` (robot frame) for the source nodes.
 
@@ -110,7 +106,7 @@ class SimLink:
         if (robot, name) in self.sensors:
             raise GraphError(f"robot {robot!r} has a sensor {name!r} already", rule="param")
         self.sensors[(robot, name)] = sensor
-        self._mounts[(robot, name)] = (SimPose() if mount is None else mount,
+        self._mounts[(robot, name)] = (Pose() if mount is None else mount,
                                        np.random.default_rng(seed))
 
     def sense(self, robot: str, name: str) -> tuple[Any, Pose]:
@@ -122,7 +118,7 @@ class SimLink:
                              f"link; its sensors are: {known}", rule="param")
         mount, rng = self._mounts[(robot, name)]
         pose = self.sim.robot(robot).pose.compose(mount)
-        return sensor.read(self.sim.world_for(robot), pose, rng=rng), _pose(pose)
+        return sensor.read(self.sim.world_for(robot), pose, rng=rng), pose
 
     def sync(self, now: float) -> None:
         """Step the simulation (and the lift) up to clock time ``now``."""
@@ -279,7 +275,7 @@ class OdometrySource(_SimNode):
         """The robot as it is now."""
         link = self._synced()
         r = link.sim.robot(self.robot_name)
-        return RobotState(link.sim.time, _pose(r.pose), tuple(r.velocity), link.lift)
+        return RobotState(link.sim.time, r.pose, tuple(r.velocity), link.lift)
 
 
 class LaserSource(_SimNode):

@@ -8,6 +8,7 @@ import math
 import pytest
 
 from petriflow.errors import GraphError
+from petriflow.geometry import Pose
 from petriflow.nodes.fetch_nodes import (
     CubeOperators,
     DeliverCube,
@@ -16,7 +17,6 @@ from petriflow.nodes.fetch_nodes import (
     GoSignal,
     behaviour_switch,
 )
-from petriflow.nodes.following import Pose
 from petriflow.nodes.generic import Delay
 
 FILLING, STATION = Pose(0.0, 0.0, 0.0), Pose(5.0, 0.0, math.pi)

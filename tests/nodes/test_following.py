@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petriflow.errors import ParameterError
+from petriflow.geometry import Pose
 from petriflow.nodes.following import (
     STOP,
     ApproachParams,
@@ -18,7 +19,6 @@ from petriflow.nodes.following import (
     LiftParams,
     MoveParams,
     MoveToObstacleParams,
-    Pose,
     PositionParams,
     Twist,
     approach_payload,

@@ -9,8 +9,9 @@ import pytest
 
 from petriflow.check import Verdict, check_deadlock
 from petriflow.compile import compile_graph
+from petriflow.geometry import Pose
 from petriflow.graph import Graph
-from petriflow.nodes.following import LiftParams, MoveParams, Pose, Twist
+from petriflow.nodes.following import LiftParams, MoveParams, Twist
 from petriflow.nodes.robot_nodes import (
     ContainerDetector,
     ControlLift,
@@ -24,10 +25,9 @@ from petriflow.nodes.robot_nodes import (
 from petriflow.nodes.sim_nodes import LaserScan, RobotState
 from petriflow.runtime import Runtime, SimClock
 from petriflow.sim import LaserScanner, patsy_hall, person_corridor
-from petriflow.sim import Pose as SimPose
 
 
-def _scan(world: object, pose: SimPose) -> LaserScan:
+def _scan(world: object, pose: Pose) -> LaserScan:
     laser = LaserScanner(max_range=8.0)
     ranges = laser.scan(world, pose)  # type: ignore[arg-type]
     return LaserScan(0.0, ranges, laser.angles, Pose(pose.x, pose.y, pose.theta))

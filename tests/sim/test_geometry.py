@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from petriflow.errors import SimError
+from petriflow.errors import GeometryError
 from petriflow.sim import Pose, wrap_angle
 from petriflow.sim._geometry import points_in_polygon
 
@@ -38,9 +38,9 @@ def test_compose_matches_apply_and_inverse_undoes_it(a, b):
 
 
 def test_pose_rejects_non_finite_values_naming_the_field():
-    with pytest.raises(SimError, match=r"Pose\.theta must be a finite number"):
+    with pytest.raises(GeometryError, match=r"Pose\.theta must be a finite number"):
         Pose(0.0, 0.0, math.nan)
-    with pytest.raises(SimError, match=r"Pose\.x"):
+    with pytest.raises(GeometryError, match=r"Pose\.x"):
         Pose("1", 0.0)  # type: ignore[arg-type]
 
 

@@ -33,7 +33,7 @@ def test_person_follows_its_path_at_its_speed(t):
     assert _distance_to_path(pose.x, pose.y) == pytest.approx(0.0, abs=1e-9)
     walked = min(max(0.0, t - 1.0), 7.0)
     assert person.distance_walked(t) == pytest.approx(walked)
-    if walked < 4.0:
+    if walked <= 4.0:  # at the corner the person still heads along the first segment
         assert (pose.x, pose.y, pose.theta) == pytest.approx((walked, 0.0, 0.0))
     else:
         assert (pose.x, pose.y, pose.theta) == pytest.approx((4.0, walked - 4.0, math.pi / 2))
