@@ -25,7 +25,7 @@ from pathlib import Path
 from types import ModuleType
 
 from petriflow.graph import Graph
-from petriflow.nodes.sim_nodes import run_mission
+from petriflow.robots import run_mission
 from petriflow.runtime import RealClock, Runtime, SimClock
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "patsy_mission.py"

@@ -27,6 +27,7 @@ from typing import Any
 
 from petriflow.geometry import Pose
 from petriflow.graph import Event, Graph, Input, Node, NodeHandle, slot
+from petriflow.messages import RobotState
 from petriflow.nodes.fetch_nodes import (
     CubeOperators,
     DeliverCube,
@@ -35,13 +36,7 @@ from petriflow.nodes.fetch_nodes import (
     FindDelivery,
     GoSignal,
 )
-from petriflow.nodes.sim_nodes import (
-    OdometrySource,
-    RobotState,
-    SimLink,
-    VelocityCommand,
-    bind,
-)
+from petriflow.robots import OdometrySource, SimLink, VelocityCommand, bind
 from petriflow.sim import OmniRobot, Simulation, robot_day_arena
 
 #: Simulated seconds the mission may take (it needs about 42 s).

@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 
 from petriflow.cli._run import Mission, run_mission_main
 from petriflow.graph import Graph
-from petriflow.nodes.sim_nodes import SimLink
+from petriflow.robots import SimLink
 
 
 def main(build: Callable[..., tuple[Graph, SimLink]], duration: float, description: str,

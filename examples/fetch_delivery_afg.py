@@ -52,7 +52,7 @@ from _fetch_delivery import BEHAVIOURS
 
 from petriflow.graph import Graph, NodeHandle
 from petriflow.nodes.generic import first_of
-from petriflow.nodes.sim_nodes import SimLink
+from petriflow.robots import SimLink
 
 #: Simulated seconds the mission may take.
 MISSION_TIME = _fetch_delivery.MISSION_TIME

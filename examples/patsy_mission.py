@@ -33,6 +33,7 @@ from typing import Any
 import _mission
 
 from petriflow.graph import Graph, Input, Node, slot
+from petriflow.messages import RobotState
 from petriflow.nodes.following import ApproachParams, FollowerParams, LiftParams, MoveParams
 from petriflow.nodes.generic import Throttle, first_of
 from petriflow.nodes.robot_nodes import (
@@ -44,12 +45,11 @@ from petriflow.nodes.robot_nodes import (
     PathPlanner,
     PayloadApproach,
 )
-from petriflow.nodes.sim_nodes import (
+from petriflow.robots import (
     DepthReader,
     LaserReader,
     LiftCommand,
     OdometrySource,
-    RobotState,
     SimLink,
     VelocityCommand,
     bind,

@@ -38,13 +38,13 @@ import _mission
 
 from petriflow.geometry import Pose
 from petriflow.graph import Graph, Input, Node, Output, Param, slot
+from petriflow.messages import RobotState
 from petriflow.nodes.following import FollowerParams
 from petriflow.nodes.generic import Delay, first_of
 from petriflow.nodes.robot_nodes import PathFollower, PathPlanner, PersonDetector
-from petriflow.nodes.sim_nodes import (
+from petriflow.robots import (
     LaserReader,
     OdometrySource,
-    RobotState,
     SimLink,
     VelocityCommand,
     bind,

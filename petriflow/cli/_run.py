@@ -16,8 +16,8 @@ its thread is left to finish as the command exits.
 
 * ``MISSION_TIME``: the seconds (of the runtime's clock) the mission may take, and
 * ``build(echo=...)``: a function returning a fresh ``(Graph, SimLink)``, the graph that
-  drives the :class:`~petriflow.nodes.sim_nodes.SimLink`'s simulation; a node of it calls
-  :meth:`~petriflow.nodes.sim_nodes.SimLink.finish` when the mission is over, and ``echo``
+  drives the :class:`~petriflow.robots.sim_nodes.SimLink`'s simulation; a node of it calls
+  :meth:`~petriflow.robots.sim_nodes.SimLink.finish` when the mission is over, and ``echo``
   receives the mission's progress lines.
 
 Then ``petriflow run`` builds the mission (unless ``--graph`` names another of the file's
@@ -50,7 +50,7 @@ from petriflow.graph._load import run_user_code
 from petriflow.runtime import RealClock, RunReport, Runtime, SimClock, save_record
 
 if TYPE_CHECKING:
-    from petriflow.nodes.sim_nodes import SimLink
+    from petriflow.robots import SimLink
 
 __all__ = ["Mission", "find_mission", "register", "run_mission_main"]
 
@@ -73,7 +73,7 @@ class Mission:
     def start(self, echo: Callable[[str], None] | None = print) -> tuple[Graph, SimLink]:
         """A fresh graph and the link to its simulation, from ``build(echo=echo)``."""
         # imported here: the simulator is no concern of the commands that never run one
-        from petriflow.nodes.sim_nodes import SimLink
+        from petriflow.robots import SimLink
 
         # as for a failing import of the file: one line naming the file, then the file's
         # own traceback

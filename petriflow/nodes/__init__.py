@@ -7,12 +7,13 @@ wrapped into graph nodes: laser scan segmentation and container detection
 planning (:mod:`~petriflow.nodes.planning`), path following, the payload approach, the
 lift and the small reactive behaviours (:mod:`~petriflow.nodes.following`).
 
-The node types built on them: the generic building blocks (:mod:`~petriflow.nodes.generic`),
-perception and behaviours (:mod:`~petriflow.nodes.robot_nodes`), and the sensor sources and
-actuator sinks of a simulated robot (:mod:`~petriflow.nodes.sim_nodes`).
+The node types built on them: the generic building blocks (:mod:`~petriflow.nodes.generic`)
+and perception and behaviours (:mod:`~petriflow.nodes.robot_nodes`).  They read and write
+the sensor messages of :mod:`petriflow.messages` and the poses of :mod:`petriflow.geometry`,
+never the simulator: the sources and sinks that tie a graph to the simulated world are
+:mod:`petriflow.robots`, a layer above both.
 """
 
-from petriflow.geometry import Pose
 from petriflow.nodes.following import (
     STOP,
     ApproachParams,
@@ -109,21 +110,6 @@ from petriflow.nodes.signs import (
     lookup_sign,
     von_mises_mean,
 )
-from petriflow.nodes.sim_nodes import (
-    DepthReader,
-    DepthSource,
-    LaserReader,
-    LaserScan,
-    LaserSource,
-    LiftCommand,
-    OdometrySource,
-    RobotState,
-    SimLink,
-    VelocityCommand,
-    bind,
-    occupancy_grid,
-    run_mission,
-)
 
 __all__ = [
     "STOP",
@@ -138,8 +124,6 @@ __all__ = [
     "ControlLift",
     "Converge",
     "Delay",
-    "DepthReader",
-    "DepthSource",
     "Emitter",
     "Evaluate",
     "Filter",
@@ -149,10 +133,6 @@ __all__ = [
     "HazardMap",
     "HazardReport",
     "Join",
-    "LaserReader",
-    "LaserScan",
-    "LaserSource",
-    "LiftCommand",
     "LiftParams",
     "LiftStep",
     "MapLookup",
@@ -163,29 +143,23 @@ __all__ = [
     "ObstacleClassification",
     "ObstacleDetector",
     "ObstacleParams",
-    "OdometrySource",
     "Optimizer",
     "PathFollower",
     "PathPlanner",
     "PayloadApproach",
     "PersonDetector",
     "PointClass",
-    "Pose",
     "PositionParams",
     "Projection",
-    "RobotState",
     "SignHypothesis",
     "SignMap",
-    "SimLink",
     "StaticValue",
     "StringCompare",
     "Switch",
     "Throttle",
     "Twist",
-    "VelocityCommand",
     "add_sign",
     "approach_payload",
-    "bind",
     "cells_to_points",
     "circular_spread",
     "classify_points",
@@ -208,12 +182,10 @@ __all__ = [
     "move_robot",
     "move_to_obstacle",
     "new_hazard_map",
-    "occupancy_grid",
     "position_to_target",
     "preprocess_cloud",
     "project_onto_path",
     "recenter_hazard_map",
-    "run_mission",
     "scan_points",
     "segment_midrange",
     "segment_scan",

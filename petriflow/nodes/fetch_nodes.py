@@ -32,6 +32,7 @@ from typing import Any
 from petriflow.errors import GraphError
 from petriflow.geometry import Pose
 from petriflow.graph import Event, Input, Node, Output, Param, slot
+from petriflow.messages import RobotState
 from petriflow.nodes.following import (
     STOP,
     MoveParams,
@@ -41,7 +42,6 @@ from petriflow.nodes.following import (
     position_to_target,
     wrap_angle,
 )
-from petriflow.nodes.sim_nodes import RobotState
 
 __all__ = [
     "CubeOperators",

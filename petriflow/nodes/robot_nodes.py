@@ -1,15 +1,15 @@
 """Perception and control nodes: the algorithm modules of this package as graph nodes.
 
 Perception nodes (agnostic: they run whether active or not) turn sensor messages of
-:mod:`petriflow.nodes.sim_nodes` into detections in the world frame:
+:mod:`petriflow.robots.sim_nodes` into detections in the world frame:
 :class:`ContainerDetector` (section 6.6), :class:`PersonDetector` (legs in a laser scan),
 :class:`ObstacleDetector` (the depth-camera classification of section 6.5).
 
 Control nodes are the *behaviours* of an activity flow graph (chapter 8): ``activity =
 "state"`` nodes that command the robot only while active and hand the activity on by an
-event when they are done.  Each takes the odometry :class:`~petriflow.nodes.sim_nodes.
+event when they are done.  Each takes the odometry :class:`~petriflow.robots.sim_nodes.
 RobotState` and emits a :class:`~petriflow.nodes.Twist` (``⊥`` while inactive) for a
-:class:`~petriflow.nodes.sim_nodes.VelocityCommand`.  A behaviour is activated through an
+:class:`~petriflow.robots.sim_nodes.VelocityCommand`.  A behaviour is activated through an
 active connection into its slot ``start`` (or, for the follower, by the planner's path).
 """
 
@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from petriflow.geometry import Pose
 from petriflow.graph import Event, Input, Node, Output, Param, slot
+from petriflow.messages import DepthFrame, LaserScan, RobotState
 from petriflow.nodes.following import (
     ApproachParams,
     FollowerParams,
@@ -51,8 +52,6 @@ from petriflow.nodes.planning import (
     interpolate_path,
     simplify_path,
 )
-from petriflow.nodes.sim_nodes import LaserScan, RobotState
-from petriflow.sim import DepthFrame
 
 __all__ = [
     "ContainerDetector",
@@ -172,7 +171,7 @@ class ObstacleDetector(Node):
     Examples
     --------
     >>> import numpy as np
-    >>> from petriflow.sim import DepthFrame
+    >>> from petriflow.messages import DepthFrame
     >>> cloud = np.zeros((4, 2, 3)); cloud[..., 0] = np.arange(1.0, 5.0)[::-1, None]
     >>> ObstacleDetector().process(DepthFrame(cloud, np.full((4, 2), 100.0)))
     inf
@@ -199,7 +198,7 @@ class PathPlanner(Node):
     inactive it publishes ``⊥``.
 
     ``grid``, ``origin`` and ``resolution`` describe the map
-    (:func:`~petriflow.nodes.sim_nodes.occupancy_grid`); ``goal`` is ``(x, y)`` or a
+    (:func:`~petriflow.robots.sim_nodes.occupancy_grid`); ``goal`` is ``(x, y)`` or a
     :class:`~petriflow.nodes.Pose` (set it from the data flow through ``in_goal``: an
     active connection there both sets the goal and activates the planner).  The path
     stops ``standoff`` metres short of the goal (to follow a person, not run into them);

@@ -18,12 +18,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
 from petriflow.errors import SimError
+from petriflow.messages import DepthFrame
 from petriflow.sim._geometry import INTEGRAL, FloatArray, Pose, check_finite, check_positive
 from petriflow.sim._raycast import cast, cull
 from petriflow.sim._world import World
@@ -145,17 +144,6 @@ class LaserScanner:
             )
         finite = np.where(np.isfinite(ranges), ranges, np.nan)
         return np.column_stack([finite * np.cos(angles), finite * np.sin(angles)])
-
-
-class DepthFrame(NamedTuple):
-    """One depth-camera image: an organised point cloud and its intensity image.
-
-    ``points`` is ``(rows, columns, 3)`` float32, ``NaN`` where nothing returned light;
-    ``intensity`` is ``(rows, columns)`` float32, ``0`` there.
-    """
-
-    points: NDArray[np.float32]
-    intensity: NDArray[np.float32]
 
 
 @dataclass(frozen=True, slots=True)

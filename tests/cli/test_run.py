@@ -29,7 +29,8 @@ PNG = b"\x89PNG\r\n\x1a\n"
 #: A robot that stands still; the mission is over after ``{finish}`` simulated seconds.
 MISSION_FILE = '''
 from petriflow.graph import Graph, Input, Node
-from petriflow.nodes.sim_nodes import OdometrySource, RobotState, SimLink, bind
+from petriflow.messages import RobotState
+from petriflow.robots import OdometrySource, SimLink, bind
 from petriflow.sim import OmniRobot, Simulation, World
 
 MISSION_TIME = {time}

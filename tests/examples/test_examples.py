@@ -20,7 +20,7 @@ from petriflow.check import (
 )
 from petriflow.compile import compile_graph
 from petriflow.graph import load_graphs
-from petriflow.nodes.sim_nodes import run_mission
+from petriflow.robots import run_mission
 from petriflow.runtime import Runtime, SimClock
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"

@@ -17,7 +17,7 @@ from petriflow.compile import compile_graph
 from petriflow.equiv import check_equivalent, load_mapping
 from petriflow.graph import GraphFile, load_graph_file
 from petriflow.nodes.fetch_nodes import CubeOperators
-from petriflow.nodes.sim_nodes import run_mission
+from petriflow.robots import run_mission
 from petriflow.runtime import Runtime, SimClock
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"

@@ -11,6 +11,7 @@ from petriflow.check import Verdict, check_deadlock
 from petriflow.compile import compile_graph
 from petriflow.geometry import Pose
 from petriflow.graph import Graph
+from petriflow.messages import LaserScan, RobotState
 from petriflow.nodes.following import LiftParams, MoveParams, Twist
 from petriflow.nodes.robot_nodes import (
     ContainerDetector,
@@ -22,7 +23,6 @@ from petriflow.nodes.robot_nodes import (
     PersonDetector,
     diff_drive,
 )
-from petriflow.nodes.sim_nodes import LaserScan, RobotState
 from petriflow.runtime import Runtime, SimClock
 from petriflow.sim import LaserScanner, patsy_hall, person_corridor
 
@@ -122,7 +122,7 @@ def test_approach_lift_and_move_finish_their_task() -> None:
 
 def test_behaviours_hand_on_the_activity_in_a_graph() -> None:
     from petriflow.nodes.generic import StaticValue, first_of
-    from petriflow.nodes.sim_nodes import OdometrySource, SimLink, VelocityCommand, bind
+    from petriflow.robots import OdometrySource, SimLink, VelocityCommand, bind
     from petriflow.sim import OmniRobot, Simulation, World
 
     sim = Simulation(World())

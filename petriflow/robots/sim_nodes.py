@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -29,18 +28,17 @@ import numpy.typing as npt
 from petriflow.errors import GraphError
 from petriflow.geometry import Pose
 from petriflow.graph import Input, Node, Output
+from petriflow.messages import DepthFrame, LaserScan, RobotState
 from petriflow.nodes.following import Twist
-from petriflow.sim import DepthFrame, Simulation
+from petriflow.sim import Simulation
 
 __all__ = [
     "DepthReader",
     "DepthSource",
     "LaserReader",
-    "LaserScan",
     "LaserSource",
     "LiftCommand",
     "OdometrySource",
-    "RobotState",
     "SimLink",
     "VelocityCommand",
     "bind",
@@ -165,28 +163,6 @@ def occupancy_grid(world: Any, resolution: float, *, clearance: float,
     centres = np.stack((x0 + (ix.ravel() + 0.5) * resolution,
                         y0 + (iy.ravel() + 0.5) * resolution), axis=1)
     return world.collides_at(centres, clearance, height).reshape(nx, ny), (x0, y0)
-
-
-@dataclass(frozen=True, slots=True)
-class RobotState:
-    """Odometry of one robot: ``pose`` (world frame), ``velocity`` (its command space) and
-    ``lift`` stroke, at simulation ``time``."""
-
-    time: float
-    pose: Pose
-    velocity: tuple[float, ...]
-    lift: float
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class LaserScan:
-    """One laser scan: ``ranges`` with their beam ``angles`` (scanner frame), the
-    scanner's world ``pose`` when it was taken, at simulation ``time``."""
-
-    time: float
-    ranges: FloatArray
-    angles: FloatArray
-    pose: Pose
 
 
 class _SimNode(Node):

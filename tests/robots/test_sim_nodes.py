@@ -12,16 +12,15 @@ from petriflow.check import Verdict, check_deadlock
 from petriflow.compile import compile_graph
 from petriflow.errors import GraphError, SimError
 from petriflow.graph import Graph, Input, Node, Output
+from petriflow.messages import LaserScan, RobotState
 from petriflow.nodes.following import Twist
 from petriflow.nodes.generic import StaticValue, first_of
-from petriflow.nodes.sim_nodes import (
+from petriflow.robots import (
     DepthReader,
     LaserReader,
-    LaserScan,
     LaserSource,
     LiftCommand,
     OdometrySource,
-    RobotState,
     SimLink,
     VelocityCommand,
     bind,
