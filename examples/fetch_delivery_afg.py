@@ -47,12 +47,12 @@ import sys
 from typing import Any
 
 import _fetch_delivery
-import _mission
 from _fetch_delivery import BEHAVIOURS
 
+from petriflow.cli import run_mission_main
 from petriflow.graph import Graph, NodeHandle
 from petriflow.nodes.generic import first_of
-from petriflow.robots import SimLink
+from petriflow.robots import Mission, SimLink
 
 #: Simulated seconds the mission may take.
 MISSION_TIME = _fetch_delivery.MISSION_TIME
@@ -93,7 +93,8 @@ def build(echo: Any = None) -> tuple[Graph, SimLink]:
     return g, link
 
 
-graph, link = build(echo=print)
+MISSION = Mission(build, MISSION_TIME)
+graph, link = MISSION.prepare()
 #: The control sub-graph: the behaviours' stand-ins, wired by the same ``_control``.
 control, _stand_ins = _fetch_delivery.control_graph("fetch_afg_control", "afg", BEHAVIOURS)
 _control(control, _stand_ins)
@@ -102,7 +103,7 @@ graphs = [graph, control]
 
 def main(argv: list[str] | None = None) -> int:
     """Run the mission to its end; ``--plot FILE`` draws the trajectory."""
-    return _mission.main(build, MISSION_TIME, __doc__ or "", argv)
+    return run_mission_main(MISSION, __doc__ or "", argv)
 
 
 if __name__ == "__main__":

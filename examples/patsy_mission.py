@@ -30,8 +30,7 @@ import math
 import sys
 from typing import Any
 
-import _mission
-
+from petriflow.cli import run_mission_main
 from petriflow.graph import Graph, Input, Node, slot
 from petriflow.messages import RobotState
 from petriflow.nodes.following import ApproachParams, FollowerParams, LiftParams, MoveParams
@@ -49,6 +48,7 @@ from petriflow.robots import (
     DepthReader,
     LaserReader,
     LiftCommand,
+    Mission,
     OdometrySource,
     SimLink,
     VelocityCommand,
@@ -182,12 +182,13 @@ def build(echo: Any = None) -> tuple[Graph, SimLink]:
     return g, link
 
 
-graph, link = build(echo=print)
+MISSION = Mission(build, MISSION_TIME)
+graph, link = MISSION.prepare()
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the mission to its end; ``--plot FILE`` draws the trajectory."""
-    return _mission.main(build, MISSION_TIME, __doc__ or "", argv)
+    return run_mission_main(MISSION, __doc__ or "", argv)
 
 
 if __name__ == "__main__":

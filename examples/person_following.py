@@ -34,8 +34,7 @@ import math
 import sys
 from typing import Any
 
-import _mission
-
+from petriflow.cli import run_mission_main
 from petriflow.geometry import Pose
 from petriflow.graph import Graph, Input, Node, Output, Param, slot
 from petriflow.messages import RobotState
@@ -44,6 +43,7 @@ from petriflow.nodes.generic import Delay, first_of
 from petriflow.nodes.robot_nodes import PathFollower, PathPlanner, PersonDetector
 from petriflow.robots import (
     LaserReader,
+    Mission,
     OdometrySource,
     SimLink,
     VelocityCommand,
@@ -81,7 +81,7 @@ class Tracker(Node):
         return self._last
 
 
-class Mission(Node):
+class MissionWatch(Node):
     """Watches the robot: reports its progress and ends the mission near ``goal_x``."""
 
     goal_x = Param(26.0)
@@ -95,7 +95,7 @@ class Mission(Node):
     def process(self, state: RobotState) -> None:
         link = type(self).link
         if link is None:
-            raise AssertionError("Mission is bound to no link")
+            raise AssertionError("MissionWatch is bound to no link")
         if state.time >= self._next_report:
             link.report(f"robot at x={state.pose.x:5.2f} m, y={state.pose.y:5.2f} m")
             self._next_report += 5.0
@@ -121,7 +121,7 @@ def build(echo: Any = None, *, heading: float = 0.0) -> tuple[Graph, SimLink]:
     link = SimLink(sim, dt=0.05, echo=echo)
     link.mount("robot", "laser", LaserScanner(resolution=math.radians(0.5), max_range=10.0))
     grid, origin = _grid()
-    mission = type("Mission", (Mission,), {"link": link, "__module__": __name__})
+    mission = type("MissionWatch", (MissionWatch,), {"link": link, "__module__": __name__})
 
     g = Graph("person_following", level="afg")
     odom = g.add(bind(OdometrySource, link, "robot", rate=10.0), "odom")
@@ -161,12 +161,13 @@ def build(echo: Any = None, *, heading: float = 0.0) -> tuple[Graph, SimLink]:
     return g, link
 
 
-graph, link = build(echo=print)
+MISSION = Mission(build, MISSION_TIME)
+graph, link = MISSION.prepare()
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the mission to its end; ``--plot FILE`` draws the trajectory."""
-    return _mission.main(build, MISSION_TIME, __doc__ or "", argv)
+    return run_mission_main(MISSION, __doc__ or "", argv)
 
 
 if __name__ == "__main__":

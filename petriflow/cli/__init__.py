@@ -25,12 +25,16 @@ import sys
 import traceback
 import warnings
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 from petriflow.cli._args import Parser
 from petriflow.errors import GraphFileError, PetriflowError, PetriflowWarning
 
+if TYPE_CHECKING:
+    from petriflow.robots.mission import Mission
+
 __all__ = ["EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_HOLDS", "EXIT_INCONCLUSIVE",
-           "EXIT_INTERNAL_ERROR", "EXIT_INTERRUPTED", "EXIT_VIOLATED", "main"]
+           "EXIT_INTERNAL_ERROR", "EXIT_INTERRUPTED", "EXIT_VIOLATED", "main", "run_mission_main"]
 
 EXIT_HOLDS = 0
 EXIT_VIOLATED = 1
@@ -76,6 +80,17 @@ def _parser(commands: Sequence[str] = _COMMANDS) -> argparse.ArgumentParser:
     for name in commands:
         importlib.import_module(f"petriflow.cli._{name}").register(subparsers)
     return parser
+
+
+def run_mission_main(mission: Mission, description: str = "",
+                     argv: Sequence[str] | None = None) -> int:
+    """Run ``mission`` (a :class:`petriflow.robots.Mission`) as ``petriflow run FILE
+    --sim-clock`` runs a mission file, with the same options taken from ``argv`` (default:
+    ``sys.argv[1:]``); the exit status.  For a mission file run as a script:
+    ``sys.exit(run_mission_main(MISSION, __doc__))``, ``description`` heading ``--help``."""
+    from petriflow.cli._run import run_mission_main as run_mission
+
+    return run_mission(mission, description, argv)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

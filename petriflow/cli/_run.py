@@ -12,17 +12,10 @@ until the file is whole.  Under ``--scheduler threaded`` the run ends at its dur
 while a handler is still running: it cannot be killed, so its node is named on stderr and
 its thread is left to finish as the command exits.
 
-**Missions.**  A graph file defines a mission when it has, at module level,
-
-* ``MISSION_TIME``: the seconds (of the runtime's clock) the mission may take, and
-* ``build(echo=...)``: a function returning a fresh ``(Graph, SimLink)``, the graph that
-  drives the :class:`~petriflow.robots.sim_nodes.SimLink`'s simulation; a node of it calls
-  :meth:`~petriflow.robots.sim_nodes.SimLink.finish` when the mission is over, and ``echo``
-  receives the mission's progress lines.
-
-Then ``petriflow run`` builds the mission (unless ``--graph`` names another of the file's
-graphs) and runs it until it is finished, or ``--duration`` (default ``MISSION_TIME``) is
-up: exit 0 when it finished, 1 when not.  ``--plot PNG`` draws the simulated world and the
+**Missions.**  A graph file that declares a mission (:mod:`petriflow.robots.mission`) is
+run until the mission is finished, or ``--duration`` (default: the mission's time) is up:
+exit 0 when it finished, 1 when not; ``--graph`` naming another of the file's graphs runs
+that graph instead, without building the mission.  ``--plot PNG`` draws the simulated world and the
 robots' trajectories afterwards (:func:`petriflow.sim.plot_trajectory`); a graph without a
 simulated world has nothing to draw (exit 2).  :func:`run_mission_main` is the same run for
 a mission file run as a script (``python examples/person_following.py --plot run.png``).
@@ -32,81 +25,30 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import math
 import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING
 
 from petriflow.cli import EXIT_INTERRUPTED
 from petriflow.cli._args import Parser, count, seconds
 from petriflow.errors import ContractError, GraphFileError, NodeError, PetriflowError
 from petriflow.graph import Graph, GraphFile, load_graph_file
-from petriflow.graph._load import run_user_code
 from petriflow.runtime import RealClock, RunReport, Runtime, SimClock, save_record
 
 if TYPE_CHECKING:
     from petriflow.robots import SimLink
+    from petriflow.robots.mission import Mission
 
-__all__ = ["Mission", "find_mission", "register", "run_mission_main"]
+__all__ = ["register", "run_mission_main"]
 
 #: The progress line is refreshed about this often (seconds of wall time).
 _TICK = 0.25
 
 #: A mission's run looks whether it is finished this often (seconds of the runtime's clock).
 _MISSION_CHUNK = 0.5
-
-
-@dataclass(frozen=True)
-class Mission:
-    """A graph file's mission: ``build(echo=...)`` makes a fresh ``(Graph, SimLink)``, and
-    the mission may take ``time`` seconds (see the module docstring)."""
-
-    build: Callable[..., tuple[Graph, SimLink]]
-    time: float
-    file: str = "<mission>"
-
-    def start(self, echo: Callable[[str], None] | None = print) -> tuple[Graph, SimLink]:
-        """A fresh graph and the link to its simulation, from ``build(echo=echo)``."""
-        # imported here: the simulator is no concern of the commands that never run one
-        from petriflow.robots import SimLink
-
-        # as for a failing import of the file: one line naming the file, then the file's
-        # own traceback
-        built = run_user_code(Path(self.file).resolve(), self.file, "build(echo)",
-                              f"{self.file!r}: build(echo) failed",
-                              lambda: self.build(echo=echo))
-        if not (isinstance(built, tuple) and len(built) == 2 and isinstance(built[0], Graph)
-                and isinstance(built[1], SimLink)):
-            raise GraphFileError(f"{self.file!r}: build(echo) returned {built!r:.80}; a mission's "
-                                 f"build returns (Graph, SimLink)", file=self.file)
-        return built[0], built[1]
-
-
-def find_mission(namespace: Mapping[str, Any], file: str) -> Mission | None:
-    """The mission the namespace of graph file ``file`` defines, or ``None`` without a
-    module-level ``MISSION_TIME``.
-
-    >>> find_mission({"graph": None}, "plain.py") is None
-    True
-    >>> find_mission({"MISSION_TIME": 20, "build": lambda echo=None: None}, "m.py").time
-    20.0
-    """
-    if "MISSION_TIME" not in namespace:
-        return None
-    limit, build = namespace["MISSION_TIME"], namespace.get("build")
-    if (not isinstance(limit, int | float) or isinstance(limit, bool) or not limit > 0
-            or not math.isfinite(limit)):
-        raise GraphFileError(f"{file!r}: MISSION_TIME is {limit!r}; give the seconds the "
-                             f"mission may take (a number > 0)", file=file)
-    if not callable(build):
-        raise GraphFileError(f"{file!r} defines MISSION_TIME but no function build(echo) "
-                             f"returning (Graph, SimLink); a mission needs both", file=file)
-    return Mission(build, float(limit), file)
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -167,19 +109,31 @@ def _table(rt: Runtime) -> str:
                      for r in rows)
 
 
+def _mission_of(loaded: GraphFile, file: str) -> Mission | None:
+    """The mission graph file ``file`` declares, if any."""
+    if "MISSION" not in loaded.namespace and "MISSION_TIME" not in loaded.namespace:
+        return None  # a plain graph: no need to import the simulator
+    from petriflow.robots.mission import find_mission
+
+    return find_mission(loaded.namespace, file)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the graph (or the mission) of ``args.file``; the exit status."""
     loaded = load_graph_file(args.file)
-    mission = find_mission(loaded.namespace, args.file)
+    mission = _mission_of(loaded, args.file)
     if mission is not None:
-        graph, link = mission.start()
-        if args.graph is None or args.graph == graph.name:
-            return _execute(graph, args, link, mission.time)
+        prepared = mission.prepared
+        if args.graph is None or prepared is None or args.graph == prepared.name:
+            graph, link = mission.start()
+            if args.graph is None or args.graph == graph.name:
+                return _execute(graph, args, link, mission.time)
     graph = _pick(args.file, loaded, args.graph)
     if args.plot:
         raise GraphFileError(f"--plot {args.plot}: graph {graph.name!r} of {args.file!r} drives "
-                             f"no simulated world to draw; a mission file defines "
-                             f"MISSION_TIME and build(echo) returning (Graph, SimLink)",
+                             f"no simulated world to draw; a mission file declares "
+                             f"MISSION = Mission(build, time=SECONDS) with build(echo) "
+                             f"returning (Graph, SimLink)",
                              file=args.file)
     return _execute(graph, args, None, None)
 

@@ -15,11 +15,11 @@ from pathlib import Path
 
 import pytest
 
-from petriflow.cli import main
-from petriflow.cli._run import Mission, find_mission, run_mission_main
+from petriflow.cli import main, run_mission_main
 from petriflow.compile import compile_graph
 from petriflow.errors import GraphFileError
 from petriflow.graph import load_graphs
+from petriflow.robots import Mission, find_mission
 from petriflow.runtime import load_record, replay
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -285,3 +285,52 @@ def test_the_threaded_scheduler_ends_at_its_duration_and_names_a_stuck_node(
     assert run.returncode == 0, err
     assert "(time is up)" in out
     assert "petriflow run: node 'stuck' was still running when the run ended" in err
+
+
+#: The same robot, declared as a ``Mission`` that counts its builds.
+DECLARED_FILE = MISSION_FILE.replace("MISSION_TIME = {time}\n", "").replace(
+    "graph, link = build()\n", "BUILDS = []\n\n\ndef counted(echo=None):\n"
+    "    BUILDS.append(echo)\n    print('built', len(BUILDS))\n    return build(echo)\n\n\n"
+    "MISSION = Mission(counted, time={time})\ngraph, link = MISSION.prepare()\n").replace(
+    "from petriflow.robots import OdometrySource, SimLink, bind\n",
+    "from petriflow.robots import Mission, OdometrySource, SimLink, bind\n")
+
+
+def test_a_declared_mission_is_built_once_per_command(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    from petriflow.graph import load_graph_file
+
+    path = write(tmp_path, DECLARED_FILE.format(time=5.0, finish=1.0))
+    loaded = load_graph_file(path)
+    assert len(loaded.namespace["BUILDS"]) == 1  # the module-level prepare()
+    mission = find_mission(loaded.namespace, path)
+    assert mission is loaded.namespace["MISSION"] and mission.file == path
+    graph, link = mission.start()
+    assert (graph, link) == (loaded.namespace["graph"], loaded.namespace["link"])
+    assert len(loaded.namespace["BUILDS"]) == 1
+    assert mission.start()[0] is not graph  # a second run needs a fresh world
+    assert len(loaded.namespace["BUILDS"]) == 2
+    # the command: one build (the file's own), then the run to the mission's end
+    capsys.readouterr()
+    assert main(["run", path, "--sim-clock"]) == 0
+    out = capsys.readouterr().out
+    assert "built 1" in out and "built 2" not in out and "over at t=1." in out
+
+
+def test_another_graph_of_a_mission_file_runs_without_the_mission(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, DECLARED_FILE.format(time=5.0, finish=1.0))
+    assert main(["run", path, "--graph", "idle", "--steps", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "built 1" in out and "built 2" not in out and "over at" not in out
+
+
+def test_a_mission_that_is_not_one_is_refused(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "bad.py"
+    path.write_text("from petriflow import Graph\n\ngraph = Graph('g')\nMISSION = 3\n")
+    assert main(["run", str(path)]) == 2
+    assert "MISSION is 3; declare MISSION = Mission(build, time=SECONDS)" in \
+        capsys.readouterr().err
+    with pytest.raises(GraphFileError, match=r"the mission's time is -1"):
+        Mission(print, -1)

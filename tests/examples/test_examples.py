@@ -33,7 +33,7 @@ def _module(name: str) -> ModuleType:
         raise AssertionError(f"cannot import example {name}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
-    sys.path.insert(0, str(EXAMPLES))  # the examples import their neighbour _mission
+    sys.path.insert(0, str(EXAMPLES))  # the fetch examples import their neighbour
     try:
         spec.loader.exec_module(module)
     finally:
