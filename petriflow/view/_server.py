@@ -128,7 +128,7 @@ def make_app(session: Session) -> Starlette:
     >>> try:
     ...     urllib.request.urlopen(server.url + "api/net?element=nowhere")
     ... except urllib.error.HTTPError as answer:
-    ...     print(answer.code, json.load(answer)["error"][:52])
+    ...     print(answer.code, json.load(answer)["error"][:53])
     400 net 'figure_3_17' has no node or connection 'nowhere'
     >>> server.stop()
     """
