@@ -299,9 +299,9 @@ async function setParam(node, p, input, note) {
   } else value = input.value;
   try {
     const answer = await api("POST", "/api/param", { node, name: p.name, value });
-    note.className = "ok"; note.textContent = `set to ${JSON.stringify(answer.value)}`;
+    note.className = "note ok"; note.textContent = `set to ${JSON.stringify(answer.value)}`;
   } catch (err) {
-    note.className = "err"; note.textContent = err.message;
+    note.className = "note err"; note.textContent = err.message;
   }
 }
 
