@@ -258,6 +258,9 @@ class ViewServer:
         self._socket.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             self._socket.bind((host, port))
+            # listening at once: a browser opened on the printed URL waits for the server
+            # instead of being refused
+            self._socket.listen(128)
         except OSError as error:
             self._socket.close()
             raise PetriflowError(f"cannot listen on {host}:{port}: {error.strerror}; choose "
