@@ -34,7 +34,7 @@ def test_view_prints_its_url_serves_the_page_and_stops_on_ctrl_c():
         page = urllib.request.urlopen(url, timeout=10).read().decode()
         assert "petriflow view" in page
         process.send_signal(signal.SIGINT)
-        out, err = process.communicate(timeout=20)
+        _, err = process.communicate(timeout=20)
     finally:
         if process.poll() is None:
             process.kill()
