@@ -7,6 +7,7 @@ the element names of the compiled net: a node's id, a connection's ``src.port->d
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import numbers
@@ -56,7 +57,8 @@ def _owner(end: str) -> str:
 
 def param_widget(tp: object) -> str:
     """The widget the page shows for a parameter of declared type ``tp``: ``bool``,
-    ``int``, ``float``, ``str`` or ``json`` (a text field holding any JSON value).
+    ``int``, ``float``, ``str`` or ``json`` (a text field holding any JSON value; a value
+    JSON cannot carry is ``shown`` only, see :func:`describe_graph`).
 
     >>> param_widget(bool), param_widget(float), param_widget(list[int])
     ('bool', 'float', 'json')
@@ -105,6 +107,19 @@ def _jsonable(value: Any) -> Any:
     return repr(value)
 
 
+def _plain(value: Any) -> bool:
+    """Whether ``value`` is plain JSON (so a page's widget can give it back unchanged)."""
+    if value is None or isinstance(value, bool | int | str):
+        return True
+    if isinstance(value, float):
+        return math.isfinite(value)
+    if isinstance(value, list):
+        return all(_plain(v) for v in value)
+    if isinstance(value, dict):
+        return all(isinstance(k, str) and _plain(v) for k, v in value.items())
+    return False
+
+
 def describe_graph(graph: Graph, values: Mapping[str, Mapping[str, Any]] | None = None
                    ) -> dict[str, Any]:
     """Everything the page shows of ``graph``: per node its type, ports (with their kind,
@@ -142,9 +157,13 @@ def describe_graph(graph: Graph, values: Mapping[str, Mapping[str, Any]] | None 
             ports.append({"name": port.name, "kind": port.kind, "type": type_name(port.type),
                           "contract": contract})
         current = (values or {}).get(nid, inst.params)
-        params = [{"name": p.name, "type": type_name(p.type), "widget": param_widget(p.type),
-                   "default": _jsonable(p.default),
-                   "value": _jsonable(current.get(p.name, p.default))} for p in spec.params]
+        params = []
+        for p in spec.params:
+            value = current.get(p.name, p.default)
+            # a value JSON cannot carry (an array, a dataclass) is shown, not edited
+            params.append({"name": p.name, "type": type_name(p.type),
+                           "widget": param_widget(p.type) if _plain(value) else "shown",
+                           "default": _jsonable(p.default), "value": _jsonable(value)})
         kind = inst.type.name if isinstance(inst.type, Graph) else inst.type.__name__
         nodes[nid] = {
             "id": nid, "type": kind, "subgraph": inst.is_subgraph, "active": inst.active,
@@ -223,8 +242,10 @@ def marking_view(net: Net, marking: Sequence[int]) -> dict[str, Any]:
 
 def message_view(value: Any) -> dict[str, Any]:
     """One tapped message as the page draws it: ``none`` (``⊥``), ``number``, ``bool``,
-    ``array`` (numbers, at most :data:`SPARK_POINTS` of them, for a sparkline), ``pose``
-    (``x``, ``y``, ``theta``) or ``text`` (its ``repr``, cut to 200 characters).
+    ``array`` (numbers, at most :data:`SPARK_POINTS` of them, for a sparkline; for a
+    dataclass message its first array ``field``, and its ``text``), ``pose``
+    (``x``, ``y``, ``theta``; for a message with a ``pose`` attribute also its ``text``) or
+    ``text`` (its ``repr``, cut to 200 characters).
 
     >>> message_view(3)
     {'kind': 'number', 'value': 3.0}
@@ -240,16 +261,31 @@ def message_view(value: Any) -> dict[str, Any]:
     if isinstance(value, numbers.Real):
         number = float(value)
         return {"kind": "number", "value": number if math.isfinite(number) else str(number)}
-    pose = [getattr(value, a, None) for a in ("x", "y", "theta")]
-    if all(isinstance(v, numbers.Real) for v in pose):
-        return {"kind": "pose", "x": float(pose[0]), "y": float(pose[1]),  # type: ignore[arg-type]
-                "theta": float(pose[2])}  # type: ignore[arg-type]
     flat = _numbers(value)
-    if flat is not None and flat:
-        stride = max(1, math.ceil(len(flat) / SPARK_POINTS))
-        kept = [v if math.isfinite(v) else None for v in flat[::stride]]
-        return {"kind": "array", "length": len(flat), "values": kept}
+    if flat:
+        return _array(flat)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        # a message of a class (a laser scan): drawn as its first array of 8+ numbers
+        for f in dataclasses.fields(value):
+            inner = _numbers(getattr(value, f.name, None))
+            if inner and len(inner) >= 8:  # a signal, not a small vector (a velocity)
+                return {**_array(inner), "field": f.name, "text": repr(value)[:200]}
+    # a pose, or a message carrying one (a robot state): drawn as its pose
+    for holder in (value, getattr(value, "pose", None)):
+        pose = [getattr(holder, a, None) for a in ("x", "y", "theta")]
+        if all(isinstance(v, numbers.Real) for v in pose):
+            shown = {"kind": "pose", "x": float(pose[0]), "y": float(pose[1]),  # type: ignore[arg-type]
+                     "theta": float(pose[2])}  # type: ignore[arg-type]
+            if holder is not value:
+                shown["text"] = repr(value)[:200]
+            return shown
     return {"kind": "text", "text": repr(value)[:200]}
+
+
+def _array(flat: list[float]) -> dict[str, Any]:
+    stride = max(1, math.ceil(len(flat) / SPARK_POINTS))
+    kept = [v if math.isfinite(v) else None for v in flat[::stride]]
+    return {"kind": "array", "length": len(flat), "values": kept}
 
 
 def _numbers(value: Any) -> list[float] | None:

@@ -63,6 +63,10 @@ async function loadGraph() {
   $("#check-property").replaceChildren(...model.properties.map((p) => el("option", { value: p }, p)));
   $("#check-prune").value = model.prune.join(",");
   $("#world-tab").hidden = !model.world;
+  if (model.world) {  // the canvas takes the world's proportions
+    const [x0, y0, x1, y1] = model.world.bounds, canvas = $("#world");
+    canvas.height = Math.round(canvas.width * Math.min(1.5, Math.max(0.3, (y1 - y0 + 1) / (x1 - x0 + 1))));
+  }
   renderParams();
   renderConnections();
 }
@@ -209,7 +213,7 @@ function showCapture(cap) {
     row.children[1].textContent = cap.connections[c] || "";
     row.children[2].textContent = fmt(cap.rates[c], 1);
   }
-  if (state.tab === "run") {
+  if (state.tab === "run" || state.tab === "world") {
     clearMarks();
     for (const [k, g] of Object.entries(state.nodes)) {
       const n = cap.nodes[k];
@@ -248,8 +252,9 @@ function describeMessage(m) {
   switch (m.kind) {
     case "none": return "⊥";
     case "number": case "bool": return String(m.value);
-    case "pose": return `pose x=${m.x.toFixed(3)} y=${m.y.toFixed(3)} θ=${m.theta.toFixed(3)}`;
-    case "array": return `array of ${m.length}`;
+    case "pose": return `pose x=${m.x.toFixed(3)} y=${m.y.toFixed(3)} θ=${m.theta.toFixed(3)}` +
+      (m.text ? ` of ${m.text.slice(0, 60)}…` : "");
+    case "array": return m.field ? `${m.field}: ${m.length} numbers of ${m.text.slice(0, 60)}…` : `array of ${m.length}`;
     default: return m.text;
   }
 }
@@ -267,7 +272,7 @@ async function pollTap() {
     const poses = msgs.filter((m) => m.kind === "pose");
     box.append(sparkline(poses.map((m) => m.x), 140, 30), " x  ", sparkline(poses.map((m) => m.y), 140, 30), " y");
   }
-  box.append(el("ol", { id: "tap-messages", reversed: "" }, ...msgs.slice(-8).reverse().map((m) =>
+  box.append(el("ul", { id: "tap-messages" }, ...msgs.slice(-6).reverse().map((m) =>
     el("li", { "data-kind": m.kind }, `step ${m.step} [${m.colour}]: ${describeMessage(m)}`))));
   $("#r-tap").replaceChildren(box);
 }
@@ -280,6 +285,8 @@ function renderParams() {
       let input;
       if (p.widget === "bool") { input = el("input", { type: "checkbox", id }); input.checked = !!p.value; }
       else if (p.widget === "int" || p.widget === "float") input = el("input", { type: "number", id, step: p.widget === "int" ? "1" : "any", value: p.value });
+      else if (p.widget === "shown") input = el("input", { type: "text", id, value: String(p.value), disabled: "",
+        title: "this value is no plain JSON (an array, an object of a class): set it from Python with Runtime.set_param" });
       else input = el("input", { type: "text", id, value: p.widget === "str" ? p.value : JSON.stringify(p.value) });
       const note = el("span", { class: "note" });
       input.addEventListener("change", () => setParam(k, p, input, note));
@@ -287,6 +294,7 @@ function renderParams() {
     }
   }
   $("#r-params").replaceChildren(...(rows.length ? rows : [el("p", { class: "hint" }, "no parameters")]));
+  $("#r-params-box").open = rows.length <= 8;  // a long list starts folded
 }
 
 async function setParam(node, p, input, note) {
