@@ -43,6 +43,9 @@ def test_graph_view_shows_nodes_legend_ports_and_a_nodes_net(serve, page):
     # the net's transitions carry their names as tooltips
     assert 'title="split/ti' in page.inner_html("#net-svg")
     assert "compiled net of split" in page.inner_text("#net-title")
+    # an arc names the ports of the connections it draws
+    assert "split.a → relay.x" in page.locator(
+        "#graph-svg g.edge[data-edge='split->relay'] title").text_content()
     page.click("#graph-svg g.edge[data-edge='split->relay']")
     page.click(".show-conn-net")
     page.wait_for_function("document.querySelector('#net-title').textContent"
@@ -76,7 +79,7 @@ def test_proof_stepper_ends_on_the_dead_marking_of_figure_3_17(serve, page):
     page.click("#s-back")
     assert page.inner_text("#s-pos") == "step 15 / 16"
     assert page.locator("#s-final").is_hidden()
-    page.click("#s-fwd")
+    page.keyboard.press("ArrowRight")
     assert page.inner_text("#s-pos") == "step 16 / 16"
     page.wait_for_function("document.querySelector('#net-title').textContent"
                            ".includes('dead marking')")

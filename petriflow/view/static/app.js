@@ -60,6 +60,11 @@ async function loadGraph() {
     g.dataset.edge = id;
     g.addEventListener("click", () => showEdge(id));
   }
+  // each arc tells the connections it draws, port to port, when the pointer rests on it
+  for (const [edge, gs] of Object.entries(state.edges)) {
+    const names = model.connections.filter((c) => c.edge === edge).map((c) => c.id.replace("->", " → "));
+    for (const g of gs) if (names.length) g.querySelector("title").textContent = names.join("\n");
+  }
   $("#check-property").replaceChildren(...model.properties.map((p) => el("option", { value: p }, p)));
   $("#check-prune").value = model.prune.join(",");
   $("#world-tab").hidden = !model.world;
@@ -387,6 +392,13 @@ document.addEventListener("DOMContentLoaded", async () => {
     await api("POST", "/api/open", { path: $("#open-path").value });
     state.proof = null; $("#stepper").hidden = true; $("#verdict").textContent = "";
     await loadGraph();
+  });
+  document.addEventListener("keydown", (ev) => {  // ← and → step through the trace
+    if (state.tab !== "proof" || !state.proof || ev.target.tagName === "INPUT") return;
+    if (ev.key === "ArrowLeft") goStep(state.step - 1);
+    if (ev.key === "ArrowRight") goStep(state.step + 1);
+    if (ev.key === "Home") goStep(0);
+    if (ev.key === "End") goStep(Infinity);
   });
   setInterval(() => { if (state.tab === "run" && state.capture && state.capture.state === "running") pollTap().catch(() => {}); }, 700);
   await loadGraph();
