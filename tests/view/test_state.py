@@ -180,3 +180,21 @@ def test_a_laser_scan_is_drawn_as_its_ranges():
     shown = message_view(scan)
     assert (shown["kind"], shown["field"], shown["length"]) == ("array", "ranges", 540)
     assert len(shown["values"]) <= 200 and shown["values"][0] == 0.5
+
+
+def test_opening_a_python_file_without_a_graph_answers_a_json_error(tmp_path):
+    (tmp_path / "plain.py").write_text("x = 1\n")
+    (tmp_path / "broken.py").write_text("raise ValueError('boom')\n")
+    server = ViewServer(Session(FIGURE), port=0)
+    server.start()
+    try:
+        for name, says in (("plain.py", "defines no graph"), ("broken.py", "ValueError: boom")):
+            request = urllib.request.Request(
+                server.url + "api/open", method="POST",
+                data=json.dumps({"path": str(tmp_path / name)}).encode())
+            with pytest.raises(urllib.error.HTTPError) as answer:
+                urllib.request.urlopen(request)
+            assert says in json.load(answer.value)["error"]
+        assert server.session.graph.name == "figure_3_17"  # the old graph is still shown
+    finally:
+        server.stop()
