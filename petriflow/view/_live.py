@@ -28,6 +28,8 @@ __all__ = ["Capture", "LiveRun", "world_shapes", "world_state"]
 
 #: Seconds of one piece of the run between two captures.
 PIECE = 0.05
+#: Seconds a pause or stop waits for the handler under way to return.
+STOP_GRACE = 5.0
 #: Messages a tap keeps for the page.
 TAP_KEEP = 60
 #: Points of a trajectory sent to the page (longer ones are thinned out).
@@ -223,7 +225,14 @@ class LiveRun:
         if self.runtime is not None:
             self.runtime.stop()
         if thread is not None and thread is not threading.current_thread():
-            thread.join()
+            # the run returns after the handler under way; one that does not return
+            # cannot be stopped: its (daemon) thread is left to finish, the run is over
+            thread.join(STOP_GRACE)
+            if thread.is_alive():
+                self._state = "failed"
+                self._error = (f"a node's handler did not return within {STOP_GRACE} s of "
+                               f"the stop; its thread is left to finish and the run is over")
+                self.runtime = None
         self._thread = None
 
     def _loop(self) -> None:

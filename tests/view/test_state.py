@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import sys
 import threading
+import time
 import urllib.error
 import urllib.request
 
@@ -198,3 +200,44 @@ def test_opening_a_python_file_without_a_graph_answers_a_json_error(tmp_path):
         assert server.session.graph.name == "figure_3_17"  # the old graph is still shown
     finally:
         server.stop()
+
+
+STUCK = '''
+import threading
+from petriflow import Graph, node
+
+RELEASE = threading.Event()
+
+
+@node
+def stuck() -> int:
+    RELEASE.wait(30)
+    return 1
+
+
+@node
+def sink(x: int) -> None: ...
+
+
+graph = Graph("stuck")
+graph.connect(graph.add(stuck, "stuck").out, graph.add(sink, "sink").x)
+'''
+
+
+def test_stopping_a_run_whose_handler_does_not_return_gives_up_after_a_grace(
+        tmp_path, monkeypatch):
+    from petriflow.view import _live
+
+    monkeypatch.setattr(_live, "STOP_GRACE", 0.2)
+    path = tmp_path / "stuck.py"
+    path.write_text(STUCK)
+    session = Session(path)
+    try:
+        session.live.start()
+        time.sleep(0.2)  # the run thread is inside stuck's handler
+        stopped = session.live.stop()
+        assert stopped.state == "idle" and "did not return within 0.2 s" in stopped.data["error"]
+    finally:
+        # let the handler return, so that no thread outlives the test
+        sys.modules[session.graph.nodes["stuck"].type.__module__].RELEASE.set()
+        session.close()
