@@ -15,12 +15,16 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("starlette", reason="petriflow view needs the 'view' extra: "
-                    "pip install 'petriflow[view]' (.ci/run installs it)")
-pytest.importorskip("uvicorn", reason="petriflow view needs the 'view' extra: "
-                    "pip install 'petriflow[view]' (.ci/run installs it)")
+#: Why the view's tests skip without the web stack, and how to get it.
+NO_VIEW = ("petriflow view needs the 'view' extra: pip install 'petriflow[view]' (.ci/run "
+           "installs it)")
 
-from petriflow.view import Session, ViewServer
+
+def require_view() -> None:
+    """Skip the calling test module where the web stack of the ``view`` extra is missing."""
+    pytest.importorskip("starlette", reason=NO_VIEW)
+    pytest.importorskip("uvicorn", reason=NO_VIEW)
+
 
 #: Debian's chromium, which the browser tests drive.
 CHROMIUM = "/usr/bin/chromium"
@@ -32,8 +36,10 @@ ROOT = HERE.parents[1]
 
 
 @pytest.fixture
-def serve() -> Iterator[Callable[..., ViewServer]]:
+def serve() -> Iterator[Callable[..., object]]:
     """``serve(path, prune=())``: a started view server of graph file ``path``."""
+    from petriflow.view import Session, ViewServer
+
     started: list[ViewServer] = []
 
     def start(path: str | Path, prune: tuple[str, ...] = ()) -> ViewServer:

@@ -9,7 +9,9 @@ import re
 import time
 
 from petriflow.cli import main
-from tests.view.conftest import HERE, ROOT
+from tests.view.conftest import HERE, ROOT, require_view
+
+require_view()
 
 FIGURE = str(ROOT / "examples" / "figure_3_17.py")
 GAINS = str(HERE / "param_graph.py")

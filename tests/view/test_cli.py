@@ -11,7 +11,9 @@ import sys
 import urllib.request
 
 from petriflow.cli import main
-from tests.view.conftest import ROOT
+from tests.view.conftest import ROOT, require_view
+
+require_view()
 
 FIGURE = str(ROOT / "examples" / "figure_3_17.py")
 

@@ -17,8 +17,12 @@ from petriflow.compile import compile_graph
 from petriflow.errors import CheckError, GraphError, GraphFileError
 from petriflow.graph import load_graphs
 from petriflow.sim import Pose
-from petriflow.view import Session, ViewServer
-from petriflow.view._state import (
+from tests.view.conftest import HERE, ROOT, require_view
+
+require_view()
+
+from petriflow.view import Session, ViewServer  # noqa: E402
+from petriflow.view._state import (  # noqa: E402
     describe_graph,
     marking_view,
     message_view,
@@ -27,7 +31,6 @@ from petriflow.view._state import (
     step_markings,
     subnet,
 )
-from tests.view.conftest import HERE, ROOT
 
 FIGURE = ROOT / "examples" / "figure_3_17.py"
 
