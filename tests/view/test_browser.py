@@ -52,6 +52,8 @@ def test_graph_view_shows_nodes_legend_ports_and_a_nodes_net(serve, page):
     page.click(".show-conn-net")
     page.wait_for_function("document.querySelector('#net-title').textContent"
                            ".includes('split.a->relay.x')")
+    page.click("#net-hide")
+    assert page.locator("#net-box").is_hidden()
 
 
 def test_proof_stepper_ends_on_the_dead_marking_of_figure_3_17(serve, page):
@@ -168,6 +170,8 @@ def test_world_view_draws_the_mission_robot_laser_and_trajectory(serve, page):
     page.wait_for_function("document.querySelector('#w-log').textContent.includes('AGV at')")
     _until(lambda: server.session.live.capture.data.get("world", {}).get("robots", [{}])[0]
            .get("laser"), "a laser scan")
+    # the node holding the activity (the path follower to the pick-up) has its outline
+    page.wait_for_selector("#graph-svg g.node.active[data-node=to_pickup]")
     # the robot is drawn in its colour (#c0392b) somewhere on the canvas
     red = page.evaluate("""() => {
         const c = document.querySelector('#world'), d = c.getContext('2d')

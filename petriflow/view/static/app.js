@@ -381,6 +381,7 @@ function follow() {
 document.addEventListener("DOMContentLoaded", async () => {
   for (const b of document.querySelectorAll(".tab")) b.addEventListener("click", () => selectTab(b.dataset.tab));
   $("#check-form").addEventListener("submit", runCheck);
+  $("#net-hide").addEventListener("click", () => { $("#net-box").hidden = true; });
   $("#result-file").addEventListener("change", openResult);
   $("#s-first").addEventListener("click", () => goStep(0));
   $("#s-back").addEventListener("click", () => goStep(state.step - 1));
