@@ -25,6 +25,7 @@ __all__ = [
     "edge_of",
     "marking_view",
     "message_view",
+    "missing_inputs",
     "param_widget",
     "parse_param",
     "rates",
@@ -213,6 +214,8 @@ def marking_view(net: Net, marking: Sequence[int]) -> dict[str, Any]:
     ...                     initial={"c/in": 1})
     >>> marking_view(net, net.initial)["places"]
     {'c/in': 1}
+
+    ``waits`` gives :func:`missing_inputs`: the connections a ready node waits for.
     """
     nodes: dict[str, list[str]] = {}
     connections: dict[str, dict[str, Any]] = {}
@@ -237,7 +240,44 @@ def marking_view(net: Net, marking: Sequence[int]) -> dict[str, Any]:
             if word not in roles:
                 roles.append(word)
     return {"nodes": nodes, "connections": connections,
-            "places": net.describe_marking(marking)}
+            "places": net.describe_marking(marking), "waits": missing_inputs(net, marking)}
+
+
+def missing_inputs(net: Net, marking: Sequence[int]) -> dict[str, list[str]]:
+    """Per node that is ready to process (its ``enabled`` place marked), the connections
+    into it that hold no message: what it waits for (in a dead marking, forever).
+
+    >>> from petriflow.compile import compile_graph
+    >>> from petriflow.graph import node
+    >>> @node
+    ... def tick() -> int: ...
+    >>> @node
+    ... def sink(x: int) -> None: ...
+    >>> g = Graph("demo")
+    >>> _ = g.connect(g.add(tick, "a").out, g.add(sink, "b").x)
+    >>> net = compile_graph(g)
+    >>> missing_inputs(net, net.initial)
+    {'b': ['a.out->b.x']}
+    """
+    waits: dict[str, list[str]] = {}
+    for t, transition in enumerate(net.transitions):
+        k = transition.element
+        if transition.role != "ti" or k is None:
+            continue
+        ready = any(marking[p] for p, place in enumerate(net.places)
+                    if place.element == k and place.role == "enabled")
+        if not ready:
+            continue
+        for p, _ in (*net.pre[t], *net.read[t]):
+            place = net.places[p]
+            conn = place.element
+            if place.role != "out" or conn is None:
+                continue
+            held = any(marking[q] for q, other in enumerate(net.places)
+                       if other.element == conn and other.role == "out")
+            if not held and conn not in waits.setdefault(k, []):
+                waits[k].append(conn)
+    return {k: conns for k, conns in waits.items() if conns}
 
 
 def message_view(value: Any) -> dict[str, Any]:

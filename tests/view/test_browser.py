@@ -71,6 +71,12 @@ def test_proof_stepper_ends_on_the_dead_marking_of_figure_3_17(serve, page):
     assert "dead marking" in final and DEAD_JOIN in final
     join = page.locator("#graph-svg g.node[data-node=join]")
     assert "dead" in join.get_attribute("class")
+    # join waits forever for relay's message, and relay for split's (it dropped the ⊥)
+    for edge in ("relay->join", "split->relay"):
+        arc = page.locator(f"#graph-svg g.edge[data-edge='{edge}']")
+        assert "missing" in arc.get_attribute("class")
+    assert "missing" not in page.locator(
+        "#graph-svg g.edge[data-edge='split->join']").get_attribute("class")
     page.click("#s-first")
     page.wait_for_function("document.querySelector('#s-pos').textContent === 'step 0 / 16'")
     assert page.inner_text("#s-text") == "the initial marking"

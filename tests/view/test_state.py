@@ -55,6 +55,7 @@ def test_the_dead_marking_of_figure_3_17_in_graph_terms(pruned):
     assert dead["connections"]["split.a->relay.x"]["notify"] == "notified"
     assert "relay.out->join.x" not in dead["connections"] or \
         dead["connections"]["relay.out->join.x"]["stage"] is None
+    assert dead["waits"] == {"relay": ["split.a->relay.x"], "join": ["relay.out->join.x"]}
     # after step 10 the ⊥ waits at relay's input
     bottom = marking_view(net, markings[10])["connections"]["split.a->relay.x"]
     assert bottom["stage"] == "out" and bottom["colour"] == "⊥"

@@ -116,7 +116,7 @@ async function showNet(element) {
 
 function clearMarks() {
   for (const g of Object.values(state.nodes)) g.classList.remove("lock", "busy", "waiting", "active", "dead", "ran");
-  for (const gs of Object.values(state.edges)) for (const g of gs) g.classList.remove("msg", "bottom", "note", "dead");
+  for (const gs of Object.values(state.edges)) for (const g of gs) g.classList.remove("msg", "bottom", "note", "dead", "missing");
 }
 
 function edgesOf(connection) {
@@ -174,6 +174,9 @@ async function goStep(i) {
       if (s.notify) g.classList.add("note");
       if (dead && s.stage) g.classList.add("dead");
     }
+  }
+  if (dead) {  // the messages the dead marking waits for, forever
+    for (const conns of Object.values(marking.waits)) for (const c of conns) for (const g of edgesOf(c)) g.classList.add("missing");
   }
   const final = $("#s-final");
   final.hidden = step !== last;
