@@ -68,12 +68,15 @@ class Session:
         self.mission: Mission | None = find_mission(loaded.namespace, self.path)
         self.log: list[str] = []
         link: SimLink | None = None
-        if self.mission is not None and name is None:
+        graph: Graph | None = None
+        if self.mission is not None:
+            # as petriflow run: the mission, unless --graph names another of the file's graphs
             graph, link = self.mission.start(echo=self.log.append)
-        else:
-            self.mission = None
+            if name is not None and name != graph.name:
+                self.mission, graph, link = None, None, None
+        if graph is None:
             graph = loaded.graph(name)
-        self.graph: Graph = graph
+        self.graph = graph
         self.world = None if link is None else world_shapes(link)
         self.prune = tuple(prune)
         self.proof: Proof | None = None
