@@ -30,7 +30,9 @@ MAY_IMPORT: dict[str, set[str]] = {
     "sim": set(),
     "robots": {"nodes", "sim", "graph"},
     "equiv": {"graph", "compile", "check", "nets"},
-    "cli": {"nets", "graph", "compile", "check", "runtime", "nodes", "sim", "robots", "equiv"},
+    "view": {"nets", "graph", "compile", "check", "runtime", "nodes", "sim", "robots", "equiv"},
+    "cli": {"nets", "graph", "compile", "check", "runtime", "nodes", "sim", "robots", "equiv",
+            "view"},
     "__init__": {"nets", "graph", "compile", "check", "runtime", "equiv"},
     "__main__": {"cli"},
 }

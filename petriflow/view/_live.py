@@ -22,7 +22,7 @@ from petriflow.runtime import RealClock, Runtime, Tap
 from petriflow.view._state import message_view, param_widget, parse_param, rates
 
 if TYPE_CHECKING:
-    from petriflow.nodes.sim_nodes import SimLink
+    from petriflow.robots import SimLink
 
 __all__ = ["Capture", "LiveRun", "world_shapes", "world_state"]
 
@@ -103,7 +103,7 @@ class LiveRun:
     """Start, pause, single-step and stop runs of the graph ``make()`` builds.
 
     ``make`` returns a fresh ``(graph, link)`` for every start (``link`` the mission's
-    :class:`~petriflow.nodes.sim_nodes.SimLink`, or ``None``).  Node failures disable the
+    :class:`~petriflow.robots.SimLink`, or ``None``).  Node failures disable the
     node and show as incidents, so that one faulty node does not end a session.
     """
 

@@ -16,8 +16,7 @@ from petriflow.view._live import LiveRun, world_shapes
 from petriflow.view._state import describe_graph, marking_view, read_check_json, step_markings
 
 if TYPE_CHECKING:
-    from petriflow.cli._run import Mission
-    from petriflow.nodes.sim_nodes import SimLink
+    from petriflow.robots import Mission, SimLink
 
 __all__ = ["PROPERTIES", "Proof", "Session"]
 
@@ -57,7 +56,7 @@ class Session:
 
     def __init__(self, path: str | Path, name: str | None = None,
                  prune: Sequence[str] = ()) -> None:
-        from petriflow.cli._run import find_mission
+        from petriflow.robots import find_mission
 
         self.path = str(path)
         if Path(self.path).suffix.lower() != ".py":

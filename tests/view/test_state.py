@@ -170,7 +170,7 @@ def test_the_server_answers_json_errors_and_leaves_no_thread_or_port():
 
 
 def test_a_message_carrying_a_pose_is_drawn_as_its_pose():
-    from petriflow.nodes.sim_nodes import RobotState
+    from petriflow.messages import RobotState
 
     state = RobotState(time=0.0, pose=Pose(1.0, 2.0, 0.5), velocity=(0.0, 0.0), lift=0.0)
     shown = message_view(state)
@@ -179,7 +179,7 @@ def test_a_message_carrying_a_pose_is_drawn_as_its_pose():
 
 
 def test_a_laser_scan_is_drawn_as_its_ranges():
-    from petriflow.nodes.sim_nodes import LaserScan
+    from petriflow.messages import LaserScan
 
     scan = LaserScan(time=0.0, ranges=np.linspace(0.5, 3.0, 540),
                      angles=np.linspace(-2.0, 2.0, 540), pose=Pose())
