@@ -124,3 +124,10 @@ class Result:
     def inconclusive(self) -> bool:
         """Whether a budget ran out before an answer."""
         return self.verdict is Verdict.INCONCLUSIVE
+
+    def _repr_html_(self) -> str:
+        """A notebook shows the verdict and, for a violation, the trace and the final
+        marking in graph terms with their drawing (a note instead without Graphviz)."""
+        from petriflow._display import result_html
+
+        return result_html(self)

@@ -288,11 +288,13 @@ def _jsonable(value: object) -> object:
 
 
 def _render(net: Net, name: str, result: Result, path: Path) -> None:
-    from petriflow.nets.render import render_to_file
+    from petriflow._display import trace_drawing
+    from petriflow.nets.render import write_drawing
 
     if result.trace is None:
         raise AssertionError("only violations with a trace are rendered")
-    written = render_to_file(net, path, marking=result.trace.final)
+    # captioned, the elements the final marking leaves waiting in red
+    written = write_drawing(trace_drawing(net, name, result), path)
     print(f"petriflow check: drew the final marking of net {name!r} into {written}",
           file=sys.stderr)
 

@@ -211,6 +211,17 @@ class Graph:
     def __repr__(self) -> str:
         return f"Graph({self.name!r}, level={self.level!r})"
 
+    def _repr_mimebundle_(self, include: object = None, exclude: object = None) -> dict[str, str]:
+        """A notebook shows the drawing (:func:`petriflow.graph.render.render`), or a text
+        listing nodes and connections when Graphviz's ``dot`` is absent."""
+        from petriflow._display import graph_bundle
+
+        return graph_bundle(self)
+
+    def _repr_svg_(self) -> str | None:
+        """The drawing as SVG text (``None`` without Graphviz's ``dot``)."""
+        return self._repr_mimebundle_().get("image/svg+xml")
+
     # -- reading -----------------------------------------------------------------------
 
     @property

@@ -350,6 +350,18 @@ class Net:
             f"transitions={len(self.transitions)}, arcs={n_arcs})"
         )
 
+    def _repr_mimebundle_(self, include: object = None, exclude: object = None) -> dict[str, str]:
+        """A notebook shows the drawing in the initial marking
+        (:func:`petriflow.nets.render.render`), or the sizes when Graphviz's ``dot`` is
+        absent."""
+        from petriflow._display import net_bundle
+
+        return net_bundle(self)
+
+    def _repr_svg_(self) -> str | None:
+        """The drawing as SVG text (``None`` without Graphviz's ``dot``)."""
+        return self._repr_mimebundle_().get("image/svg+xml")
+
     def __reduce__(self) -> tuple[object, ...]:
         return (Net, self._key)
 

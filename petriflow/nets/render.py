@@ -25,7 +25,7 @@ Jupyter.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -44,6 +44,7 @@ __all__ = [
     "place_category",
     "render",
     "render_to_file",
+    "waiting_elements",
     "write_drawing",
 ]
 
@@ -79,6 +80,9 @@ CATEGORY_STYLES: Mapping[str, Mapping[str, str]] = MappingProxyType(
 )
 
 _ENABLED_COLOUR = "#1e8449"
+_HIGHLIGHT = "#c0392b"
+#: Names longer than this (characters) are broken before their bracket.
+_LABEL_WIDTH = 14
 _DOT_FORMATS = (".dot", ".gv")
 _BINARY_FORMATS = (".pdf", ".png", ".svg")
 #: The suffixes :func:`write_drawing` draws into (lower case).
@@ -143,10 +147,21 @@ def _variant_tokens(net: Net, members: Sequence[int], marking: Marking) -> str:
 
 
 def _short(name: str, element: str | None, group: bool) -> str:
-    # Inside the box of its element the element's prefix only repeats the box's label.
-    if group and element is not None and name.startswith(element + "/"):
-        return name[len(element) + 1 :]
-    return name
+    """The label of a place or transition ``name`` as DOT text (escaped, lines broken)."""
+    return "\\n".join(graphviz.escape(line) for line in _short_lines(name, element, group))
+
+
+def _short_lines(name: str, element: str | None, group: bool) -> list[str]:
+    # Inside the box of its element the element's prefix only repeats the box's label, and
+    # so does the end of a connection into it (``done[a.e->k.s]`` in the box of ``k.s``).
+    if not (group and element is not None and name.startswith(element + "/")):
+        return [name]
+    short = name[len(element) + 1 :].replace(f"->{element}]", "]")
+    if len(short) > _LABEL_WIDTH and "[" in short:
+        # a long bracket on a line of its own: labels beside thin bars then overlap less
+        head, _, rest = short.partition("[")
+        return [head, f"[{rest}"]
+    return [short]
 
 
 def _resolve_marking(net: Net, marking: Mapping[str, int] | Sequence[int] | None) -> Marking:
@@ -179,7 +194,8 @@ def _cluster_path(element: str) -> list[str]:
 class _Clusters:
     """The tree of element boxes, filled with node statements, written out as subgraphs."""
 
-    def __init__(self) -> None:
+    def __init__(self, highlight: frozenset[str] = frozenset()) -> None:
+        self.highlight = highlight
         self.children: dict[str | None, list[str]] = {}
         self.statements: dict[str | None, list[tuple[str, dict[str, str]]]] = {None: []}
 
@@ -202,6 +218,8 @@ class _Clusters:
                     sub.attr(style="filled,rounded", color="#b3b6b7", fillcolor="#f2f3f4")
                 else:
                     sub.attr(style="rounded", color="#7f8c8d")
+                if child in self.highlight:
+                    sub.attr(color=_HIGHLIGHT, penwidth="2.5", fontcolor=_HIGHLIGHT)
                 self.emit(sub, child)
 
 
@@ -213,6 +231,9 @@ def render(
     group: bool = True,
     fold_colours: bool = True,
     names: bool = True,
+    key: bool = True,
+    highlight: Iterable[str] = (),
+    caption: str | None = None,
 ) -> graphviz.Digraph:
     """The Graphviz drawing of ``net`` in a marking (default: the initial one).
 
@@ -233,7 +254,16 @@ def render(
         (transition); a folded place shows the colours of its marked variants.
     names
         Write each place's and transition's name beside it (without the prefix its box
-        already names).
+        already names; a long one is broken before its bracket).
+    key
+        Add a box explaining the place colours, the tokens, the transitions and the arcs.
+    highlight
+        Graph elements (node ids ``k``, slot or event ids ``k.s``, connection ids) whose
+        boxes are drawn red, e.g. those a dead marking leaves waiting
+        (:func:`waiting_elements`); they need ``group``.
+    caption
+        A line written under the drawing (e.g. the property, the verdict and the steps of
+        the trace that led to the marking shown).
 
     Returns
     -------
@@ -266,7 +296,10 @@ def render(
                nodesep="0.3", ranksep="0.35")
     graph.attr("node", fontname="Helvetica", fontsize="10")
     graph.attr("edge", arrowsize="0.6")
-    clusters = _Clusters()
+    if caption is not None:
+        graph.attr(label=graphviz.escape(caption), labelloc="b", labeljust="l",
+                   fontsize="12")
+    clusters = _Clusters(frozenset(highlight))
 
     for node in places:
         first = net.places[node.members[0]]
@@ -285,7 +318,7 @@ def render(
             **CATEGORY_STYLES[category],
         }
         if names:
-            attrs["xlabel"] = graphviz.escape(_short(node.name, node.element, group))
+            attrs["xlabel"] = _short(node.name, node.element, group)
         clusters.add(node.element if group else None, node.id, attrs)
 
     for node in transitions:
@@ -304,7 +337,7 @@ def render(
             "class": "transition enabled" if is_live else "transition",
         }
         if names:
-            attrs["xlabel"] = graphviz.escape(_short(node.name, node.element, group))
+            attrs["xlabel"] = _short(node.name, node.element, group)
         clusters.add(node.element if group else None, node.id, attrs)
     clusters.emit(graph)
 
@@ -318,8 +351,8 @@ def render(
         for kind, table in (("consume", net.pre), ("produce", net.post), ("read", net.read)):
             for p, w in table[t]:
                 p_id = places[place_owner[p]].id
-                key = (t_id, p_id, kind) if kind == "produce" else (p_id, t_id, kind)
-                arcs.setdefault(key, set()).add(w)
+                arc = (t_id, p_id, kind) if kind == "produce" else (p_id, t_id, kind)
+                arcs.setdefault(arc, set()).add(w)
     for (source, target, kind), weights in arcs.items():
         attrs = {}
         if max(weights) > 1:
@@ -329,7 +362,67 @@ def render(
         elif source in locks or target in locks:
             attrs["color"] = "#000000:invis:#000000"
         graph.edge(source, target, **attrs)
+    if key:
+        _key(graph, net, bool(live))
     return graph
+
+
+def _key(graph: graphviz.Digraph, net: Net, enabled_shown: bool) -> None:
+    """A box of one sample of each place category the net has and of the arc kinds."""
+    present = {place_category(p) for p in net.places}
+    meaning = {"enabling": "enabling (enabled, lock)", "data": "data (in, buf, out)",
+               "notification": "notification (sent, notify, n...)", "plain": "other"}
+    with graph.subgraph(name="cluster_key") as box:
+        box.attr(label="key", style="rounded", color="#7f8c8d", fontname="Helvetica",
+                 fontsize="9")
+        box.attr("node", fontsize="8", fontname="Helvetica")
+        rows = [(f"key/{c}", {"shape": "circle", "style": "filled", "width": "0.2",
+                              "label": "", **CATEGORY_STYLES[c]}, meaning[c])
+                for c in CATEGORY_STYLES if c in present]
+        rows.append(("key/token", {"shape": "circle", "width": "0.2", "label": "●",
+                                   "penwidth": "2.5"}, "● token (a number above 3)"))
+        rows.append(("key/t", {"shape": "box", "style": "filled", "width": "0.06",
+                               "height": "0.25", "fixedsize": "true", "label": "",
+                               "fillcolor": "#000000"}, "transition"))
+        if enabled_shown:
+            rows.append(("key/te", {"shape": "box", "style": "filled", "width": "0.06",
+                                    "height": "0.25", "fixedsize": "true", "label": "",
+                                    "color": _ENABLED_COLOUR, "fillcolor": _ENABLED_COLOUR},
+                         "enabled transition"))
+        for node_id, attrs, text in rows:
+            box.node(node_id, **attrs)
+            box.node(node_id + "/text", graphviz.escape(text), shape="plaintext")
+            box.edge(node_id, node_id + "/text", style="invis")
+        arcs = [("consume / produce", {}),
+                ("read (synchronisation)", {"style": "bold", "penwidth": "2.2",
+                                            "arrowhead": "none"}),
+                ("a node's lock", {"color": "#000000:invis:#000000"})]
+        for i, (text, attrs) in enumerate(arcs):
+            box.node(f"key/arc{i}", "", shape="point", width="0.03")
+            box.node(f"key/arc{i}/text", graphviz.escape(text), shape="plaintext")
+            box.edge(f"key/arc{i}", f"key/arc{i}/text", **attrs)
+
+
+def waiting_elements(net: Net, marking: Sequence[int]) -> frozenset[str]:
+    """The graph elements ``marking`` leaves holding something: nodes that hold their lock,
+    run a handler or wait for notifications, connections that hold a message or a
+    notification, slots and events under way (a marked place of a role other than
+    ``enabled``).  In a dead marking these are the elements that wait on one another.
+
+    >>> from petriflow.nets import NetBuilder
+    >>> b = NetBuilder("n")
+    >>> b.place("k/lock", tokens=1, role="lock", element="k")
+    'k/lock'
+    >>> b.place("j/enabled", tokens=1, role="enabled", element="j")
+    'j/enabled'
+    >>> net = b.build()
+    >>> sorted(waiting_elements(net, net.initial))
+    ['k']
+    """
+    return frozenset(
+        place.element for place, count in zip(net.places, marking, strict=True)
+        if count and place.element is not None and place.role not in (None, "enabled")
+    )
 
 
 def render_to_file(
@@ -341,6 +434,9 @@ def render_to_file(
     group: bool = True,
     fold_colours: bool = True,
     names: bool = True,
+    key: bool = True,
+    highlight: Iterable[str] = (),
+    caption: str | None = None,
 ) -> Path:
     """Draw ``net`` into ``path``; the suffix picks the format: ``.svg``, ``.pdf``, ``.png``,
     or ``.dot``/``.gv`` for the DOT source.
@@ -360,7 +456,8 @@ def render_to_file(
     True
     """
     graph = render(net, marking=marking, highlight_enabled=highlight_enabled, group=group,
-                   fold_colours=fold_colours, names=names)
+                   fold_colours=fold_colours, names=names, key=key, highlight=highlight,
+                   caption=caption)
     return write_drawing(graph, path)
 
 

@@ -8,7 +8,7 @@ import graphviz
 import pytest
 
 from petriflow.errors import GraphError, GraphWarning
-from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node
+from petriflow.graph import Event, Graph, Input, Node, Output, Param, Slot, node
 from petriflow.graph.render import render
 from tests.conftest import NO_DOT
 
@@ -31,7 +31,7 @@ def _drawn(graph: Graph) -> graphviz.Digraph:
     # k.e -> j.b next to k.out -> j.a is the contract-only deadlock of section 5: drawing
     # validates the graph, which warns about it
     with pytest.warns(GraphWarning, match=r"connection k\.e->j\.b"):
-        return render(graph)
+        return render(graph, ports=False)
 
 
 def _graph() -> Graph:
@@ -77,7 +77,7 @@ def test_several_connections_between_two_nodes_are_one_arc() -> None:
     g.connect(s.out, k.a)
     g.connect(s.e, k.s)
     g.connect(g.add(src, "z").out, k.b)
-    assert render(g).source.count("s -> k") == 2
+    assert render(g, ports=False).source.count("s -> k") == 2
 
 
 def test_an_invalid_graph_is_refused_not_drawn() -> None:
@@ -102,7 +102,7 @@ def test_fsm_states_and_transitions() -> None:
     fsm = g.fsm("ctl", ["a", "b"], "a", final=["b"])
     fsm.transition("a", "b", on=d.found)
     fsm.on_entry("b", t.s)
-    source = render(g).source
+    source = render(g, ports=False).source
     assert "subgraph cluster_ctl" in source
     assert '"ctl/b" [label=b fontsize=9 shape=doublecircle]' in source
     assert '"ctl/a" -> "ctl/b" [label="det.found"' in source
@@ -113,3 +113,58 @@ def test_fsm_states_and_transitions() -> None:
 @pytest.mark.skipif(shutil.which("dot") is None, reason=NO_DOT)
 def test_dot_accepts_the_source() -> None:
     assert _drawn(_graph()).pipe(format="svg").startswith(b"<?xml")
+
+
+class Rated(Node):
+    rate = 10.0
+    out = Output(int, emits="maybe")
+    gain = Param(0.5, float)
+
+    def process(self): ...
+
+
+def _ported() -> Graph:
+    g = Graph("ported", level="hfg")
+    r, k = g.add(Rated, "r", gain=2.0), g.add(Two, "k")
+    g.connect(r.out, k.a)
+    g.connect(r.out, k.b)
+    g.connect(k.e, k.s)
+    return g
+
+
+def test_ports_are_listed_with_types_and_each_connection_ends_at_its_port() -> None:
+    source = render(_ported()).source
+    # two connections between the same nodes stay two arcs, told apart by their ports
+    assert "r:o_out:e -> k:i_a:w" in source and "r:o_out:e -> k:i_b:w" in source
+    assert "k:e_e:e -> k:s_s:w" in source
+    assert "port='i_a'" in source and "port='o_out'" in source
+    assert "r:o_out:e -> k:i_a:w [color=black tooltip=\"r.out->k.a\"]" in source
+    assert "10 Hz" in source and "gain: float = 2.0" in source
+    assert "out ⊥?" in source.replace("<font color='gray35' point-size='8'>: int</font>", "")
+    # a parameter's in_/out_ ports are not listed while nothing is connected to them
+    assert "in_gain" not in source and "out_gain" not in source
+
+
+def test_the_legend_names_the_kinds_of_arcs_of_the_level() -> None:
+    hfg = render(_ported()).source
+    assert "cluster_legend" in hfg
+    for text in ("data: output → input", "event → slot", "event → input (hybrid)",
+                 "◇ slot", "◆ event", "⊥? may send ⊥"):
+        assert text in hfg
+    assert "active connection" not in hfg  # no AFG: nothing drawn doubly lined
+    assert "active connection" in _drawn(_graph()).source
+    assert "cluster_legend" not in render(_ported(), legend=False).source
+
+
+def test_highlighted_nodes_and_connections_are_red() -> None:
+    source = render(_ported(), highlight=["k", "r.out->k.b"]).source
+    assert "k [label=<" in source and "color=\"#c0392b\" margin=0.04 penwidth=2.5" in source
+    assert 'r:o_out:e -> k:i_b:w [color="#c0392b" penwidth=2' in source
+    assert 'r:o_out:e -> k:i_a:w [color=black' in source
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason=NO_DOT)
+def test_the_svg_shows_port_names_and_the_legend() -> None:
+    svg = render(_ported()).pipe(format="svg").decode()
+    for text in (">a<", ">b<", ">out<", ">legend<", "event → slot", ">r<", ">k<"):
+        assert text in svg, text

@@ -18,6 +18,7 @@ from petriflow.nets.render import (
     place_category,
     render,
     render_to_file,
+    waiting_elements,
 )
 from tests.properties.strategies import nets
 
@@ -282,8 +283,8 @@ def test_elements_without_a_node_of_their_own_still_nest() -> None:
 
 def test_nets_without_elements_and_group_false_have_no_clusters() -> None:
     plain = Net.from_arcs(pre={"t": ["p"]})
-    assert "subgraph" not in render(plain).source
-    dot = parse(render(pipeline(), group=False))
+    assert "subgraph" not in render(plain, key=False).source
+    dot = parse(render(pipeline(), group=False, key=False))
     assert dot.clusters == {} and all(box == () for box in dot.cluster_of.values())
 
 
@@ -426,3 +427,44 @@ def test_binary_formats_render(tmp_path: Path, suffix: str, magic: bytes) -> Non
 def test_jupyter_display_is_svg() -> None:
     bundle = render(pipeline())._repr_mimebundle_()
     assert "<svg" in bundle["image/svg+xml"]
+
+
+def test_the_key_explains_the_place_colours_tokens_and_arcs() -> None:
+    source = render(pipeline()).source
+    assert "subgraph cluster_key {" in source and "label=key" in source
+    for text in ("enabling (enabled, lock)", "data (in, buf, out)", "notification",
+                 "transition", "read (synchronisation)", "a node's lock", "● token"):
+        assert text in source, text
+    assert "enabled transition" not in source
+    assert "enabled transition" in render(pipeline(), highlight_enabled=True).source
+    assert "cluster_key" not in render(pipeline(), key=False).source
+
+
+def test_a_caption_and_highlighted_boxes() -> None:
+    net = pipeline()
+    dot = parse(render(net, highlight=["a", "a.out->b.in"], caption="deadlock violated"))
+    assert dot.clusters[("a",)]["color"] == "#c0392b"
+    assert dot.clusters[("a.out->b.in",)]["color"] == "#c0392b"
+    assert dot.clusters[("b",)]["color"] != "#c0392b"
+    assert 'label="deadlock violated" labeljust=l labelloc=b' in render(
+        net, caption="deadlock violated").source
+
+
+def test_waiting_elements_are_those_holding_more_than_their_enabling() -> None:
+    net = pipeline()
+    assert waiting_elements(net, net.initial) == frozenset(
+        p.element for p in net.places if net.initial[net.place_index[p.name]]
+        and p.role != "enabled")
+    busy = net.marking({"a/busy": 1})
+    assert waiting_elements(net, busy) == {"a"}
+
+
+def test_a_slot_transition_drops_the_connection_end_its_box_names() -> None:
+    b = NetBuilder("slot")
+    b.place("k.s/busy[x.e->k.s]", role="busy", element="k.s")
+    b.transition("k.s/done[sensor.detected->k.s]", role="done", element="k.s")
+    b.arc("k.s/busy[x.e->k.s]", "k.s/done[sensor.detected->k.s]")
+    dot = parse(render(b.build()))
+    assert dot.by_tooltip("k.s/busy[x.e->k.s]")["xlabel"] == "busy[x.e]"
+    assert dot.by_tooltip("k.s/done[sensor.detected->k.s]")["xlabel"] == \
+        "done\\n[sensor.detected]"
