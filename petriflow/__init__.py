@@ -17,7 +17,17 @@ if TYPE_CHECKING:
     __version__: str
 
     from petriflow.compile import compile_graph
-    from petriflow.graph import Event, Graph, Input, Node, Output, Slot, graph_factory, node
+    from petriflow.graph import (
+        Event,
+        Graph,
+        Input,
+        Node,
+        Output,
+        Param,
+        Slot,
+        graph_factory,
+        node,
+    )
     from petriflow.runtime import Runtime, replay
 
 __all__ = [
@@ -26,6 +36,7 @@ __all__ = [
     "Input",
     "Node",
     "Output",
+    "Param",
     "Runtime",
     "Slot",
     "__version__",
@@ -38,8 +49,8 @@ __all__ = [
 #: Where each lazily imported public name lives.
 _HOMES = {
     "compile_graph": "petriflow.compile",
-    **dict.fromkeys(("Event", "Graph", "Input", "Node", "Output", "Slot", "graph_factory",
-                     "node"), "petriflow.graph"),
+    **dict.fromkeys(("Event", "Graph", "Input", "Node", "Output", "Param", "Slot",
+                     "graph_factory", "node"), "petriflow.graph"),
     "Runtime": "petriflow.runtime",
     "replay": "petriflow.runtime",
 }

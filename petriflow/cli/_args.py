@@ -13,7 +13,11 @@ import math
 import threading
 from typing import NoReturn
 
-__all__ = ["Parser", "count", "positive_count", "positive_seconds", "seconds"]
+__all__ = ["FILE_HELP", "Parser", "count", "positive_count", "positive_seconds", "seconds"]
+
+#: What FILE is for every command that reads graphs or nets: graph files work everywhere.
+FILE_HELP = ("a graph file (.py: its module-level graph, graphs or @graph_factory functions, "
+             "each compiled to its net) or a .pnml net")
 
 #: The longest wait petriflow asks of the system (``threading.TIMEOUT_MAX``, about 292
 #: years on Linux): a longer one cannot be waited for, and is no budget anyway.

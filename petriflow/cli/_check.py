@@ -38,7 +38,7 @@ from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
 from petriflow.check.structural import prove_live
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
-from petriflow.cli._args import positive_count, positive_seconds
+from petriflow.cli._args import FILE_HELP, positive_count, positive_seconds
 from petriflow.cli._equiv import detail_lines, fsm_equivalence
 from petriflow.cli._load import load_nets
 from petriflow.cli._output import output_paths
@@ -56,11 +56,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser = subparsers.add_parser(
         "check",
         help="prove deadlock freedom, 1-safety, liveness, reversibility of the nets in a file",
-        description="Check properties of each net in FILE: structural proofs, depth-first, "
-        "stubborn-set reduced and full searches under one budget. Exit status 0: all hold, "
+        description="Check properties of each graph (its compiled net) or net in FILE: "
+        "structural proofs, depth-first, stubborn-set reduced and full searches under one "
+        "budget. Exit status 0: all hold, "
         "1: one is violated, 3: one is inconclusive (a budget ran out), 2: bad input.",
     )
-    parser.add_argument("file", metavar="FILE", help="a .pnml file")
+    parser.add_argument("file", metavar="FILE", help=FILE_HELP)
     parser.add_argument(
         "--property", default=DEFAULT_PROPERTIES, metavar="LIST",
         help=f"comma-separated properties among {', '.join(PROPERTIES)} (live: every "

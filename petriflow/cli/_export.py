@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from petriflow.cli._args import count
+from petriflow.cli._args import FILE_HELP, count
 from petriflow.cli._load import load_nets
 from petriflow.cli._output import output_paths
 from petriflow.errors import ExportError
@@ -20,11 +20,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser = subparsers.add_parser(
         "export",
         help="write the nets in a file as PNML (LoLA, TAPAAL, ITS-Tools) or Promela (spin)",
-        description="Write each net in FILE as PNML or as a Promela model for spin. OUT '-' "
-        "writes to standard output. A file with several nets writes OUT's stem, a dash and "
+        description="Write the net of each graph (or each net) in FILE as PNML or as a "
+        "Promela model for spin. OUT '-' writes to standard output. A file with several nets "
+        "writes OUT's stem, a dash and "
         "the net's name for each.",
     )
-    parser.add_argument("file", metavar="FILE", help="a .pnml file")
+    parser.add_argument("file", metavar="FILE", help=FILE_HELP)
     formats = parser.add_mutually_exclusive_group(required=True)
     formats.add_argument("--pnml", dest="format", action="store_const", const="pnml",
                          help="write PNML (P/T net; petriflow's data in a toolspecific element)")

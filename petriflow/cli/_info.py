@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from petriflow.cli._args import FILE_HELP
 from petriflow.cli._load import load_nets
 from petriflow.nets.structure import StructuralFacts, structural_facts
 
@@ -27,9 +28,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "info",
         help="show the size and structural classes of the nets in a file",
         description="Show places, transitions, arcs, initial tokens and the structural classes "
-        "(ordinary, pure, state machine, marked graph, free choice) of each net in FILE.",
+        "(ordinary, pure, state machine, marked graph, free choice) of the net of each graph "
+        "(or each net) in FILE.",
     )
-    parser.add_argument("file", metavar="FILE", help="a .pnml file")
+    parser.add_argument("file", metavar="FILE", help=FILE_HELP)
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object per net instead of text")
     parser.set_defaults(func=run)

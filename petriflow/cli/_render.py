@@ -1,7 +1,8 @@
 """``petriflow render FILE -o OUT``: draw each graph or net of a file as SVG, PDF, PNG or DOT.
 
-A graph file (``.py``) is drawn in the dissertation's simplified graph notation; ``--net``
-draws its compiled net instead.  A ``.pnml`` file is always a net.
+A graph file (``.py``) is drawn in the dissertation's graph notation, with each node's
+ports and a legend (``--simple``: the simplified notation of its figures); ``--net`` draws
+its compiled net instead, with a key to its colours.  A ``.pnml`` file is always a net.
 """
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from petriflow.cli._args import FILE_HELP
 from petriflow.cli._load import load_nets
 from petriflow.cli._output import output_paths
 from petriflow.nets.render import drawing_data
@@ -21,16 +23,23 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     """Add the ``render`` sub-command."""
     parser = subparsers.add_parser(
         "render",
-        help="draw the nets in a file as SVG, PDF, PNG or Graphviz DOT",
-        description="Draw each net in FILE in the dissertation's notation; the suffix of OUT "
-        "picks the format (.svg, .pdf, .png need Graphviz's dot; .dot/.gv do not). A file "
+        help="draw the graphs or nets in a file as SVG, PDF, PNG or Graphviz DOT",
+        description="Draw each graph in FILE in the dissertation's notation, each node with "
+        "its ports, parameters and rate, and a legend (--net: the compiled net, with a key to "
+        "its colours; a .pnml file is always a net); the suffix of OUT picks the format "
+        "(.svg, .pdf, .png need Graphviz's dot; .dot/.gv do not). A file "
         "with several nets writes OUT's stem, a dash and the net's name for each.",
     )
-    parser.add_argument("file", metavar="FILE", help="a graph file (.py) or a .pnml file")
+    parser.add_argument("file", metavar="FILE", help=FILE_HELP)
     parser.add_argument("--net", action="store_true",
                         help="for a graph file, draw the compiled Petri net, not the graph")
     parser.add_argument("-o", "--output", metavar="OUT", required=True,
                         help="where to write: out.svg, out.pdf, out.png or out.dot")
+    parser.add_argument("--simple", action="store_true",
+                        help="graph files: the simplified notation of the dissertation's figures "
+                        "(no ports, parallel connections one arc)")
+    parser.add_argument("--no-legend", action="store_false", dest="legend",
+                        help="leave out the legend (graphs) or key (nets)")
     parser.add_argument("--enabled", action="store_true",
                         help="highlight the transitions the initial marking enables")
     parser.set_defaults(func=run)
@@ -42,9 +51,10 @@ def run(args: argparse.Namespace) -> int:
         from petriflow.graph import load_graphs
         from petriflow.graph.render import render
 
-        named = [(name, render(graph)) for name, graph in load_graphs(args.file)]
+        named = [(name, render(graph, ports=not args.simple, legend=args.legend))
+                 for name, graph in load_graphs(args.file)]
     else:
-        named = [(name, render_net(net, highlight_enabled=args.enabled))
+        named = [(name, render_net(net, highlight_enabled=args.enabled, key=args.legend))
                  for name, net in load_nets(args.file)]
     paths = output_paths(args.output, [name for name, _ in named])
     # every drawing is made before the first is written: a failing one writes nothing

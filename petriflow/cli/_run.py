@@ -31,12 +31,14 @@ a mission file run as a script (``python examples/person_following.py --plot run
 from __future__ import annotations
 
 import argparse
+import ast
 import contextlib
 import math
 import signal
 import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,6 +135,13 @@ def _options(parser: argparse.ArgumentParser) -> None:
                         help="simulated time (rated sources run as fast as possible)")
     parser.add_argument("--on-error", choices=("stop", "disable"), default="stop",
                         help="what a failing node does: stop the run or get disabled")
+    parser.add_argument("--param", action="append", default=[], type=_assignment,
+                        metavar="NODE.NAME=VALUE",
+                        help="set a parameter before the run (repeatable); VALUE is read as "
+                        "the parameter's declared type (int, float, bool, str; a Python "
+                        "literal otherwise), and refused when it does not conform")
+    parser.add_argument("--rate", action="append", default=[], type=_rate, metavar="NODE=HZ",
+                        help="run source NODE at HZ (repeatable), over its type's rate")
     parser.add_argument("--record", metavar="FILE", help="write the firing record (JSON)")
     parser.add_argument("--plot", metavar="PNG",
                         help="missions: draw the robots' trajectories into this PNG file")
@@ -140,6 +149,78 @@ def _options(parser: argparse.ArgumentParser) -> None:
     progress.add_argument("--progress", action="store_true", default=None,
                           help="show the progress line even when stderr is no terminal")
     progress.add_argument("--no-progress", action="store_false", dest="progress")
+
+
+def _assignment(text: str) -> tuple[str, str, str]:
+    """``node.name=value`` as ``(node, name, value text)``; the node may be nested
+    (``outer.inner.gain``: the last dot separates the parameter).
+
+    >>> _assignment("planner.spacing=0.25")
+    ('planner', 'spacing', '0.25')
+    """
+    target, equals, value = text.partition("=")
+    node_id, dot, name = target.strip().rpartition(".")
+    if not (equals and dot and node_id and name):
+        raise argparse.ArgumentTypeError(f"{text!r} is not NODE.NAME=VALUE (e.g. "
+                                         f"planner.spacing=0.25)")
+    return node_id, name, value
+
+
+def _rate(text: str) -> tuple[str, float]:
+    """``node=Hz`` as ``(node, Hz)``, the rate a finite number > 0.
+
+    >>> _rate("odom=20")
+    ('odom', 20.0)
+    """
+    node_id, equals, hz = text.partition("=")
+    try:
+        value = float(hz)
+    except ValueError:
+        value = math.nan
+    if not (equals and node_id.strip() and math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is not NODE=HZ with a rate > 0 (e.g. "
+                                         f"odom=20)")
+    return node_id.strip(), value
+
+
+def param_value(text: str, declared: Any) -> Any:
+    """The value ``text`` stands for as a parameter declared ``declared``: ``int``,
+    ``float``, ``str`` and ``bool`` (``true``/``false``, ``1``/``0``, ``yes``/``no``) are
+    read as such, anything else as a Python literal (a string when it is none).  Text that
+    is no value of the declared type stays what it reads as, for
+    :meth:`~petriflow.graph.NodeSpec.check_param` to refuse with the type it wants.
+
+    >>> param_value("3", int), param_value("0.5", float), param_value("no", bool)
+    (3, 0.5, False)
+    >>> param_value("(1, 2)", tuple), param_value("fast", float)
+    ((1, 2), 'fast')
+    """
+    if declared is str:
+        return text
+    if declared is bool:
+        word = text.strip().lower()
+        if word in ("true", "1", "yes", "on"):
+            return True
+        if word in ("false", "0", "no", "off"):
+            return False
+        return text
+    if declared in (int, float):
+        with contextlib.suppress(ValueError):
+            return declared(text)
+    try:
+        return ast.literal_eval(text.strip())
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+        return text
+
+
+def _set_params(rt: Runtime, graph: Graph, assignments: Sequence[tuple[str, str, str]]) -> None:
+    """Apply ``--param`` before the run; one refused value ends the command (exit 2)."""
+    for node_id, name, text in assignments:
+        inst = graph.nodes.get(node_id)
+        decl = None if inst is None else next(
+            (p for p in inst.spec.params if p.name == name), None)
+        value = param_value(text, Any if decl is None else decl.type)
+        rt.set_param(node_id, name, value)  # refuses an unknown node, parameter or type
 
 
 def _pick(path: str, loaded: GraphFile, name: str | None) -> Graph:
@@ -156,15 +237,40 @@ def _pick(path: str, loaded: GraphFile, name: str | None) -> Graph:
                          f"{', '.join(n for n, _ in graphs)}")
 
 
-def _table(rt: Runtime) -> str:
-    rows = [("node", "runs", "total ms", "mean ms", "max ms", "errors")]
+def _table(rt: Runtime, elapsed: float) -> str:
+    """The profile: one row per node and handler (``process`` and each slot apart), with
+    its runs per second of the run's clock (``elapsed`` seconds)."""
+    rows = [("node", "handler", "runs", "Hz", "total ms", "mean ms", "max ms", "errors")]
     for k, p in rt.profile().items():
-        rows.append((k, str(p.count), f"{p.total * 1e3:.2f}", f"{p.mean * 1e3:.3f}",
-                     f"{p.max * 1e3:.3f}", str(p.errors)))
+        handlers = sorted(p.handlers.values(), key=lambda h: (h.handler != "process",
+                                                              h.handler))
+        if not handlers:
+            rows.append((k, "-", "0", "0", "0.00", "0.000", "0.000", str(p.errors)))
+        for i, h in enumerate(handlers):
+            hz = f"{h.count / elapsed:.1f}" if elapsed > 0 else "-"
+            name = h.handler if h.handler == "process" else f"slot {h.handler}"
+            rows.append((k if i == 0 else "", name, str(h.count), hz, f"{h.total * 1e3:.2f}",
+                         f"{h.mean * 1e3:.3f}", f"{h.max * 1e3:.3f}",
+                         str(p.errors) if i == 0 else ""))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    return "\n".join("  ".join(c.ljust(w) if i == 0 else c.rjust(w)
+    return "\n".join("  ".join(c.ljust(w) if i < 2 else c.rjust(w)
                                for i, (c, w) in enumerate(zip(r, widths, strict=True)))
                      for r in rows)
+
+
+def _node_traceback(error: BaseException) -> str:
+    """The traceback of the node code that raised ``error``'s cause, from the node's own
+    frames on (the runtime's frames that called it say nothing of the node), or ``""``."""
+    cause = error.__cause__
+    if cause is None or cause.__traceback__ is None or isinstance(cause, KeyboardInterrupt):
+        return ""
+    runtime_dir = str(Path(__file__).resolve().parents[1] / "runtime")
+    frames = traceback.extract_tb(cause.__traceback__)
+    while len(frames) > 1 and frames[0].filename.startswith(runtime_dir):
+        frames = traceback.StackSummary.from_list(frames[1:])
+    return ("Traceback of the node (most recent call last):\n"
+            + "".join(traceback.format_list(frames))
+            + "".join(traceback.format_exception_only(type(cause), cause)))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -222,6 +328,14 @@ def _holding_interrupts() -> Iterator[list[int]]:
         signal.signal(signal.SIGINT, previous)
 
 
+def _progress(name: str, rt: Runtime, elapsed: float, began: float) -> str:
+    """The progress line: firings, their rate, the time on the runtime's clock and how
+    much faster than real time it passes (about 1 on the real clock)."""
+    wall = max(time.perf_counter() - began, 1e-9)
+    return (f"{name}: {rt.steps} firings, {rt.steps / wall:,.0f}/s, t = {elapsed:.1f} s "
+            f"({elapsed / wall:.1f}x real time), {len(rt.incidents)} incidents")
+
+
 def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
              limit: float | None) -> int:
     """Run ``graph``; with a mission's ``link``, until it is finished (``limit`` seconds by
@@ -233,10 +347,12 @@ def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
     status = 0
     began = time.perf_counter()
     with Runtime(graph, scheduler=args.scheduler, seed=args.seed, clock=clock,
-                 on_error=args.on_error) as rt:
-        end = None if duration is None else clock.now() + duration
+                 on_error=args.on_error, rates=dict(args.rate)) as rt:
+        _set_params(rt, graph, args.param)
+        start = clock.now()
+        end = None if duration is None else start + duration
         report: RunReport | None = None
-        interrupted = False
+        interrupted = failed = False
         try:
             while link is None or not link.finished:
                 left = None if args.steps is None else args.steps - rt.steps
@@ -251,16 +367,15 @@ def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
                 report = rt.run(steps=left if not show else min(left or 20_000, 20_000),
                                 duration=chunk)
                 if show:
-                    wall = time.perf_counter() - began
-                    print(f"\r{graph.name}: {rt.steps} firings, {rt.steps / wall:,.0f}/s, "
-                          f"{len(rt.incidents)} incidents", end="", file=sys.stderr,
-                          flush=True)
+                    print(f"\r{_progress(graph.name, rt, clock.now() - start, began)}",
+                          end="", file=sys.stderr, flush=True)
                 if report.reason in ("dead", "stopped"):
                     break
         except (NodeError, ContractError) as error:
             print(f"{'' if not show else chr(10)}petriflow run: node failed: {error}",
                   file=sys.stderr)
-            status = 1
+            sys.stderr.write(_node_traceback(error))
+            status, failed = 1, True
         except KeyboardInterrupt:
             print("\npetriflow run: interrupted", file=sys.stderr)
             interrupted = True
@@ -277,17 +392,22 @@ def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
             print(f"petriflow run: node {k!r} was still running when the run ended; its "
                   f"handler cannot be stopped, so its thread is left to finish",
                   file=sys.stderr)
-        reason = "interrupted" if interrupted or report is None else report.reason
+        if failed:
+            reason = "failed"
+        else:
+            reason = "interrupted" if interrupted or report is None else report.reason
         ending = {"dead": "nothing could fire any more", "steps": "step limit reached",
-                  "duration": "time is up"}.get(reason, reason)
+                  "duration": "time is up", "error": "failed"}.get(reason, reason)
         if link is not None:
             ending = "the mission finished" if link.finished else f"mission unfinished: {ending}"
             status = status or (0 if link.finished else 1)
-        print(f"graph {graph.name!r}: {rt.steps} firings in {wall:.3f} s "
+        elapsed = clock.now() - start
+        simulated = f", {elapsed:.3f} s simulated" if args.sim_clock else ""
+        print(f"graph {graph.name!r}: {rt.steps} firings in {wall:.3f} s{simulated} "
               f"({ending}); {len(rt.incidents)} incidents")
         for incident in rt.incidents:
             print(f"  {incident}")
-        print(_table(rt))
+        print(_table(rt, elapsed))
     if link is not None and args.plot:
         from petriflow.sim import plot_trajectory
 

@@ -46,6 +46,7 @@ from petriflow.runtime._clock import Clock, RealClock, SimClock
 from petriflow.runtime._record import Record, Segment, load_record, replay, save_record
 from petriflow.runtime._report import (
     ConnectionState,
+    HandlerProfile,
     Incident,
     NodeProfile,
     NodeState,
@@ -59,6 +60,7 @@ from petriflow.runtime._runtime import Runtime
 __all__ = [
     "Clock",
     "ConnectionState",
+    "HandlerProfile",
     "Incident",
     "NodeProfile",
     "NodeState",

@@ -5,12 +5,12 @@ from __future__ import annotations
 import threading
 from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Literal
 
-__all__ = ["ConnectionState", "Incident", "NodeProfile", "NodeState", "RunReport", "Snapshot",
-           "Tap", "TapMessage"]
+__all__ = ["ConnectionState", "HandlerProfile", "HandlerTally", "Incident", "NodeProfile",
+           "NodeState", "RunReport", "Snapshot", "Tap", "TapMessage"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,20 +32,78 @@ class Incident:
 
 
 @dataclass(frozen=True, slots=True)
+class HandlerProfile:
+    """Runs and durations (seconds) of one handler of a node: ``process`` or a slot."""
+
+    handler: str
+    count: int
+    total: float
+    max: float
+
+    @property
+    def mean(self) -> float:
+        """The mean duration of one run (0 when it never ran)."""
+        return self.total / self.count if self.count else 0.0
+
+
+class HandlerTally:
+    """What the runtime counts for one handler while it runs (not thread-safe: the
+    token-game thread alone adds to it)."""
+
+    __slots__ = ("count", "longest", "total")
+
+    def __init__(self) -> None:
+        self.count, self.total, self.longest = 0, 0.0, 0.0
+
+    def add(self, duration: float) -> None:
+        """One more run that took ``duration`` seconds."""
+        self.count += 1
+        self.total += duration
+        self.longest = max(self.longest, duration)
+
+    def profile(self, handler: str) -> HandlerProfile:
+        """The tally so far, as a value."""
+        return HandlerProfile(handler, self.count, self.total, self.longest)
+
+
+@dataclass(frozen=True, slots=True)
 class NodeProfile:
     """Execution counts and durations (seconds, measured around the node's own code) of one
-    node, like the profiling panel of CS::APEX."""
+    node, like the profiling panel of CS::APEX: ``count``, ``total`` and ``max`` over all
+    its runs, ``handlers`` apart per handler (``process`` and each slot).
+
+    >>> p = NodeProfile("k", 3, 0.3, 0.2, 0, {"process": HandlerProfile("process", 2, 0.1,
+    ...                 0.06), "reset": HandlerProfile("reset", 1, 0.2, 0.2)})
+    >>> p.process_runs, p.slot_runs, round(p.mean, 2)
+    (2, 1, 0.1)
+    """
 
     node: str
     count: int
     total: float
     max: float
     errors: int
+    handlers: Mapping[str, HandlerProfile] = field(
+        default_factory=lambda: MappingProxyType({}))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "handlers", MappingProxyType(dict(self.handlers)))
 
     @property
     def mean(self) -> float:
         """The mean duration of one execution (0 when the node never ran)."""
         return self.total / self.count if self.count else 0.0
+
+    @property
+    def process_runs(self) -> int:
+        """How often ``process`` ran."""
+        found = self.handlers.get("process")
+        return 0 if found is None else found.count
+
+    @property
+    def slot_runs(self) -> int:
+        """How often any of its slot handlers ran."""
+        return sum(h.count for name, h in self.handlers.items() if name != "process")
 
 
 @dataclass(frozen=True, slots=True)

@@ -40,6 +40,7 @@ from petriflow.runtime._plan import BOTTOM, CTRL, PlanNode, make_plan, split_con
 from petriflow.runtime._record import Record, Segment
 from petriflow.runtime._report import (
     ConnectionState,
+    HandlerTally,
     Incident,
     NodeProfile,
     NodeState,
@@ -101,6 +102,8 @@ class _Live:
     total: float = 0.0
     longest: float = 0.0
     errors: int = 0
+    #: the runs of each handler apart (``process``, slot names), for the profile
+    tallies: dict[str, HandlerTally] = field(default_factory=dict)
     queue: deque[Any] = field(default_factory=deque)
     #: ti variant -> places of the positional arguments of process (the none-slot for
     #: an unconnected input or a ⊥), and (place, parameter) of parameter inputs
@@ -796,6 +799,7 @@ class Runtime:
             live.count += 1
             live.total += job.duration
             live.longest = max(live.longest, job.duration)
+            live.tallies.setdefault(job.handler, HandlerTally()).add(job.duration)
         if live.disabled:
             return
         if job.breach is not None:  # first, even when the code caught the error and went on
@@ -1384,7 +1388,8 @@ class Runtime:
 
     def profile(self) -> dict[str, NodeProfile]:
         """Per node: how often its code ran and for how long."""
-        return {k: NodeProfile(k, v.count, v.total, v.longest, v.errors)
+        return {k: NodeProfile(k, v.count, v.total, v.longest, v.errors,
+                               {h: t.profile(h) for h, t in v.tallies.items()})
                 for k, v in self._live.items() if v.obj is not None}
 
     def tap(self, connection: str, *, maxlen: int | None = 1000,

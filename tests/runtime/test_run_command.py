@@ -52,8 +52,8 @@ def test_run_prints_a_profile_and_writes_a_record_that_replays(
     assert code == 0
     assert "graph 'demo': 400 firings" in out and "step limit reached" in out
     header, *rows = out.splitlines()[1:]
-    assert header.split() == ["node", "runs", "total", "ms", "mean", "ms", "max", "ms",
-                              "errors"]
+    assert header.split() == ["node", "handler", "runs", "Hz", "total", "ms", "mean", "ms",
+                              "max", "ms", "errors"]
     assert {r.split()[0] for r in rows} == {"count", "show"}
     assert "demo: 400 firings" in err  # the progress line
     graph = dict(load_graphs(graph_file))["demo"]
