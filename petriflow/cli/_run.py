@@ -144,7 +144,8 @@ def _options(parser: argparse.ArgumentParser) -> None:
                         help="run source NODE at HZ (repeatable), over its type's rate")
     parser.add_argument("--record", metavar="FILE", help="write the firing record (JSON)")
     parser.add_argument("--plot", metavar="PNG",
-                        help="missions: draw the robots' trajectories into this PNG file")
+                        help="missions: draw the world and the robots' trajectories into "
+                        "this PNG (or .svg) file")
     progress = parser.add_mutually_exclusive_group()
     progress.add_argument("--progress", action="store_true", default=None,
                           help="show the progress line even when stderr is no terminal")
