@@ -320,7 +320,9 @@ def assert_proved(model: Graph | Net, *properties: str, prune: Iterable[str] = (
     A violated property raises :class:`AssertionError` with its shortest trace and final
     marking in graph terms; an inconclusive one (the budget ran out) fails too, saying
     which budget to raise.  ``prune`` forces execution pruning on these nodes (``petriflow
-    check --prune``).  Returns the results by property when all hold.
+    check --prune``).  The :class:`~petriflow.errors.GraphWarning` of wiring that can
+    deadlock by its contracts alone is not raised: the proof says whether it does.
+    Returns the results by property when all hold.
 
     >>> from petriflow.nets import Net
     >>> assert_proved(Net.from_arcs(pre={"t": ["p"]}, initial={"p": 1}), "deadlock")
@@ -340,7 +342,10 @@ def assert_proved(model: Graph | Net, *properties: str, prune: Iterable[str] = (
         from petriflow.compile import compile_graph
 
         forced = dict.fromkeys(prune, True)
-        net = compile_graph(model, colours=True, pruning=forced or True)
+        with warnings.catch_warnings():
+            # wiring that can deadlock by its contracts alone warns; here the proof decides
+            warnings.simplefilter("ignore", GraphWarning)
+            net = compile_graph(model, colours=True, pruning=forced or True)
         name = f"graph {model.name!r}"
     elif isinstance(model, Net):
         if tuple(prune):
