@@ -293,7 +293,7 @@ def render(
 
     graph = graphviz.Digraph(name=net.name)
     graph.attr(rankdir="LR", forcelabels="true", fontname="Helvetica", fontsize="11",
-               nodesep="0.3", ranksep="0.35")
+               nodesep="0.45" if names else "0.3", ranksep="0.35")
     graph.attr("node", fontname="Helvetica", fontsize="10")
     graph.attr("edge", arrowsize="0.6")
     if caption is not None:
