@@ -17,7 +17,7 @@
 - graph ports are small circles ``*x``; an FSM is a box of its states (the initial one
   marked by an arrow from a dot, final ones doubly circled) with its transitions labelled
   by the events they wait for;
-- a legend (``legend=True``) names each kind of arc and mark the drawing uses.
+- a legend (``legend=True``) names each kind of arc the drawing has and the marks it uses.
 
 Only the ``graphviz`` Python package is needed for the DOT source; images need ``dot``.
 """
@@ -131,27 +131,34 @@ def _end(ref: PortRef, ports: bool, head: bool) -> str:
 
 
 def _legend(dot: graphviz.Digraph, graph: Graph, ports: bool) -> None:
-    """A box of sample arcs, one per kind the drawing can use, and the marks of the ports."""
+    """A box of one sample arc per kind of arc the drawing has, and the marks it uses."""
+    present = {(c.dst.kind == "input", c.is_hybrid, c.active) for c in graph.connections}
     kinds = [("data: output → input", {"color": _DARK})]
-    if graph.at_least("hfg"):
-        kinds += [("event → slot", {"color": _LIGHT}),
-                  ("event → input (hybrid)", {"color": _DARK, "style": "dashed"}),
-                  ("output → slot (hybrid)", {"color": _LIGHT, "style": "dashed"})]
-    if graph.at_least("afg"):
+    if any(not sync and not hybrid for sync, hybrid, _ in present):
+        kinds.append(("event → slot", {"color": _LIGHT}))
+    if any(sync and hybrid for sync, hybrid, _ in present):
+        kinds.append(("event → input (hybrid)", {"color": _DARK, "style": "dashed"}))
+    if any(not sync and hybrid for sync, hybrid, _ in present):
+        kinds.append(("output → slot (hybrid)", {"color": _LIGHT, "style": "dashed"}))
+    if any(active for _, _, active in present):
         kinds.append(("active connection", {"color": f"{_DARK}:invis:{_DARK}"}))
+    if graph.fsms:
+        kinds.append(("FSM state entry → slot", {"color": _LIGHT, "style": "dotted"}))
     with dot.subgraph(name="cluster_legend") as box:
-        box.attr(label="legend", style="rounded", color=_LIGHT, fontsize="9", rank="sink")
+        box.attr(label="legend", style="rounded", color=_LIGHT, fontsize="9")
         box.attr("node", shape="plaintext", fontsize="8", height="0.2", width="0.2",
                  margin="0")
         for i, (text, attrs) in enumerate(kinds):
             box.node(f"legend/{i}a", "")
             box.node(f"legend/{i}b", graphviz.escape(text))
-            box.edge(f"legend/{i}a", f"legend/{i}b", **attrs, minlen="1")
+            box.edge(f"legend/{i}a", f"legend/{i}b", **attrs)
         marks = [f"{_MAYBE} may send ⊥ (no message)", f"{_NEVER} sends only ⊥"]
         if ports:
             marks = [f"{_SLOT} slot", f"{_EVENT} event", *marks]
-        if graph.at_least("afg"):
+        if any(inst.active for inst in graph.nodes.values()):
             marks.append("filled: initially active")
+        if any(inst.is_subgraph for inst in graph.nodes.values()):
+            marks.append("double border: sub-graph")
         box.node("legend/marks", "".join(graphviz.escape(m) + "\\l" for m in marks))
 
 
@@ -171,7 +178,7 @@ def render(graph: Graph, *, ports: bool = True, legend: bool = True,
         connection from port to port; ``False`` draws the simplified notation of the
         dissertation's figures (ports not drawn, parallel connections merged).
     legend
-        Add a box naming the kinds of arcs and marks used.
+        Add a box naming the kinds of arcs the drawing has and the marks it uses.
     highlight
         Node ids and connection ids (``src.port->dst.port``) to draw in red, e.g. the
         nodes and connections a dead marking leaves waiting.

@@ -145,14 +145,19 @@ def test_ports_are_listed_with_types_and_each_connection_ends_at_its_port() -> N
     assert "in_gain" not in source and "out_gain" not in source
 
 
-def test_the_legend_names_the_kinds_of_arcs_of_the_level() -> None:
+def test_the_legend_names_the_kinds_of_arcs_the_drawing_has() -> None:
     hfg = render(_ported()).source
     assert "cluster_legend" in hfg
-    for text in ("data: output → input", "event → slot", "event → input (hybrid)",
-                 "◇ slot", "◆ event", "⊥? may send ⊥"):
+    for text in ("data: output → input", "event → slot", "◇ slot", "◆ event",
+                 "⊥? may send ⊥"):
         assert text in hfg
-    assert "active connection" not in hfg  # no AFG: nothing drawn doubly lined
-    assert "active connection" in _drawn(_graph()).source
+    # no hybrid, no active connection, no FSM in this graph: none explained
+    for text in ("hybrid", "active connection", "FSM", "initially active"):
+        assert text not in hfg
+    full = _drawn(_graph()).source
+    for text in ("active connection", "event → input (hybrid)", "initially active",
+                 "double border: sub-graph"):
+        assert text in full
     assert "cluster_legend" not in render(_ported(), legend=False).source
 
 
