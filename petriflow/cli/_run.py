@@ -1,9 +1,16 @@
 """``petriflow run FILE``: run a graph file's graph with the reference runtime.
 
 The run ends after ``--steps`` firings, ``--duration`` seconds, when nothing can happen any
-more, or on Ctrl-C; then a per-node profile table is printed.  ``--record FILE`` writes the
-firing record (JSON) that :func:`petriflow.runtime.replay` checks.  A live progress line goes
-to stderr when it is a terminal, or with ``--progress``.
+more, or on Ctrl-C; then a profile table is printed: per node and handler (``process`` and
+each slot apart) its runs, their rate in Hz on the runtime's clock and their durations.
+``--param node.name=value`` sets a parameter before the run (the text read as the
+parameter's declared type, a value of another type refused with the ``param-type`` error)
+and ``--rate node=Hz`` runs a source at a rate.  A node that raises stops the run: its own
+traceback (its file and line) goes to stderr, the summary says ``failed``, exit status 1.
+``--record FILE`` writes the firing record (JSON) that :func:`petriflow.runtime.replay`
+checks.  A live progress line goes
+to stderr when it is a terminal, or with ``--progress``: firings, their rate, the time on
+the runtime's clock and the real-time factor.
 
 Ctrl-C ends the run after the firing and handler under way (a second one interrupts a
 handler that does not return), writes the record of what ran, prints the profile and exits
