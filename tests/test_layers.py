@@ -16,6 +16,9 @@ import petriflow
 ROOT = Path(petriflow.__file__).parent
 
 BOTTOM = {"errors", "geometry", "messages"}
+#: the notebook displays (``_repr_svg_`` and friends must be methods of the value types, so
+#: ``Net``, ``Graph`` and ``Result`` import the presentation module lazily, on first display)
+DISPLAY = "_display"
 #: package -> the petriflow packages it may import (besides itself and BOTTOM)
 MAY_IMPORT: dict[str, set[str]] = {
     "errors": set(),
@@ -33,6 +36,8 @@ MAY_IMPORT: dict[str, set[str]] = {
     "view": {"nets", "graph", "compile", "check", "runtime", "nodes", "sim", "robots", "equiv"},
     "cli": {"nets", "graph", "compile", "check", "runtime", "nodes", "sim", "robots", "equiv",
             "view"},
+    "_display": {"nets", "graph", "compile", "check"},
+    "testing": {"nets", "graph", "compile", "check", "runtime"},
     "__init__": {"nets", "graph", "compile", "check", "runtime", "equiv"},
     "__main__": {"cli"},
 }
@@ -69,7 +74,7 @@ def test_no_import_runs_back_up_the_layers() -> None:
     wrong = []
     for path in sorted(ROOT.rglob("*.py")):
         package = _package(path)
-        allowed = MAY_IMPORT.get(package, set()) | BOTTOM | {package}
+        allowed = MAY_IMPORT.get(package, set()) | BOTTOM | {package, DISPLAY}
         # a bare ``from petriflow import x`` names a package too: the names checked are
         # those of petriflow's modules only
         for target in _imports(path) - allowed:

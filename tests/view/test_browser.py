@@ -48,7 +48,8 @@ def test_graph_view_shows_nodes_legend_ports_and_a_nodes_net(serve, page):
     # an arc names the ports of the connections it draws
     assert "split.a → relay.x" in page.locator(
         "#graph-svg g.edge[data-edge='split->relay'] title").text_content()
-    page.click("#graph-svg g.edge[data-edge='split->relay']")
+    # an arc is a thin curve: its box's centre may lie off the line, so the click is sent to it
+    page.locator("#graph-svg g.edge[data-edge='split->relay']").dispatch_event("click")
     page.click(".show-conn-net")
     page.wait_for_function("document.querySelector('#net-title').textContent"
                            ".includes('split.a->relay.x')")

@@ -55,7 +55,8 @@ async function loadGraph() {
     g.addEventListener("click", () => showNode(id));
   }
   for (const g of document.querySelectorAll("#graph-svg g.edge")) {
-    const id = g.querySelector("title").textContent;
+    // an arc drawn port to port is titled "src:port->dst:port": the arc is the node pair
+    const id = g.querySelector("title").textContent.split("->").map((s) => s.split(":")[0]).join("->");
     (state.edges[id] = state.edges[id] || []).push(g);
     g.dataset.edge = id;
     g.addEventListener("click", () => showEdge(id));
