@@ -18,7 +18,8 @@ from petriflow.compile import Term, connection_ends, describe
 from petriflow.graph import Graph, GraphPort, Node, NodeSpec
 from petriflow.nets import Net
 
-__all__ = ["Plan", "PlanNode", "make_plan", "parse_end", "split_connection"]
+__all__ = ["Fused", "Plan", "PlanNode", "follower", "fused_steps", "make_plan", "parse_end",
+           "split_connection"]
 
 BOTTOM = "⊥"
 _DATA = ("in", "buf", "out")
@@ -263,3 +264,81 @@ def _free_moves(pre: list[tuple[int, str, str]], post: list[tuple[int, str, str]
                        none_slot)
         moves.append((src, q))
     return tuple(moves)
+
+
+@dataclass(frozen=True, slots=True)
+class Fused:
+    """One fused step: a transition and the bookkeeping that always follows it.
+
+    ``seq`` is the firing sequence it stands for (the head first); ``post`` the places the
+    whole sequence marks in the end, ``inner`` the places it marks and unmarks on the way
+    (empty before the step in a 1-safe net), and ``moves`` the message moves of its members
+    in order.  The head's ``pre`` is the step's.
+    """
+
+    seq: tuple[int, ...]
+    post: tuple[int, ...]
+    inner: tuple[int, ...]
+    moves: tuple[tuple[int, int], ...]
+
+
+def follower(net: Net, free: list[bool], p: int) -> int:
+    """The transition that must fire once place ``p`` is marked, or -1.
+
+    It is the only transition that consumes or reads ``p``, ``p`` is its only input (weight
+    1, nothing read), and no node code, clock or environment waits on it (``free``): once
+    ``p`` is marked it is enabled, nothing else can take the token, and firing it at once
+    is a choice no other firing can disable.
+
+    >>> from petriflow.nets import Net
+    >>> n = Net.from_arcs(pre={"t": ["a"], "u": ["b"]}, post={"t": ["b"]}, initial={"a": 1})
+    >>> b = n.place_index["b"]
+    >>> follower(n, [True, True], b), follower(n, [True, False], b)
+    (1, -1)
+    """
+    consumers, readers = net.consumers[p], net.readers[p]
+    if len(consumers) != 1 or readers:
+        return -1
+    t = consumers[0]
+    if not free[t] or net.read[t] or len(net.pre[t]) != 1 or net.pre[t][0][1] != 1:
+        return -1
+    return t
+
+
+def _follow(net: Net, free: list[bool], t: int, seq: list[int],
+            inner: set[tuple[int, int]]) -> None:
+    """Add the followers of ``t`` to ``seq``, depth first, and their arcs to ``inner``."""
+    for p, _ in net.post[t]:
+        f = follower(net, free, p)
+        if f >= 0 and f not in seq:
+            seq.append(f)
+            inner.add((t, p))
+            _follow(net, free, f, seq, inner)
+
+
+def fused_steps(net: Net, free: list[bool], heads: list[bool],
+                moves: list[tuple[tuple[int, int], ...]]) -> list[Fused | None]:
+    """Per transition: its fused step, or ``None`` when no bookkeeping always follows it.
+
+    A transition that may head a step (``heads``: no hook runs when it fires) takes along
+    the :func:`follower` of each place it marks, then theirs, depth first in the order of
+    the arcs; a transition is taken once (a cycle of followers ends where it closes).  The
+    step's places are marked in the order the members would mark them one by one, so that
+    the runtime's enabled list ends up the same either way.
+    """
+    steps: list[Fused | None] = []
+    for u in range(len(net.transitions)):
+        if not heads[u]:
+            steps.append(None)
+            continue
+        seq: list[int] = [u]
+        inner: set[tuple[int, int]] = set()
+        _follow(net, free, u, seq, inner)
+        if len(seq) == 1:
+            steps.append(None)
+            continue
+        steps.append(Fused(tuple(seq),
+                           tuple(p for t in seq for p, _ in net.post[t] if (t, p) not in inner),
+                           tuple(p for _, p in sorted(inner)),
+                           tuple(m for t in seq for m in moves[t])))
+    return steps

@@ -36,7 +36,16 @@ from petriflow.errors import ContractError, GraphError, NodeError, PetriflowErro
 from petriflow.graph import Graph, Output, conforms, type_name
 from petriflow.nets import Marking, Net
 from petriflow.runtime._clock import Clock, RealClock
-from petriflow.runtime._plan import BOTTOM, CTRL, PlanNode, make_plan, split_connection
+from petriflow.runtime._plan import (
+    BOTTOM,
+    CTRL,
+    FREE,
+    Fused,
+    PlanNode,
+    fused_steps,
+    make_plan,
+    split_connection,
+)
 from petriflow.runtime._record import Record, Segment
 from petriflow.runtime._report import (
     ConnectionState,
@@ -213,6 +222,14 @@ class Runtime:
         policy, and is raised on.
     record
         Whether to record the firing sequence (:attr:`record`).
+    fused
+        Fire the bookkeeping that always follows a transition together with it, as one
+        step (default): the transitions that take the only token of a place nothing else
+        consumes or reads, that have no other input and wait for no node code (a
+        connection's ``o``, ``no`` and ``ni``, a node's ``ni``; see
+        :func:`~petriflow.runtime._plan.fused_steps`).  ``fused=False`` fires them one by
+        one through the general enabled-list machinery; the choices and so the record are
+        the same either way (the record always holds every firing of the net).
 
     Examples
     --------
@@ -235,7 +252,7 @@ class Runtime:
     def __init__(self, graph: Graph, *, scheduler: Scheduler = "sequential", seed: int = 0,
                  clock: Clock | None = None, rates: Mapping[str, float] | None = None,
                  groups: Mapping[str, Iterable[str]] | None = None, on_error: Policy = "stop",
-                 record: bool = True) -> None:
+                 record: bool = True, fused: bool = True) -> None:
         if scheduler not in ("sequential", "threaded"):
             raise RunError(f"scheduler {scheduler!r} is unknown; use 'sequential' or "
                            f"'threaded'")
@@ -249,6 +266,7 @@ class Runtime:
         self.clock: Clock = clock if clock is not None else RealClock()
         self.on_error: Policy = on_error
         self.recording = record
+        self.fused = fused
         self._rng = random.Random(seed)
         self._param_lock = threading.Lock()
         self._stop = False
@@ -361,6 +379,10 @@ class Runtime:
         for conn, taps in self._taps.items():
             for t, _ in plan.conn_inputs.get(conn, ()):
                 self._hooks[t] = partial(self._tapped, taps)
+        self._fuse_steps()
+        #: the rest of a fused step that was fired one by one (they fire before anything
+        #: else, so that both ways of firing make the same choices)
+        self._forced: deque[int] = deque()
         self._missing = [0] * n_t
         self._pos = [-1] * n_t
         self._sched: list[int] = []
@@ -378,6 +400,13 @@ class Runtime:
                     self._disarm(t)
             elif live.pending:
                 self._advance(live)
+
+    def _fuse_steps(self) -> None:
+        """Work out the fused steps (again after a hook was added: a tap)."""
+        hooks, kinds = self._hooks, self._plan.kinds
+        free = [k == FREE and h is None for k, h in zip(kinds, hooks, strict=True)]
+        self._steps_of: list[Fused | None] = fused_steps(
+            self.net, free, [h is None for h in hooks], self._moves)
 
     def _prepare(self, live: _Live, none_slot: int) -> None:
         """Precompute where a node's arguments come from and what its outputs are."""
@@ -536,31 +565,53 @@ class Runtime:
                                              self._pos, self._sched)
         pre, post, needers, moves, hooks, vals = (self._pre, self._post, self._needers,
                                                   self._moves, self._hooks, self._vals)
+        fused_of, forced = self._steps_of, self._forced
+        fusing = self.fused
         rnd = self._rng.random
         record = self._firings.append if self.recording else None
+        record_all = self._firings.extend if self.recording else None
         done, inbox, timers, clock = self._done, self._inbox, self._timers, self.clock
         code = self._code
         fired, base = 0, self._steps
-        if until is not None and clock.now() >= until:
-            return fired, "duration"
+        expired = until is not None and clock.now() >= until
         while True:
-            if self._stop:
-                return fired, "error" if self._error is not None else "stopped"
-            if fired == limit:
-                return fired, "steps"
-            if done or inbox:
-                self._steps = base + fired
-                self._drain()
-                continue
-            if timers and timers[0][0] <= clock.now():
-                self._due()
-            n = len(sched)
-            if not n:
-                reason = self._idle(until)
-                if reason is not None:
-                    return fired, reason
-                continue
-            t = sched[int(rnd() * n)] if n > 1 else sched[0]
+            if forced:
+                # the rest of a step fired one by one comes first, whatever else happens
+                if fired == limit:
+                    return fired, "steps"
+                t = forced.popleft()
+                armed[t] = True  # disarmed while it waited here: see below
+                step = None
+            else:
+                if expired:
+                    return fired, "duration"
+                if self._stop:
+                    return fired, "error" if self._error is not None else "stopped"
+                if fired == limit:
+                    return fired, "steps"
+                if done or inbox:
+                    self._steps = base + fired
+                    self._drain()
+                    continue
+                if timers and timers[0][0] <= clock.now():
+                    self._due()
+                n = len(sched)
+                if not n:
+                    reason = self._idle(until)
+                    if reason is not None:
+                        return fired, reason
+                    continue
+                t = sched[int(rnd() * n)] if n > 1 else sched[0]
+                step = fused_of[t]
+                if step is not None and not (fusing and (limit < 0 or
+                                                         fired + len(step.seq) <= limit)):
+                    # the members fire next, by the loop above; disarmed meanwhile, they
+                    # stay out of the enabled list as in a fused step, which keeps the
+                    # list's order and so the choices the same
+                    for u in step.seq[1:]:
+                        armed[u] = False
+                        forced.append(u)
+                    step = None
             for p in pre[t]:
                 c = marks[p] - 1
                 marks[p] = c
@@ -574,9 +625,19 @@ class Runtime:
                                 sched[i] = last
                                 pos[last] = i
                             pos[u] = -1
-            for s, d in moves[t]:
-                vals[d] = vals[s]
-            for p in post[t]:
+            if step is None:
+                for s, d in moves[t]:
+                    vals[d] = vals[s]
+                produced = post[t]
+            else:
+                for p in step.inner:
+                    if marks[p]:
+                        self._steps = base + fired
+                        raise self._unsafe(p, marks[p] + 1, t)
+                for s, d in step.moves:
+                    vals[d] = vals[s]
+                produced = step.post
+            for p in produced:
                 c = marks[p] + 1
                 marks[p] = c
                 if c == 1:
@@ -588,9 +649,12 @@ class Runtime:
                             sched.append(u)
                 else:
                     self._steps = base + fired
-                    raise RunError(f"place {self.net.places[p].name!r} holds {c} tokens after "
-                                   f"{self.net.transitions[t].name!r}: the graph's net is "
-                                   f"not 1-safe (run 'petriflow check' on it)")
+                    raise self._unsafe(p, c, t)
+            if step is not None:
+                if record_all is not None:
+                    record_all(step.seq)
+                fired += len(step.seq)
+                continue  # a fused step runs no hook: its members have none
             if record is not None:
                 record(t)
             fired += 1
@@ -603,7 +667,12 @@ class Runtime:
                 # after the bookkeeping firings in between; what is due at the very end
                 # still runs (a simulated clock stands still there until all of it has)
                 if code[t] and until is not None and clock.now() > until:
-                    return fired, "duration"
+                    expired = True
+
+    def _unsafe(self, p: int, count: int, t: int) -> RunError:
+        return RunError(f"place {self.net.places[p].name!r} holds {count} tokens "
+                        f"after {self.net.transitions[t].name!r}: the graph's net is not "
+                        f"1-safe (run 'petriflow check' on it)")
 
     def _idle(self, until: float | None,
               ) -> Literal["duration", "dead", "stopped"] | None:
@@ -1399,6 +1468,7 @@ class Runtime:
         taps.append(tap)
         for t, _ in self._plan.conn_inputs.get(connection, ()):
             self._hooks[t] = partial(self._tapped, taps)
+        self._fuse_steps()
         return tap
 
     def snapshot(self) -> Snapshot:
