@@ -33,7 +33,7 @@ from typing import Any, Literal
 
 from petriflow.compile import compile_graph
 from petriflow.errors import ContractError, GraphError, NodeError, PetriflowError, RunError
-from petriflow.graph import Graph, Output, conforms, type_name
+from petriflow.graph import Event, Graph, Output, conforms, type_name
 from petriflow.nets import Marking, Net
 from petriflow.runtime._clock import Clock, RealClock
 from petriflow.runtime._plan import (
@@ -117,6 +117,8 @@ class _Live:
         field(default_factory=dict)
     data_outputs: tuple[Output, ...] = ()
     param_outputs: tuple[tuple[str, str], ...] = ()
+    #: handler -> the events its contract lets it trigger (worked out on first use)
+    may: dict[str, tuple[Event, ...]] = field(default_factory=dict)
 
 
 @dataclass(slots=True)
@@ -345,6 +347,10 @@ class Runtime:
         self._needers = [tuple(sorted(set(net.consumers[p]) | set(net.readers[p])))
                          for p in range(n_p)]
         self._moves = plan.moves
+        places = net.places
+        #: per transition, the busy places it consumes or reads (a run's own variant)
+        self._busy = [tuple(p for p, _ in (*net.pre[t], *net.read[t])
+                            if places[p].role == "busy") for t in range(n_t)]
         self._hooks: list[Callable[[int], None] | None] = [None] * n_t
         #: the transitions after which a run looks at the clock: those that start a handler
         self._code = [False] * n_t
@@ -903,7 +909,8 @@ class Runtime:
             return
         if job.events:
             live.pending.extend(("event", e) for e in job.events)
-        live.pending.extend(("none", g) for g in closing)
+        if closing:
+            live.pending.extend(("none", g) for g in closing)
         live.pending.append(end)
         self._advance(live)
 
@@ -913,8 +920,13 @@ class Runtime:
         spec = live.plan.spec
         if spec is None:
             return []
+        may = live.may.get(job.handler)
+        if may is None:
+            may = live.may[job.handler] = tuple(e for e in spec.events
+                                                if job.handler in spec.triggers(e))
+        if not may:
+            return []
         triggered = {e for e, _ in job.events}
-        may = [e for e in spec.events if job.handler in spec.triggers(e)]
         missing = next((e.name for e in may if e.always and e.name not in triggered), None)
         if missing is not None:
             raise ContractError(f"node {live.plan.id!r}: {job.handler} returned without "
@@ -942,8 +954,11 @@ class Runtime:
                                 f"outputs {', '.join(o.name for o in data)}",
                                 node=pn.id) from error
         for o in data:
-            _check_emits(pn.id, o, outputs.get(o.name))
-            _check_type(pn.id, "output", o.name, o.type, outputs.get(o.name))
+            value = outputs.get(o.name)
+            if value is None or o.emits == "never":
+                _check_emits(pn.id, o, value)
+            if value is not None and type(value) is not o.type:  # exactly its class: fits
+                _check_type(pn.id, "output", o.name, o.type, value)
         for out_port, name in live.param_outputs:
             outputs[out_port] = live.obj.params.get(name) if live.obj is not None else None
         return outputs
@@ -1000,10 +1015,9 @@ class Runtime:
     def _of_this_run(self, variants: Iterable[int]) -> int | None:
         """The variant whose busy place is the marked one: a run remembers in its busy
         colour what it received when the node forwards activity."""
-        net, marks = self.net, self._marks
+        busy, marks = self._busy, self._marks
         for t in variants:
-            if all(marks[p] for p, _ in (*net.pre[t], *net.read[t])
-                   if net.places[p].role == "busy"):
+            if all(marks[p] for p in busy[t]):
                 return t
         return None
 
