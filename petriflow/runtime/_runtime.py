@@ -68,6 +68,13 @@ Policy = Literal["stop", "disable"]
 #: waits for the handlers under way; a handler that runs on past it is left running.
 SETTLE_GRACE = 0.1
 
+#: The threaded scheduler runs a node's handlers on the token-game thread while they take
+#: less than this many seconds (handing one to a thread costs tens of microseconds, more
+#: than a short handler takes), after measuring its first ``MEASURED_RUNS`` on its thread
+#: (the shortest of them counts).
+INLINE_BELOW = 2e-4
+MEASURED_RUNS = 3
+
 
 @dataclass(slots=True)
 class _Job:
@@ -117,6 +124,14 @@ class _Live:
         field(default_factory=dict)
     data_outputs: tuple[Output, ...] = ()
     param_outputs: tuple[tuple[str, str], ...] = ()
+    #: threaded scheduler: run handlers on the token-game thread (``None``: not known yet,
+    #: measured on the node's thread; see :data:`INLINE_BELOW`)
+    inline: bool | None = None
+    #: the node type or its group fixed ``inline`` (it is not measured)
+    declared: bool = False
+    #: runs measured on the node's thread, and their seconds, while ``inline`` is unknown
+    measured: int = 0
+    measure: float = math.inf
     #: handler -> the events its contract lets it trigger (worked out on first use)
     may: dict[str, tuple[Event, ...]] = field(default_factory=dict)
 
@@ -192,7 +207,13 @@ class Runtime:
         ``"sequential"``: everything on the calling thread, the choice among enabled
         transitions made by a ``random.Random(seed)``, so a run is reproducible.
         ``"threaded"``: node code runs on worker threads, one per thread group, while the
-        token game stays on the calling thread; nodes of one group share a thread.
+        token game stays on the calling thread; nodes of one group share a thread.  A
+        short handler is not worth a thread: a node whose first ``MEASURED_RUNS`` (3) runs
+        took less than ``INLINE_BELOW`` (0.2 ms) at the least runs on the calling thread
+        until a run takes longer.  A node type may declare it instead: a class attribute
+        ``releases_gil = True`` (its code waits on hardware or releases the GIL: always a
+        thread) or ``False`` (always the calling thread); nodes in ``groups`` always run
+        on their group's thread.
         A run ends at its ``duration`` whatever the handlers do: the sequential scheduler
         looks at the clock after every handler, the threaded one stops handing out work
         and waits at most ``SETTLE_GRACE`` (0.1) seconds for the handlers under way.  A
@@ -325,6 +346,11 @@ class Runtime:
                 live.armed, live.armed_item = -1, None
             else:
                 live = _Live(pn, group=group_of.get(k, k))
+                releases = getattr(pn.type, "releases_gil", None)
+                if k in group_of or releases is not None:
+                    # a group's nodes share their thread by request; a type that says
+                    # whether its code releases the GIL needs no measuring
+                    live.inline, live.declared = not (k in group_of or releases), True
             if pn.kind == "node" and pn.type is not None:
                 if live.obj is None:
                     live.obj = self._instantiate(pn)
@@ -777,13 +803,16 @@ class Runtime:
         if live.obj is None:
             self._environment(live, job)
             self._complete(job)
-        elif self.scheduler == "threaded":
+        elif self.scheduler == "threaded" and not live.inline:
             self._inflight += 1
             self._workers[live.group].submit(job)
         else:
             self._safe = True
             self._execute(job)
             self._safe = False
+            if live.inline and not live.declared and job.duration >= INLINE_BELOW:
+                live.inline = None  # it ran long: back to its thread, measured anew
+                live.measured = 0
             self._complete(job)
 
     def _inputs(self, live: _Live, t: int) -> tuple[Any, ...]:
@@ -871,6 +900,13 @@ class Runtime:
             live.count += 1
             live.total += job.duration
             live.longest = max(live.longest, job.duration)
+            if live.inline is None:
+                # the shortest run: on a thread a run's time includes waiting for the GIL
+                live.measured += 1
+                live.measure = min(live.measure, job.duration)
+                if live.measured >= MEASURED_RUNS:
+                    live.inline = live.measure < INLINE_BELOW
+                    live.measure = math.inf
         if live.disabled:
             return
         if job.breach is not None:  # first, even when the code caught the error and went on

@@ -260,8 +260,14 @@ def test_the_disable_policy_freezes_the_node_and_the_rest_goes_on(scheduler: str
     other = g.add(Counter, "other")
     g.connect(other.out, g.add(Collect, "col2").x)
     with Runtime(g, seed=0, on_error="disable", scheduler=scheduler) as rt:  # type: ignore[arg-type]
-        report = rt.run(steps=3000)
-        assert report.reason == "steps"
+        # threaded, the first runs of a node go to its thread (to measure them) while the
+        # other chain runs on: run until the crash, then on
+        for _ in range(200):
+            report = rt.run(steps=3000)
+            assert report.reason == "steps"
+            if rt.incidents:
+                break
+        assert rt.run(steps=3000).reason == "steps"
         assert rt.node("col").seen == [1, 2, 3]
         assert len(rt.node("col2").seen) > 50
         assert [(i.node, i.action) for i in rt.incidents] == [("mid", "disabled")]
