@@ -27,15 +27,26 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from dataclasses import dataclass, field
 from functools import partial
 from typing import Any, Literal
 
 from petriflow.compile import compile_graph
 from petriflow.errors import ContractError, GraphError, NodeError, PetriflowError, RunError
-from petriflow.graph import Event, Graph, Output, conforms, type_name
+from petriflow.graph import Graph
 from petriflow.nets import Marking, Net
+from petriflow.runtime._change import carry
 from petriflow.runtime._clock import Clock, RealClock
+from petriflow.runtime._contract import check_trigger, closing, gate_closed, outputs
+from petriflow.runtime._handlers import (
+    INLINE_BELOW,
+    MEASURED_RUNS,
+    SETTLE_GRACE,
+    Context,
+    Iteration,
+    Job,
+    Live,
+    Worker,
+)
 from petriflow.runtime._plan import (
     BOTTOM,
     CTRL,
@@ -44,7 +55,6 @@ from petriflow.runtime._plan import (
     PlanNode,
     fused_steps,
     make_plan,
-    split_connection,
 )
 from petriflow.runtime._record import Record, Segment
 from petriflow.runtime._report import (
@@ -63,138 +73,6 @@ __all__ = ["Runtime"]
 
 Scheduler = Literal["sequential", "threaded"]
 Policy = Literal["stop", "disable"]
-
-#: Seconds of wall time a threaded run that ends by its duration (or by a Ctrl-C) still
-#: waits for the handlers under way; a handler that runs on past it is left running.
-SETTLE_GRACE = 0.1
-
-#: The threaded scheduler runs a node's handlers on the token-game thread while they take
-#: less than this many seconds (handing one to a thread costs tens of microseconds, more
-#: than a short handler takes), after measuring its first ``MEASURED_RUNS`` on its thread
-#: (the shortest of them counts).
-INLINE_BELOW = 2e-4
-MEASURED_RUNS = 3
-
-
-@dataclass(slots=True)
-class _Job:
-    """One execution of one handler, and what it produced."""
-
-    node: _Live
-    handler: str  # "process" or the slot name
-    key: str  # "process" or "s[c]": the handler key of the event transitions
-    args: tuple[Any, ...]
-    result: Any = None
-    error: BaseException | None = None
-    published: dict[str, Any] = field(default_factory=dict)
-    events: list[tuple[str, Any]] = field(default_factory=list)
-    duration: float = 0.0
-    running: bool = False
-    #: when the handler began (``time.perf_counter``), for a handler still running
-    began: float = 0.0
-    #: the first contract breach of this run's node code (kept even if the code caught the
-    #: ContractError it raised, so that a breach is never lost)
-    breach: ContractError | None = None
-
-
-@dataclass(slots=True)
-class _Live:
-    """A node's run-time state beside its static :class:`PlanNode`."""
-
-    plan: PlanNode
-    obj: Any = None
-    call: Callable[..., Any] | None = None
-    group: str = ""
-    rate: float | None = None
-    job: _Job | None = None
-    pending: deque[tuple[str, Any]] = field(default_factory=deque)
-    armed: int = -1
-    armed_value: Any = None
-    #: the pending item ``armed`` came from (re-armed in the new net after a change)
-    armed_item: tuple[str, Any] | None = None
-    disabled: bool = False
-    count: int = 0
-    total: float = 0.0
-    longest: float = 0.0
-    errors: int = 0
-    queue: deque[Any] = field(default_factory=deque)
-    #: ti variant -> places of the positional arguments of process (the none-slot for
-    #: an unconnected input or a ⊥), and (place, parameter) of parameter inputs
-    args: dict[int, tuple[tuple[int, ...], tuple[tuple[int, str], ...]]] = \
-        field(default_factory=dict)
-    data_outputs: tuple[Output, ...] = ()
-    param_outputs: tuple[tuple[str, str], ...] = ()
-    #: threaded scheduler: run handlers on the token-game thread (``None``: not known yet,
-    #: measured on the node's thread; see :data:`INLINE_BELOW`)
-    inline: bool | None = None
-    #: the node type or its group fixed ``inline`` (it is not measured)
-    declared: bool = False
-    #: runs measured on the node's thread, and their seconds, while ``inline`` is unknown
-    measured: int = 0
-    measure: float = math.inf
-    #: handler -> the events its contract lets it trigger (worked out on first use)
-    may: dict[str, tuple[Event, ...]] = field(default_factory=dict)
-
-
-@dataclass(slots=True)
-class _Iteration:
-    """One run of an iterating sub-graph node: its lists, the next element, the results."""
-
-    lists: dict[str, list[Any]]
-    length: int
-    index: int = 0
-    gathered: dict[str, list[Any]] = field(default_factory=dict)
-
-
-class _Context:
-    """The :class:`~petriflow.graph.NodeContext` a runtime installs on each node object."""
-
-    __slots__ = ("_runtime", "node_id")
-
-    def __init__(self, runtime: Runtime, node_id: str) -> None:
-        self._runtime = runtime
-        self.node_id = node_id
-
-    @property
-    def clock(self) -> Clock:
-        return self._runtime.clock
-
-    def trigger(self, event: str, value: Any) -> None:
-        self._runtime._trigger(self.node_id, event, value)
-
-    def publish(self, output: str, value: Any) -> None:
-        self._runtime._publish(self.node_id, output, value)
-
-    def is_active(self) -> bool:
-        return self._runtime._is_active(self.node_id)
-
-
-class _Worker(threading.Thread):
-    """One thread group: runs the handlers of its nodes one at a time, in order."""
-
-    def __init__(self, name: str, runtime: Runtime) -> None:
-        super().__init__(name=f"petriflow-{name}", daemon=True)
-        self.jobs: deque[_Job | None] = deque()
-        self.ready = threading.Semaphore(0)
-        self.runtime = runtime
-        #: a handler of this thread runs now (read by close, which must not wait for it)
-        self.busy = False
-
-    def submit(self, job: _Job | None) -> None:
-        self.jobs.append(job)
-        self.ready.release()
-
-    def run(self) -> None:
-        while True:
-            self.ready.acquire()
-            job = self.jobs.popleft()
-            if job is None:
-                return
-            self.busy = True
-            self.runtime._execute(job)
-            self.busy = False
-            self.runtime._finished(job)
-
 
 class Runtime:
     """Run a graph: the token game of its colour-level net, with node code in between.
@@ -303,15 +181,15 @@ class Runtime:
         self._taps: dict[str, list[Tap]] = {}
         self._timers: list[tuple[float, int, str]] = []
         self._timer_seq = 0
-        self._workers: dict[str, _Worker] = {}
-        self._done: deque[_Job] = deque()
+        self._workers: dict[str, Worker] = {}
+        self._done: deque[Job] = deque()
         self._inbox: deque[tuple[str, str, Any]] = deque()
         self._wake = threading.Condition()
         self._inflight = 0
         self._running = False
         self._steps = 0
         self._received: dict[str, list[Any]] = {}
-        self._iterations: dict[str, _Iteration] = {}
+        self._iterations: dict[str, Iteration] = {}
         self._rates = dict(rates or {})
         self._groups = {g: tuple(ks) for g, ks in (groups or {}).items()}
         self._nets: list[Net] = []
@@ -321,12 +199,12 @@ class Runtime:
     # -- set-up ------------------------------------------------------------------------
 
     def _install(self, net: Net, marking: list[int] | None, vals: list[Any] | None,
-                 carried: Mapping[str, _Live]) -> None:
+                 carried: Mapping[str, Live]) -> None:
         rates, groups = self._rates, self._groups
         plan = make_plan(self.graph, net)
         self.net = net
         self._plan = plan
-        self._live: dict[str, _Live] = {}
+        self._live: dict[str, Live] = {}
         group_of = {k: g for g, ks in groups.items() for k in ks}
         unknown = [k for k in (*group_of, *rates) if k not in plan.nodes]
         if unknown and not carried:  # after a change, settings of removed nodes lapse
@@ -345,7 +223,7 @@ class Runtime:
                     live.pending.appendleft(live.armed_item)
                 live.armed, live.armed_item = -1, None
             else:
-                live = _Live(pn, group=group_of.get(k, k))
+                live = Live(pn, group=group_of.get(k, k))
                 releases = getattr(pn.type, "releases_gil", None)
                 if k in group_of or releases is not None:
                     # a group's nodes share their thread by request; a type that says
@@ -440,7 +318,7 @@ class Runtime:
         self._steps_of: list[Fused | None] = fused_steps(
             self.net, free, [h is None for h in hooks], self._moves)
 
-    def _prepare(self, live: _Live, none_slot: int) -> None:
+    def _prepare(self, live: Live, none_slot: int) -> None:
         """Precompute where a node's arguments come from and what its outputs are."""
         pn, spec = live.plan, live.plan.spec
         params = {f"in_{p.name}": p.name for p in spec.params} if spec else {}
@@ -469,7 +347,7 @@ class Runtime:
                             f"raised {describe_error(error)}", node=pn.id) from error
         if not isinstance(getattr(obj, "params", None), dict):
             obj.params = {p.name: p.default for p in cls.spec.params} | pn.params
-        obj._petriflow_context = _Context(self, pn.id)
+        obj._petriflow_context = Context(self, pn.id)
         return obj
 
     def _begin_segment(self, start: Mapping[str, int] | None, reason: str) -> None:
@@ -781,13 +659,13 @@ class Runtime:
     def _start_workers(self) -> None:
         for live in self._live.values():
             if live.obj is not None and live.group not in self._workers:
-                worker = _Worker(live.group, self)
+                worker = Worker(live.group, self)
                 self._workers[live.group] = worker
                 worker.start()
 
     # -- node code ---------------------------------------------------------------------
 
-    def _start(self, live: _Live, t: int) -> None:
+    def _start(self, live: Live, t: int) -> None:
         """A ``ti`` or slot ``fire`` fired: hand the handler its inputs."""
         pn = live.plan
         if live.rate is not None:
@@ -796,9 +674,9 @@ class Runtime:
             self._schedule(pn.id, self.clock.now() + 1.0 / live.rate)
         if t in pn.slot_fires:
             slot, key, place = pn.slot_fires[t]
-            job = _Job(live, slot, key, (self._vals[place],))
+            job = Job(live, slot, key, (self._vals[place],))
         else:
-            job = _Job(live, "process", "process", self._inputs(live, t))
+            job = Job(live, "process", "process", self._inputs(live, t))
         live.job = job
         if live.obj is None:
             self._environment(live, job)
@@ -815,7 +693,7 @@ class Runtime:
                 live.measured = 0
             self._complete(job)
 
-    def _inputs(self, live: _Live, t: int) -> tuple[Any, ...]:
+    def _inputs(self, live: Live, t: int) -> tuple[Any, ...]:
         vals = self._vals
         places, params = live.args[t]
         for p, name in params:
@@ -823,7 +701,7 @@ class Runtime:
                 self._set_param(live, name, vals[p])
         return tuple([vals[p] for p in places])
 
-    def _environment(self, live: _Live, job: _Job) -> None:
+    def _environment(self, live: Live, job: Job) -> None:
         """The handlers of top-level graph ports: data in, data out, events out."""
         pn = live.plan
         port = pn.port
@@ -840,7 +718,7 @@ class Runtime:
         else:
             self._received.setdefault(port.name, []).append(job.args[0] if job.args else None)
 
-    def _execute(self, job: _Job) -> None:
+    def _execute(self, job: Job) -> None:
         """Run one handler (on whatever thread the scheduler chose)."""
         live = job.node
         obj = live.obj
@@ -858,7 +736,7 @@ class Runtime:
         job.running = False
         job.duration = time.perf_counter() - began
 
-    def _finished(self, job: _Job) -> None:
+    def _finished(self, job: Job) -> None:
         """A worker finished ``job``: hand it to the token-game thread."""
         with self._wake:
             self._done.append(job)
@@ -892,7 +770,7 @@ class Runtime:
             what, port, value = self._inbox.popleft()
             self._deliver(what, port, value)
 
-    def _complete(self, job: _Job) -> None:
+    def _complete(self, job: Job) -> None:
         """The handler returned: check the contract, then queue its events and its end."""
         live = job.node
         pn = live.plan
@@ -932,72 +810,23 @@ class Runtime:
         try:
             end: tuple[str, Any]
             if job.handler == "process":
-                end = ("to", self._outputs(live, job))
+                end = ("to", outputs(live, job))
             else:
                 if job.result is not None:
                     raise ContractError(f"node {pn.id!r}: slot {job.handler!r} returned "
                                         f"{describe(job.result)}; a slot sends by events, not "
                                         f"by returning", node=pn.id, port=job.handler)
                 end = ("done", job.key)
-            closing = self._closing(live, job)
+            closed = closing(live, job)
         except ContractError as error:
             self._fail(live, error, "contract", error.port)
             return
         if job.events:
             live.pending.extend(("event", e) for e in job.events)
-        if closing:
-            live.pending.extend(("none", g) for g in closing)
+        if closed:
+            live.pending.extend(("none", g) for g in closed)
         live.pending.append(end)
         self._advance(live)
-
-    def _closing(self, live: _Live, job: _Job) -> list[str]:
-        """Check the run's ``always`` events; the exclusive groups it triggered no member
-        of (their ``none`` choice is owed to the net before the run ends)."""
-        spec = live.plan.spec
-        if spec is None:
-            return []
-        may = live.may.get(job.handler)
-        if may is None:
-            may = live.may[job.handler] = tuple(e for e in spec.events
-                                                if job.handler in spec.triggers(e))
-        if not may:
-            return []
-        triggered = {e for e, _ in job.events}
-        missing = next((e.name for e in may if e.always and e.name not in triggered), None)
-        if missing is not None:
-            raise ContractError(f"node {live.plan.id!r}: {job.handler} returned without "
-                                f"triggering event {missing!r}, which its contract declares "
-                                f"always=True", node=live.plan.id, port=missing)
-        used = {e.group for e in may if e.name in triggered}
-        return [g for g in dict.fromkeys(e.group for e in may if e.group is not None)
-                if g not in used]
-
-    def _outputs(self, live: _Live, job: _Job) -> dict[str, Any]:
-        """The message (or ``None`` for ``⊥``) of every output, checked against the
-        contract."""
-        pn = live.plan
-        if pn.spec is None:
-            port = pn.port
-            return {port.name: job.result} if port is not None and port.kind == "*O" else {}
-        data = live.data_outputs
-        try:
-            outputs = _returned(pn.id, data, job.result, job.published)
-        except ContractError:
-            raise
-        except Exception as error:  # the returned object's own methods raised while read
-            raise ContractError(f"node {pn.id!r}: process returned {describe(job.result)}, "
-                                f"which raised {describe_error(error)} when read as its "
-                                f"outputs {', '.join(o.name for o in data)}",
-                                node=pn.id) from error
-        for o in data:
-            value = outputs.get(o.name)
-            if value is None or o.emits == "never":
-                _check_emits(pn.id, o, value)
-            if value is not None and type(value) is not o.type:  # exactly its class: fits
-                _check_type(pn.id, "output", o.name, o.type, value)
-        for out_port, name in live.param_outputs:
-            outputs[out_port] = live.obj.params.get(name) if live.obj is not None else None
-        return outputs
 
     def _activity(self, pn: PlanNode) -> int:
         if pn.activity is None:
@@ -1005,7 +834,7 @@ class Runtime:
         active, inactive = pn.activity
         return active if self._marks[active] else inactive
 
-    def _advance(self, live: _Live) -> None:
+    def _advance(self, live: Live) -> None:
         """Arm the next transition the finished handler owes the net."""
         pn = live.plan
         while live.pending:
@@ -1057,12 +886,12 @@ class Runtime:
                 return t
         return None
 
-    def _to_variant(self, live: _Live, act: int, outputs: dict[str, Any]) -> int:
+    def _to_variant(self, live: Live, act: int, outputs: dict[str, Any]) -> int:
         pn = live.plan
         choice = tuple(["B" if outputs.get(p) is not None else BOTTOM for p in pn.out_ports])
         for key in ((act, choice), (-1, choice), (act, (BOTTOM,) * len(choice))):
             t = self._of_this_run(pn.to_variants.get(key, ()))
-            if t is not None and (key[1] == choice or _gate_closed(pn, act)):
+            if t is not None and (key[1] == choice or gate_closed(pn, act)):
                 return t
         port = next((p for p, c in zip(pn.out_ports, choice, strict=True) if c == "B"), None)
         self._fail(live, ContractError(f"node {pn.id!r}: the net has no 'to' for the choice "
@@ -1071,7 +900,7 @@ class Runtime:
                    "contract", port)
         return -1
 
-    def _finish_step(self, live: _Live, t: int) -> None:
+    def _finish_step(self, live: Live, t: int) -> None:
         """A ``to`` or ``done`` fired: put the messages on the connections."""
         self._armed[t] = False
         places = live.plan.to_places.get(t)
@@ -1083,7 +912,7 @@ class Runtime:
         live.armed, live.armed_item = -1, None
         live.job = None
 
-    def _event_fired(self, live: _Live, t: int) -> None:
+    def _event_fired(self, live: Live, t: int) -> None:
         pn, vals = live.plan, self._vals
         if pn.kind == "env":
             # a top-level event port: init fires once by itself, the others when fed
@@ -1138,7 +967,7 @@ class Runtime:
                                          f"lengths ({sizes}); its inputs must be lists of one "
                                          f"length", node=pn.id))
             return
-        self._iterations[pn.id] = _Iteration(lists, lengths.pop() if lengths else 0)
+        self._iterations[pn.id] = Iteration(lists, lengths.pop() if lengths else 0)
         self._iteration_arm(pn)
 
     def _stop_run(self, error: ContractError) -> None:
@@ -1171,7 +1000,7 @@ class Runtime:
         for u in pn.iter_to:
             self._disarm(u)
 
-    def _none_fired(self, live: _Live, t: int) -> None:
+    def _none_fired(self, live: Live, t: int) -> None:
         """The run closed an exclusive group without triggering a member."""
         self._armed[t] = False
         live.armed, live.armed_item = -1, None
@@ -1185,7 +1014,7 @@ class Runtime:
         for tap in taps:
             tap._see(message)
 
-    def _fail(self, live: _Live, error: PetriflowError, kind: Literal["node-error", "contract"],
+    def _fail(self, live: Live, error: PetriflowError, kind: Literal["node-error", "contract"],
               port: str | None, *, stop: bool = False) -> None:
         """Record a node failure and apply the policy (``stop``: whatever the policy)."""
         live.errors += 1
@@ -1205,14 +1034,14 @@ class Runtime:
 
     # -- what node code calls ----------------------------------------------------------
 
-    def _caller(self, k: str) -> _Live:
+    def _caller(self, k: str) -> Live:
         live = self._live.get(k)
         if live is None:
             raise RunError(f"node {k!r} is no longer in graph {self.graph.name!r}: it was "
                            f"removed by a change", node=k)
         return live
 
-    def _breach(self, live: _Live, error: ContractError) -> None:
+    def _breach(self, live: Live, error: ContractError) -> None:
         """Keep a breach of node code, so that code catching the raised error cannot hide
         it: the running handler's breach ends its run; one outside any handler (from a
         thread of the node's own) reaches the token game through the inbox."""
@@ -1228,48 +1057,13 @@ class Runtime:
     def _trigger(self, k: str, event: str, value: Any = None) -> None:
         live = self._caller(k)
         try:
-            self._check_trigger(live, event, value)
+            check_trigger(live, event, value)
         except ContractError as error:
             self._breach(live, error)
             raise
         if live.job is None:
             raise AssertionError(f"node {k!r} triggered without a job")
         live.job.events.append((event, value))
-
-    def _check_trigger(self, live: _Live, event: str, value: Any) -> None:
-        pn, job = live.plan, live.job
-        k, spec = pn.id, pn.spec
-        events = ", ".join(e.name for e in spec.events) if spec else ""
-        if not isinstance(event, str):
-            raise ContractError(f"node {k!r} triggered {describe(event)}, which is no event "
-                                f"name; its events are: {events or 'none'}", node=k,
-                                port=describe(event))
-        decl = spec.port(event) if spec is not None else None
-        if spec is None or decl is None or decl.kind != "event":
-            raise ContractError(f"node {k!r} has no event {event!r}; its events are: "
-                                f"{events or 'none'}", node=k, port=event)
-        if job is None or not job.running:
-            raise ContractError(f"node {k!r} triggered event {event!r} outside its handlers; "
-                                f"trigger events from process or a slot", node=k, port=event)
-        allowed = spec.triggers(decl)  # type: ignore[arg-type]
-        if job.handler not in allowed:
-            raise ContractError(f"node {k!r}: {job.handler} triggered event {event!r}, which "
-                                f"its contract lets only {', '.join(allowed) or 'no handler'} "
-                                f"trigger", node=k, port=event)
-        group = getattr(decl, "group", None)
-        if group is not None:
-            other = next((e for e, _ in job.events
-                          if getattr(spec.port(e), "group", None) == group), None)
-            if other is not None:
-                raise ContractError(f"node {k!r}: {job.handler} triggered event {event!r} "
-                                    f"after {other!r} in the same run; its contract makes "
-                                    f"group {group!r} mutually exclusive (at most one, "
-                                    f"once)", node=k, port=event)
-        if getattr(decl, "always", False) and any(e == event for e, _ in job.events):
-            raise ContractError(f"node {k!r}: {job.handler} triggered event {event!r} twice "
-                                f"in one run; its contract (always=True) says exactly once",
-                                node=k, port=event)
-        _check_type(k, "event", event, decl.type, value)
 
     def _publish(self, k: str, port: str, value: Any) -> None:
         live = self._caller(k)
@@ -1292,12 +1086,12 @@ class Runtime:
 
     # -- parameters --------------------------------------------------------------------
 
-    def _set_param(self, live: _Live, name: str, value: Any) -> None:
+    def _set_param(self, live: Live, name: str, value: Any) -> None:
         with self._param_lock:
             # a new dict, so that a handler reading self.params sees one consistent set
             live.obj.params = {**live.obj.params, name: value}
 
-    def _param_owner(self, node: str, name: str) -> _Live:
+    def _param_owner(self, node: str, name: str) -> Live:
         live = self._live.get(node)
         if live is None or live.obj is None:
             raise GraphError(f"graph {self.graph.name!r} has no node {node!r}", node=node,
@@ -1435,56 +1229,12 @@ class Runtime:
         if not isinstance(graph, Graph):
             raise RunError(f"change needs a Graph, got {type(graph).__name__}")
         new = compile_graph(graph, colours=True)
-        marks, vals = self._carry(new)
+        marks, vals = carry(self.net, self._marks, self._vals, new)
         self._segments.append(self._current_segment())
         self._nets.append(self._segment_net)
         self._timers.clear()
         self.graph = graph
         self._install(new, marks, vals, self._live)
-
-    def _carry(self, new: Net) -> tuple[list[int], list[Any]]:
-        """The marking and messages of ``new`` that continue the current ones."""
-        old, marks, old_vals = self.net, self._marks, self._vals
-        carried = list(new.initial)
-        vals: list[Any] = [None] * (len(new.places) + 1)
-        for i, place in enumerate(new.places):
-            j = old.place_index.get(place.name)
-            if j is not None:
-                carried[i], vals[i] = marks[j], old_vals[j]
-        elements = {p.element for p in new.places}
-        for j, place in enumerate(old.places):
-            if not marks[j] or place.name in new.place_index or place.element not in elements:
-                continue
-            if place.role == "notify" and f"{place.element}/enabled" in new.place_index:
-                # the node became a source: being notified is being enabled again
-                carried[new.place_index[f"{place.element}/enabled"]] = 1
-                continue
-            raise RunError(f"place {place.name!r} holds a token but the changed graph's net "
-                           f"has no such place; change the graph when {place.element!r} "
-                           f"is idle", node=place.element)
-        olds = {p.element for p in old.places if p.role == "enabled"}
-        for conn in sorted({p.element for p in new.places if p.role == "enabled"
-                            and p.element and "->" in p.element} - olds):
-            (src, port), (dst, _) = split_connection(conn)
-            owner = f"{src}.{port}" if f"{src}.{port}/sent" in new.place_index else src
-            sent = new.place_index.get(f"{owner}/sent")
-            if sent is not None and carried[sent]:
-                bottom = new.place_index.get(f"{conn}/in[{BOTTOM}]")
-                if bottom is not None:
-                    carried[bottom] = 1
-                else:
-                    carried[new.place_index[f"{conn}/nout"]] = 1
-            into_input = any(new.transitions[t].role == "ti" and new.transitions[t].element == dst
-                             for i, p in enumerate(new.places)
-                             if p.element == conn and p.role == "out" for t in new.consumers[i])
-            mid = [p for p in (f"{dst}/busy[B]", f"{dst}/busy[{BOTTOM}]", f"{dst}/running",
-                               f"{dst}/sent", f"{dst}/notify")
-                   if p in new.place_index and carried[new.place_index[p]]]
-            if into_input and mid:
-                raise RunError(f"connection {conn} goes into node {dst!r}, which is in the "
-                               f"middle of an iteration ({mid[0]} is marked); change the graph "
-                               f"when {dst!r} is idle", node=dst)
-        return carried, vals
 
     def reset_activity(self) -> None:
         """Make every node inactive without restarting, as CS::APEX's reset does.
@@ -1553,71 +1303,3 @@ class Runtime:
                 conns[p.element] = ConnectionState("notifying", None, None)
         return Snapshot(self._steps, self.clock.now(), nodes, conns,
                         net.describe_marking(marks))
-
-
-def _returned(k: str, data: tuple[Output, ...], result: Any,
-              published: Mapping[str, Any]) -> dict[str, Any]:
-    """``{output: message}`` from what ``process`` returned or published; a value of the
-    wrong shape, or naming an output the node does not have, breaks its contract."""
-    names = [o.name for o in data]
-    if published:
-        if result is not None:
-            raise ContractError(f"node {k!r} both published outputs and returned "
-                                f"{describe(result)}; do one or the other", node=k,
-                                port=next(iter(published)))
-        return dict(published)
-    if not data:
-        if result is not None:
-            raise ContractError(f"node {k!r} returned {describe(result)} but declares no "
-                                f"outputs", node=k)
-        return {}
-    if len(data) == 1:
-        return {names[0]: result}
-    if result is None:
-        return {}
-    if isinstance(result, Mapping):
-        outputs = dict(result)
-        wrong = next((key for key in outputs if not isinstance(key, str) or key not in names),
-                     None)
-        if wrong is not None:
-            raise ContractError(f"node {k!r} returned a message for output {describe(wrong)}, "
-                                f"which it does not have; its outputs are: {', '.join(names)}",
-                                node=k, port=wrong if isinstance(wrong, str) else describe(wrong))
-        return outputs
-    if isinstance(result, tuple) and len(result) == len(data):
-        return dict(zip(names, result, strict=True))
-    shape = f"a tuple of {len(result)}" if isinstance(result, tuple) else \
-        f"{describe(result)} ({type(result).__name__})"
-    raise ContractError(f"node {k!r} returned {shape}; with outputs {', '.join(names)} return "
-                        f"a tuple of {len(data)}, a dict of some of them, or None", node=k)
-
-
-def _check_emits(k: str, output: Output, value: Any) -> None:
-    if value is None and output.emits == "always":
-        raise ContractError(f"node {k!r} sent no message on output {output.name!r}, which its "
-                            f"contract declares emits='always'", node=k, port=output.name)
-    if value is not None and output.emits == "never":
-        raise ContractError(f"node {k!r} sent {describe(value)} on output {output.name!r}, "
-                            f"which its contract declares emits='never'", node=k,
-                            port=output.name)
-
-
-def _check_type(k: str, kind: str, port: str, tp: Any, value: Any) -> None:
-    """A message must be of its port's declared type; ``None`` is ``⊥`` (or an event
-    without a value) and always fits."""
-    if value is None:
-        return
-    try:
-        fits = conforms(value, tp)
-    except Exception:  # a value whose class lookup raises fits no type
-        fits = False
-    if not fits:
-        raise ContractError(f"node {k!r} sent {describe(value)} ({type(value).__name__}) on "
-                            f"{kind} {port!r}, which is declared {type_name(tp)}", node=k,
-                            port=port)
-
-
-def _gate_closed(pn: PlanNode, act: int) -> bool:
-    """Whether ``pn`` is an activity gate that is inactive (it forwards only ``⊥``)."""
-    return (pn.spec is not None and pn.spec.activity == "gate" and pn.activity is not None
-            and act == pn.activity[1])
