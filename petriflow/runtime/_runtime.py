@@ -13,7 +13,11 @@ iterating sub-graph node runs ``v/next`` while its input lists have elements lef
 The hot path keeps, per transition, the count of input places (consumed or read) that lack
 a token and an index list of the transitions that are enabled *and* armed (a transition that
 waits for node code, a clock or the environment is armed when that happened), updated from
-the places each firing touched; markings are one mutable list, never copied per step.
+the places each firing touched; markings are one mutable list, never copied per step.  The
+bookkeeping that always follows a transition (``_plan.fused_steps``) fires with it as one
+step.  Beside this module: ``_plan`` (the static tables of a net), ``_handlers`` (who runs a
+handler: jobs, live nodes, threads), ``_contract`` (what a node promised), ``_change``
+(carrying a marking over a live change).
 """
 
 from __future__ import annotations
