@@ -24,8 +24,8 @@ from petriflow.runtime._plan import PlanNode
 if TYPE_CHECKING:
     from petriflow.runtime._runtime import Runtime
 
-__all__ = ["INLINE_BELOW", "MEASURED_RUNS", "SETTLE_GRACE", "Context", "Iteration", "Job",
-           "Live", "Worker"]
+__all__ = ["DEADLINE_FLOOR", "DEADLINE_PERIODS", "INLINE_BELOW", "MEASURED_RUNS",
+           "SETTLE_GRACE", "Context", "Iteration", "Job", "Live", "Watchdog", "Worker"]
 
 #: Seconds of wall time a threaded run that ends by its duration (or by a Ctrl-C) still
 #: waits for the handlers under way; a handler that runs on past it is left running.
@@ -37,6 +37,11 @@ SETTLE_GRACE = 0.1
 #: (the shortest of them counts).
 INLINE_BELOW = 2e-4
 MEASURED_RUNS = 3
+
+#: A rated node's default deadline: this many periods of its rate, and at least
+#: ``DEADLINE_FLOOR`` seconds (a handler's time is wall time, whatever the clock).
+DEADLINE_PERIODS = 10
+DEADLINE_FLOOR = 1.0
 
 
 @dataclass(slots=True)
@@ -58,6 +63,8 @@ class Job:
     #: the first contract breach of this run's node code (kept even if the code caught the
     #: ContractError it raised, so that a breach is never lost)
     breach: ContractError | None = None
+    #: the run went past its node's deadline (reported once)
+    overrun: bool = False
 
 
 @dataclass(slots=True)
@@ -94,6 +101,8 @@ class Live:
     declared: bool = False
     #: runs measured on the node's thread, and their seconds, while ``inline`` is unknown
     measured: int = 0
+    #: seconds a handler may run before it is reported as an overrun (``None``: no limit)
+    deadline: float | None = None
     measure: float = math.inf
     #: handler -> the events its contract lets it trigger (worked out on first use)
     may: dict[str, tuple[Event, ...]] = field(default_factory=dict)
@@ -157,3 +166,17 @@ class Worker(threading.Thread):
             self.runtime._execute(job)
             self.busy = False
             self.runtime._finished(job)
+
+
+class Watchdog(threading.Thread):
+    """Looks every ``interval`` seconds for handlers past their node's deadline while a run
+    goes on (on its own thread, so that a handler that never returns is reported too)."""
+
+    def __init__(self, runtime: Runtime, interval: float) -> None:
+        super().__init__(name="petriflow-watchdog", daemon=True)
+        self.runtime, self.interval = runtime, interval
+        self.halt = threading.Event()
+
+    def run(self) -> None:
+        while not self.halt.wait(self.interval):
+            self.runtime._overdue()

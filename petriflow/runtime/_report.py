@@ -17,14 +17,16 @@ __all__ = ["ConnectionState", "Incident", "NodeProfile", "NodeState", "RunReport
 class Incident:
     """A node failure the runtime caught: at firing ``step``, ``node`` (and ``port`` for a
     contract breach) failed with ``error``; ``action`` is what the policy did
-    (``"stopped"`` the run or ``"disabled"`` the node)."""
+    (``"stopped"`` the run or ``"disabled"`` the node).  An ``"overrun"`` (a handler still
+    running past its node's deadline) is ``"reported"`` while it happens; the handler runs
+    on."""
 
     step: int
     node: str
     port: str | None
-    kind: Literal["node-error", "contract"]
+    kind: Literal["node-error", "contract", "overrun"]
     message: str
-    action: Literal["stopped", "disabled"]
+    action: Literal["stopped", "disabled", "reported"]
 
     def __str__(self) -> str:
         return f"step {self.step}: {self.kind} in node {self.node!r}: {self.message} " \

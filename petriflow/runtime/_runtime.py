@@ -42,6 +42,8 @@ from petriflow.runtime._change import carry
 from petriflow.runtime._clock import Clock, RealClock
 from petriflow.runtime._contract import check_trigger, closing, gate_closed, outputs
 from petriflow.runtime._handlers import (
+    DEADLINE_FLOOR,
+    DEADLINE_PERIODS,
     INLINE_BELOW,
     MEASURED_RUNS,
     SETTLE_GRACE,
@@ -49,6 +51,7 @@ from petriflow.runtime._handlers import (
     Iteration,
     Job,
     Live,
+    Watchdog,
     Worker,
 )
 from petriflow.runtime._plan import (
@@ -136,6 +139,16 @@ class Runtime:
         one through the general enabled-list machinery; the choices and so the record are
         the same either way (the record always holds every firing of the net).
 
+    deadlines
+        ``{node id: seconds}``: how long one run of a node's handler may take (a node type
+        may also declare a class attribute ``deadline``); a rated node's default is
+        ``DEADLINE_PERIODS`` (10) periods of its rate, at least ``DEADLINE_FLOOR`` (1) s.
+        A handler still running past it is reported while it runs: an
+        :class:`Incident` of kind ``"overrun"`` (action ``"reported"``) appears in
+        :attr:`incidents` at once, from a watchdog thread.  The handler is not stopped
+        (Python cannot); the threaded scheduler still ends its run at its ``duration`` and
+        names the node in the report's ``running``.
+
     Examples
     --------
     >>> from petriflow.graph import Graph, node
@@ -157,7 +170,8 @@ class Runtime:
     def __init__(self, graph: Graph, *, scheduler: Scheduler = "sequential", seed: int = 0,
                  clock: Clock | None = None, rates: Mapping[str, float] | None = None,
                  groups: Mapping[str, Iterable[str]] | None = None, on_error: Policy = "stop",
-                 record: bool = True, fused: bool = True) -> None:
+                 record: bool = True, fused: bool = True,
+                 deadlines: Mapping[str, float] | None = None) -> None:
         if scheduler not in ("sequential", "threaded"):
             raise RunError(f"scheduler {scheduler!r} is unknown; use 'sequential' or "
                            f"'threaded'")
@@ -195,6 +209,7 @@ class Runtime:
         self._received: dict[str, list[Any]] = {}
         self._iterations: dict[str, Iteration] = {}
         self._rates = dict(rates or {})
+        self._deadlines = dict(deadlines or {})
         self._groups = {g: tuple(ks) for g, ks in (groups or {}).items()}
         self._nets: list[Net] = []
         net = compile_graph(graph, colours=True)
@@ -210,7 +225,7 @@ class Runtime:
         self._plan = plan
         self._live: dict[str, Live] = {}
         group_of = {k: g for g, ks in groups.items() for k in ks}
-        unknown = [k for k in (*group_of, *rates) if k not in plan.nodes]
+        unknown = [k for k in (*group_of, *rates, *self._deadlines) if k not in plan.nodes]
         if unknown and not carried:  # after a change, settings of removed nodes lapse
             raise RunError(f"graph {self.graph.name!r} has no node {unknown[0]!r}; its nodes "
                            f"are: {', '.join(k for k in plan.nodes if not k.startswith('*'))}",
@@ -245,6 +260,15 @@ class Runtime:
                         raise RunError(f"node {k!r} has connected inputs; only sources run at "
                                        f"a rate", node=k)
                     live.rate = float(rate)
+                deadline = self._deadlines.get(k, getattr(pn.type, "deadline", None))
+                if deadline is not None:
+                    if not (isinstance(deadline, int | float) and deadline > 0
+                            and math.isfinite(deadline)):
+                        raise RunError(f"node {k!r}: deadline {deadline!r} is not a positive "
+                                       f"number of seconds", node=k)
+                    live.deadline = float(deadline)
+                elif live.rate is not None:
+                    live.deadline = max(DEADLINE_PERIODS / live.rate, DEADLINE_FLOOR)
             self._live[k] = live
             self._prepare(live, len(net.places))
         n_t, n_p = len(net.transitions), len(net.places)
@@ -427,6 +451,11 @@ class Runtime:
         until = None if duration is None else began + duration
         limit = -1 if steps is None else steps
         base = self._steps
+        limits = [live.deadline for live in self._live.values() if live.deadline is not None]
+        watchdog = None
+        if limits:
+            watchdog = Watchdog(self, min(0.25, max(0.005, min(limits) / 4)))
+            watchdog.start()
         try:
             with self._graceful_interrupt():
                 fired, reason = self._loop(limit, until)
@@ -435,6 +464,9 @@ class Runtime:
                 self._settle(time.perf_counter() + SETTLE_GRACE if bounded else None)
         finally:
             self._running = False
+            if watchdog is not None:
+                watchdog.halt.set()
+                watchdog.join()
         if self._interrupted:
             self._interrupted = False
             raise KeyboardInterrupt
@@ -621,6 +653,22 @@ class Runtime:
         if self._inbox:
             return None
         return "dead"
+
+    def _overdue(self) -> None:
+        """Report each handler running past its node's deadline, once (watchdog thread)."""
+        now = time.perf_counter()
+        for k, live in list(self._live.items()):
+            job, deadline = live.job, live.deadline
+            if job is None or deadline is None or not job.running or job.overrun:
+                continue
+            took = now - job.began
+            if took > deadline:
+                job.overrun = True
+                where = "process" if job.handler == "process" else f"slot {job.handler!r}"
+                self._incidents.append(Incident(
+                    self._steps, k, None, "overrun",
+                    f"node {k!r} has run {where} for {took:.3g} s, past its deadline of "
+                    f"{deadline:.3g} s; it is still running", "reported"))
 
     def _due(self) -> None:
         now = self.clock.now()

@@ -1,0 +1,88 @@
+"""Node deadlines: a handler running past its node's deadline is reported while it runs."""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+import pytest
+
+from petriflow.errors import RunError
+from petriflow.graph import Graph, Input, Node, Output
+from petriflow.runtime import Incident, Runtime
+from tests.common_nodes import Collect, Counter
+
+#: the runtime under test, for node code that looks at its incidents while it runs
+WATCHED: list[Runtime] = []
+
+
+class Lingers(Node):
+    """Its second run takes 0.4 s and notes the incidents reported meanwhile."""
+
+    x = Input(int)
+    out = Output(int)
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.during: tuple[Incident, ...] = ()
+
+    def process(self, x: int) -> int:
+        if x == 2:
+            time.sleep(0.4)
+            self.during = WATCHED[0].incidents
+        return x
+
+
+class Stuck(Node):
+    """Never returns from its first run until ``release`` is set."""
+
+    x = Input(int)
+    release = threading.Event()
+
+    def process(self, x: int) -> None:
+        self.release.wait(10)
+
+
+def chain(middle: type[Node]) -> Graph:
+    g = Graph("late")
+    src, mid = g.add(Counter, "src"), g.add(middle, "mid")
+    g.connect(src.out, mid.x)
+    if middle.spec.port("out") is not None:
+        g.connect(mid.out, g.add(Collect, "col").x)
+    return g
+
+
+def test_an_overrun_is_an_incident_while_the_handler_still_runs() -> None:
+    rt = Runtime(chain(Lingers), deadlines={"mid": 0.05})
+    WATCHED[:] = [rt]
+    rt.run(steps=200)
+    during = rt.node("mid").during
+    assert [(i.node, i.kind, i.action) for i in during] == [("mid", "overrun", "reported")]
+    assert "past its deadline of 0.05 s" in during[0].message
+    assert rt.incidents == during  # once, and the run went on
+    assert len(rt.node("col").seen) > 2
+
+
+def test_the_threaded_scheduler_stops_at_its_duration_and_names_the_stuck_node() -> None:
+    Stuck.release.clear()
+    rt = Runtime(chain(Stuck), scheduler="threaded", deadlines={"mid": 0.05})
+    try:
+        began = time.perf_counter()
+        report = rt.run(duration=0.3)
+        assert time.perf_counter() - began < 1.0
+        assert report.reason == "duration" and report.running == ("mid",)
+        assert [(i.node, i.kind) for i in rt.incidents] == [("mid", "overrun")]
+    finally:
+        Stuck.release.set()
+        rt.close()
+
+
+def test_a_rated_node_gets_a_deadline_of_periods_and_a_bad_deadline_is_refused() -> None:
+    rt = Runtime(chain(Lingers), rates={"src": 50.0})
+    assert rt._live["src"].deadline == 1.0 and rt._live["mid"].deadline is None
+    assert Runtime(chain(Lingers), rates={"src": 2.0})._live["src"].deadline == 5.0
+    with pytest.raises(RunError, match="deadline -1 is not a positive number"):
+        Runtime(chain(Lingers), deadlines={"mid": -1})
+    with pytest.raises(RunError, match="has no node 'nope'"):
+        Runtime(chain(Lingers), deadlines={"nope": 1.0})
