@@ -181,6 +181,7 @@ class Runtime:
             raise RunError(f"Runtime needs a Graph, got {type(graph).__name__}")
         self.graph = graph
         self.scheduler = scheduler
+        self._threaded = scheduler == "threaded"
         self.seed = seed
         self.clock: Clock = clock if clock is not None else RealClock()
         self.on_error: Policy = on_error
@@ -733,7 +734,7 @@ class Runtime:
         if live.obj is None:
             self._environment(live, job)
             self._complete(job)
-        elif self.scheduler == "threaded" and not live.inline:
+        elif self._threaded and not live.inline:
             self._inflight += 1
             self._workers[live.group].submit(job)
         else:
@@ -934,13 +935,19 @@ class Runtime:
         colour what it received when the node forwards activity."""
         busy, marks = self._busy, self._marks
         for t in variants:
-            if all(marks[p] for p in busy[t]):
+            for p in busy[t]:
+                if not marks[p]:
+                    break
+            else:
                 return t
         return None
 
     def _to_variant(self, live: Live, act: int, outputs: dict[str, Any]) -> int:
         pn = live.plan
         choice = tuple(["B" if outputs.get(p) is not None else BOTTOM for p in pn.out_ports])
+        t = self._of_this_run(pn.to_variants.get((act, choice), ()))
+        if t is not None:  # the common case, first of the keys below
+            return t
         for key in ((act, choice), (-1, choice), (act, (BOTTOM,) * len(choice))):
             t = self._of_this_run(pn.to_variants.get(key, ()))
             if t is not None and (key[1] == choice or gate_closed(pn, act)):
