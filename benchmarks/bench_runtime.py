@@ -4,7 +4,8 @@ Run with ``python benchmarks/bench_runtime.py`` (under a minute; ``--quick``: ab
 seconds; ``--rounds N``: more rounds, at least 5).  Prints:
 
 1. messages per second through a 10-node chain of trivial functions (a source, 8 stages,
-   a sink): petriflow's sequential and threaded schedulers, the same functions called
+   a sink): petriflow's sequential and threaded schedulers (and the sequential one firing
+   transition by transition, ``fused=False``), the same functions called
    directly in a Python loop, and, when they are installed, the peers streamz, RxPY
    (``reactivex``) and py_trees, each running a 10-node chain of the same trivial
    functions (a peer that is missing is skipped with a note; none is a dependency);
@@ -184,8 +185,9 @@ def _rate_of(push: Pusher, budget: float) -> float:
 class _PetriflowChain:
     """A runtime of the trivial chain; ``rate`` runs it for a budget, in messages/s."""
 
-    def __init__(self, scheduler: str) -> None:
-        self.rt = Runtime(trivial_chain(), scheduler=scheduler, record=False)  # type: ignore[arg-type]
+    def __init__(self, scheduler: str, fused: bool = True) -> None:
+        self.rt = Runtime(trivial_chain(), scheduler=scheduler, record=False,  # type: ignore[arg-type]
+                          fused=fused)
         self.rt.run(steps=5_000)  # warm up
         self.firings = 0.0
 
@@ -356,9 +358,11 @@ def _calibrate(target: float = 1e-3) -> int:
 
 def chain_section(rounds: int, budget: float) -> None:
     sequential, threaded = _PetriflowChain("sequential"), _PetriflowChain("threaded")
+    one_by_one = _PetriflowChain("sequential", fused=False)
     contenders: dict[str, Callable[[], float]] = {
         "petriflow sequential": lambda: sequential.rate(budget),
         "petriflow threaded": lambda: threaded.rate(budget),
+        "petriflow sequential, fused=False": lambda: one_by_one.rate(budget),
     }
     pushers = {"direct calls": direct_pusher()}
     for name, (module, make) in PEERS.items():

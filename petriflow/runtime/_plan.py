@@ -280,6 +280,8 @@ class Fused:
     post: tuple[int, ...]
     inner: tuple[int, ...]
     moves: tuple[tuple[int, int], ...]
+    #: ``len(seq)``, read on every firing of the step
+    size: int
 
 
 def follower(net: Net, free: list[bool], p: int) -> int:
@@ -340,5 +342,5 @@ def fused_steps(net: Net, free: list[bool], heads: list[bool],
         steps.append(Fused(tuple(seq),
                            tuple(p for t in seq for p, _ in net.post[t] if (t, p) not in inner),
                            tuple(p for _, p in sorted(inner)),
-                           tuple(m for t in seq for m in moves[t])))
+                           tuple(m for t in seq for m in moves[t]), len(seq)))
     return steps

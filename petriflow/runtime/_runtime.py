@@ -551,7 +551,7 @@ class Runtime:
                 t = sched[int(rnd() * n)] if n > 1 else sched[0]
                 step = fused_of[t]
                 if step is not None and not (fusing and (limit < 0 or
-                                                         fired + len(step.seq) <= limit)):
+                                                         fired + step.size <= limit)):
                     # the members fire next, by the loop above; disarmed meanwhile, they
                     # stay out of the enabled list as in a fused step, which keeps the
                     # list's order and so the choices the same
@@ -600,7 +600,7 @@ class Runtime:
             if step is not None:
                 if record_all is not None:
                     record_all(step.seq)
-                fired += len(step.seq)
+                fired += step.size
                 continue  # a fused step runs no hook: its members have none
             if record is not None:
                 record(t)
