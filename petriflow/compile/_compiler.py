@@ -289,7 +289,12 @@ class _Compiler:
                  outputs: Sequence[tuple[Output, list[FlatConn]]], out_conns: list[FlatConn],
                  events: Sequence[Event]) -> None:
         k, spec, a = n.id, n.spec, self.acc
-        source = not inputs
+        # a pipelined input is notified by ``ti`` (section 11); with no other input left,
+        # ``k/ni`` would notify nothing, so the node is enabled again by ``k/no`` alone,
+        # as a source is
+        taken = [f"{c.id}/nin" for _, c in inputs if c.pipelined]
+        waiting = [f"{c.id}/nin" for _, c in inputs if not c.pipelined]
+        source = not waiting
         a.place(f"{k}/enabled", "enabled", k, tokens=1)
         a.place(f"{k}/sent", "sent", k)
         if not source:
@@ -316,7 +321,7 @@ class _Compiler:
                 pre = [_name(f"{c.id}/out", col) for (_, c), col in zip(inputs, binding,
                                                                           strict=True)]
                 pre += [f"{k}/enabled", f"{k}/lock"]
-                post = [a.place(f"{k}/busy", "busy", k, b)]
+                post = [a.place(f"{k}/busy", "busy", k, b), *taken]
                 if b != BOTTOM:
                     post += self._run(k, "process").start
                 self._act_arcs(k, act, after, pre, post)
@@ -357,8 +362,7 @@ class _Compiler:
         a.transition(f"{k}/no", "no", k, None, pre,
                      [f"{k}/enabled"] + ([] if source else [f"{k}/notify"]))
         if not source:
-            a.transition(f"{k}/ni", "ni", k, None, [f"{k}/notify"],
-                         [f"{c.id}/nin" for _, c in inputs])
+            a.transition(f"{k}/ni", "ni", k, None, [f"{k}/notify"], waiting)
 
     def _skip(self, n: FlatNode, out_conns: list[FlatConn]) -> None:
         """``to`` after a ``⊥``: forward ``⊥`` everywhere, or (pruned) drop it."""
@@ -500,7 +504,9 @@ class _Compiler:
                              [f"{k}/gathered"] + [f"{d.id}/nout" for d in inner_o],
                              [f"{k}/running"])
             self._relay_to(n, inner_i)
-            nins = [] if n.iterate else [f"{d.id}/nin" for _, ds in inner_i for d in ds]
+            # a pipelined inner connection into ``*I`` was notified by ``v/to`` already
+            nins = [] if n.iterate else [f"{d.id}/nin" for _, ds in inner_i for d in ds
+                                         if not d.pipelined]
             a.transition(f"{k}/no", "no", k, None,
                          [f"{k}/sent"] + [f"{c.id}/nout" for c in outer_out],
                          [*nins, f"{k}/enabled" if source else f"{k}/notify"])
@@ -508,7 +514,7 @@ class _Compiler:
                 nouts = [] if n.iterate else [f"{d.id}/nout" for d in inner_o]
                 a.transition(f"{k}/ni", "ni", k, None, [f"{k}/notify", *nouts],
                              [f"{k}/enabled"] + [f"{c.id}/nin" for _, cs in outer_in
-                                                 for c in cs])
+                                                 for c in cs if not c.pipelined])
         for s in spec.slots:
             self._relay_pair(k, s.name, f.into(k, s.name, "outer"), f.out_of(k, s.name, "inner"))
         for e in spec.events:
@@ -519,7 +525,8 @@ class _Compiler:
         conns = [c for _, cs in outer_in for c in cs]
         for binding in itertools.product(*(self.cols[c.id] for c in conns)):
             got = {c.dst.port: col for c, col in zip(conns, binding, strict=True)}
-            post = [f"{k}/running"]
+            # a pipelined outer input is notified as the sub-graph takes it (section 11)
+            post = [f"{k}/running"] + [f"{c.id}/nin" for c in conns if c.pipelined]
             if not n.iterate:
                 for port, _ in outer_in:
                     for d in self.flat.out_of(k, port, "inner"):
@@ -542,6 +549,7 @@ class _Compiler:
                     col = got.get(port, fallback)
                     post.append(_name(f"{c.id}/in", self._carry(col, c)))
             pre = [_name(f"{d.id}/out", col) for d, col in zip(inner, binding, strict=True)]
+            post += [f"{d.id}/nin" for d in inner if d.pipelined]
             a.transition(f"{k}/to", "to", k, _label([*binding], None), [f"{k}/running", *pre],
                          post)
 

@@ -31,7 +31,8 @@ class End:
 @dataclass(frozen=True, slots=True)
 class FlatConn:
     """A connection of the flat graph; ``src_kind`` is ``output``/``event``, ``dst_kind``
-    ``input``/``slot``."""
+    ``input``/``slot``; a ``pipelined`` one is notified when its target takes the message
+    (SEMANTICS.md section 11)."""
 
     id: str
     src: End
@@ -39,6 +40,7 @@ class FlatConn:
     src_kind: str
     dst_kind: str
     active: bool
+    pipelined: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,7 +140,8 @@ def _inline(graph: Graph, prefix: str, relay: str | None, flat: FlatGraph) -> No
 
     for c in graph.connections:
         flat.conns.append(FlatConn(prefix + c.src.label + "->" + prefix + c.dst.label,
-                                   end(c.src), end(c.dst), c.src.kind, c.dst.kind, c.active))
+                                   end(c.src), end(c.dst), c.src.kind, c.dst.kind, c.active,
+                                   c.pipelined))
     for machine in graph.fsms.values():
         fid = prefix + machine.name
         flat.nodes[fid] = FlatNode(fid, "fsm", NodeSpec(machine.name, has_process=False),

@@ -61,11 +61,14 @@ class PortRef:
 
 @dataclass(frozen=True, slots=True, repr=False)
 class Connection:
-    """A connection ``src -> dst``; ``active`` ones carry activity (AFG only)."""
+    """A connection ``src -> dst``; ``active`` ones carry activity (AFG only);
+    ``pipelined`` ones notify their source as soon as the target took the message
+    (SEMANTICS.md section 11; connections into inputs only)."""
 
     src: PortRef
     dst: PortRef
     active: bool = False
+    pipelined: bool = False
 
     @property
     def id(self) -> str:
@@ -79,6 +82,7 @@ class Connection:
 
     def __repr__(self) -> str:
         extra = ", active=True" if self.active else ""
+        extra += ", pipelined=True" if self.pipelined else ""
         return f"connect({self.src!r}, {self.dst!r}{extra})"
 
 
@@ -191,14 +195,19 @@ class Graph:
 [rule: unknown-port]
     """
 
-    def __init__(self, name: str, level: Level = "sdf+") -> None:
+    def __init__(self, name: str, level: Level = "sdf+", *, pipelined: bool = False) -> None:
         if not isinstance(name, str) or not _ID.match(name):
             raise _err(f"graph name {name!r} must be an identifier", None, None, "bad-id")
         if level not in LEVELS:
             raise _err(f"graph {name!r}: level {level!r} is unknown; levels are: "
                        f"{', '.join(LEVELS)}", None, None, "level")
+        if not isinstance(pipelined, bool):
+            raise _err(f"graph {name!r}: pipelined={pipelined!r} must be True or False",
+                       None, None, "pipelined")
         self.name = name
         self.level: Level = level
+        #: the default of :meth:`connect`'s ``pipelined`` for connections into inputs
+        self.pipelined = pipelined
         self._nodes: dict[str, NodeInstance] = {}
         self._ports: dict[str, GraphPort] = {}
         self._connections: list[Connection] = []
@@ -209,7 +218,8 @@ class Graph:
         self._sync: dict[str, set[str]] = {}
 
     def __repr__(self) -> str:
-        return f"Graph({self.name!r}, level={self.level!r})"
+        extra = ", pipelined=True" if self.pipelined else ""
+        return f"Graph({self.name!r}, level={self.level!r}{extra})"
 
     # -- reading -----------------------------------------------------------------------
 
@@ -399,11 +409,15 @@ class Graph:
         return ref
 
     def connect(self, src: PortRef | str, dst: PortRef | str, *,
-                active: bool = False) -> Connection:
+                active: bool = False, pipelined: bool | None = None) -> Connection:
         """Connect an output or event ``src`` to an input or slot ``dst``.
 
-        ``active`` connections carry activity (AFG).  A refused connection leaves the graph
-        unchanged.
+        ``active`` connections carry activity (AFG).  A ``pipelined`` connection into an
+        input notifies its source as soon as the target has taken the message, not after
+        everything down-stream of the target has finished (SEMANTICS.md section 11); it
+        defaults to the graph's ``pipelined``.  A connection into a slot is never
+        pipelined: a slot notifies once its handler is done, and notifying before would let
+        messages queue on the node's lock.  A refused connection leaves the graph unchanged.
         """
         s, d = self._ref(src, "source"), self._ref(dst, "target")
         label = f"{s.label} -> {d.label}"
@@ -415,7 +429,17 @@ class Graph:
             raise _err(f"connection {label}: the target {d.label!r} is an {d.kind}; "
                        f"connections go from an output or event to an input or slot",
                        d.owner, d.port, "direction")
-        conn = Connection(s, d, bool(active))
+        if pipelined is not None and not isinstance(pipelined, bool):
+            raise _err(f"connection {label}: pipelined={pipelined!r} must be True, False or "
+                       f"None (the graph's default)", d.owner, d.port, "pipelined")
+        if pipelined and d.kind != "input":
+            raise _err(f"connection {label} goes into the slot {d.label!r} and cannot be "
+                       f"pipelined: a slot notifies once its handler is done, so a pipelined "
+                       f"slot would let events queue on the node's lock; only connections "
+                       f"into inputs are pipelined (drop pipelined=True)", d.owner, d.port,
+                       "pipelined-slot")
+        piped = (self.pipelined if pipelined is None else pipelined) and d.kind == "input"
+        conn = Connection(s, d, bool(active), piped)
         if conn.is_hybrid and not self.at_least("hfg"):
             raise _err(f"connection {label} joins an {s.kind} to a {d.kind}, a hybrid "
                        f"connection that needs level 'hfg' or 'afg'; graph {self.name!r} is "
