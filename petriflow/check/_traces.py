@@ -119,6 +119,15 @@ def _node_step(net: Net, t: int, role: str, node: str) -> str:
     return phrase
 
 
+def _pipelined(net: Net, t: int) -> str:
+    """``; notified s at once (pipelined)`` for the inputs a ``ti`` notifies itself: a
+    pipelined connection is notified when its target takes the message (section 11)."""
+    conns = [p.element or "" for p in _touched(net, net.post[t], "nin")]
+    if not conns:
+        return ""
+    return f"; notified {_names([_source_node(c) for c in conns])} at once (pipelined)"
+
+
 def _fsm_step(net: Net, t: int, role: str, fsm: str, detail: str | None) -> str | None:
     """An FSM's ``delta[...]``, ``ignore[s:c]``, ``start`` and ``enter[s]`` (section 9)."""
     def states(arcs: Sequence[tuple[int, int]]) -> str:
@@ -160,12 +169,15 @@ def _step(net: Net, t: int) -> str | None:
         if _is_event_handler(detail):
             return f"event {element} triggered (by {detail})"
         return f"slot {element} took the message of connection {detail}"
-    if role in ("ti", "to") and transition.colour is not None:
+    if role == "ti":
+        phrase = (_node_step(net, t, role, element) if transition.colour is not None
+                  else f"{element} started processing")
+        return phrase + _pipelined(net, t)
+    if role == "to" and transition.colour is not None:
         return _node_step(net, t, role, element)
     if role in ("delta", "ignore", "start", "enter"):
         return _fsm_step(net, t, role, element, detail)
     phrases = {
-        "ti": f"{element} started processing",
         "to": f"{element} processed",
         "no": f"{element} was notified",
         "ni": f"{element} notified its inputs",
