@@ -8,6 +8,8 @@
   asynchronous flow (event -> slot) is a light arc that does not; hybrid connections are
   dashed, dark where they end in an input and light where they end in a slot;
 - active connections are drawn doubly lined, as in figure 7.4;
+- pipelined connections (SEMANTICS.md section 11, not in the dissertation) have a double
+  arrowhead: the source may send its next message as soon as the target took this one;
 - graph ports are small circles ``*x``; an FSM is a box of its states (the initial one
   marked by an arrow from a dot, final ones doubly circled) with its transitions labelled
   by the events they wait for.
@@ -36,6 +38,8 @@ def _style(conn: Connection) -> dict[str, str]:
         attrs["constraint"] = "false"
     if conn.active:
         attrs["color"] = f"{colour}:invis:{colour}"
+    if conn.pipelined:
+        attrs["arrowhead"] = "normalnormal"
     return attrs
 
 
@@ -77,11 +81,12 @@ def render(graph: Graph) -> graphviz.Digraph:
         label = f"*{name}" + (" (init)" if port.init else "")
         dot.node("*" + name, graphviz.escape(label), shape="circle", width="0.3",
                  fontsize="9")
-    arcs: dict[tuple[str, str, bool, bool, bool], list[Connection]] = {}
+    arcs: dict[tuple[str, str, bool, bool, bool, bool], list[Connection]] = {}
     for c in graph.connections:
-        key = (c.src.owner, c.dst.owner, c.dst.kind == "input", c.is_hybrid, c.active)
+        key = (c.src.owner, c.dst.owner, c.dst.kind == "input", c.is_hybrid, c.active,
+               c.pipelined)
         arcs.setdefault(key, []).append(c)
-    for (src, dst, _, _, _), conns in arcs.items():
+    for (src, dst, *_), conns in arcs.items():
         attrs = _style(conns[0])
         if len(conns) > 1:
             attrs["label"] = str(len(conns))

@@ -272,3 +272,15 @@ def test_the_trace_explainer_says_who_a_pipelined_ti_notifies() -> None:
     line = explain_trace(Trace(net, (t,), net.initial))[0]
     assert "notified s" in line and "pipelined" in line
     assert describe(net, "k/ti").handler == "process"
+
+
+def test_a_drawn_graph_shows_pipelined_connections_with_a_double_arrowhead() -> None:
+    from petriflow.graph.render import render
+
+    g = Graph("mixed")
+    a, b, j = g.add(src, "a"), g.add(src, "b"), g.add(join, "j")
+    g.connect(a.out, j.x, pipelined=True)
+    g.connect(b.out, j.y)
+    source = render(g).source
+    assert "a -> j [arrowhead=normalnormal color=black]" in source
+    assert "b -> j [color=black]" in source

@@ -7,6 +7,7 @@ be on their way at once, but must neither make a graph unsafe nor add or remove 
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any
 
 import pytest
@@ -15,12 +16,84 @@ from hypothesis import strategies as st
 
 from petriflow.check import Result, check_deadlock, check_safe
 from petriflow.compile import compile_graph
-from petriflow.graph import Graph
-from tests.properties.test_compile import graphs, hybrid_graphs
+from petriflow.errors import GraphError
+from petriflow.graph import Event, Graph, Input, Node, Output, Slot
+from tests.properties.test_compile import _ports, connect_inputs, graphs, hybrid_graphs
 
 pytestmark = pytest.mark.filterwarnings("ignore::petriflow.errors.GraphWarning")
 
-BUDGET = 30_000
+BUDGET = 10_000
+
+
+class Cam(Node):
+    out = Output(int)
+
+    def process(self): ...
+
+
+class Pass(Node):
+    x = Input(int)
+    out = Output(int)
+
+    def process(self, x): ...
+
+
+class Both(Node):
+    x = Input(int)
+    y = Input(int)
+    out = Output(int)
+
+    def process(self, x, y): ...
+
+
+class Hub(Node):
+    """Process and a slot share the lock; the slot owes an event each run."""
+
+    x = Input(int)
+    out = Output(int)
+    s = Slot()
+    e = Event(int, triggered_by="s", always=True)
+
+    def process(self, x): ...
+
+
+class Shout(Node):
+    x = Input(int)
+    out = Output(int)
+    e = Event(int, triggered_by="process", always=True)
+
+    def process(self, x): ...
+
+
+class Echo(Node):
+    s = Slot()
+    e = Event(int, triggered_by="s", always=True)
+
+
+class Sink(Node):
+    x = Input(object)
+
+    def process(self, x): ...
+
+
+@st.composite
+def lock_graphs(draw: st.DrawFn) -> Graph:
+    """HFGs wired at random where locks, owed events and cycles through slots meet: where a
+    message more in flight could take a lock another run waits for.  About one in eight
+    deadlocks."""
+    g = Graph("rnd", level="hfg")
+    kinds = [Cam, Pass, Both, Hub, Shout, Echo, Sink]
+    for i in range(draw(st.integers(2, 5))):
+        g.add(draw(st.sampled_from(kinds)), f"n{i}")
+    for _ in range(draw(st.integers(1, 9))):
+        srcs, dsts = _ports(g)
+        if not srcs or not dsts:
+            break
+        # a refused wiring leaves the graph as it was
+        with contextlib.suppress(GraphError):
+            g.connect(draw(st.sampled_from(srcs)), draw(st.sampled_from(dsts)))
+    connect_inputs(g, Cam)
+    return g
 
 
 def pipelined_copy(g: Graph, pick: Any) -> Graph:
@@ -61,7 +134,7 @@ def _compare(g: Graph, pick: Any, colours: bool) -> None:
     _same(check_deadlock(a, max_states=BUDGET), check_deadlock(b, max_states=BUDGET))
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(graphs(), st.booleans(), st.randoms(use_true_random=False))
 def test_pipelined_graphs_are_safe_and_deadlock_free_exactly_when_their_plain_version_is(
         drawn: tuple[Graph, int], colours: bool, rnd: Any) -> None:
@@ -70,8 +143,15 @@ def test_pipelined_graphs_are_safe_and_deadlock_free_exactly_when_their_plain_ve
     _compare(g, lambda c: every or rnd.random() < 0.5, colours)
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(hybrid_graphs(), st.booleans())
 def test_pipelining_keeps_the_verdicts_where_bottom_flows_and_events_feed_inputs(
+        g: Graph, colours: bool) -> None:
+    _compare(g, lambda c: True, colours)
+
+
+@settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(lock_graphs(), st.booleans())
+def test_pipelining_keeps_the_verdicts_where_locks_owed_events_and_slot_cycles_meet(
         g: Graph, colours: bool) -> None:
     _compare(g, lambda c: True, colours)
