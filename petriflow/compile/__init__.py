@@ -33,6 +33,13 @@ Names beyond those SEMANTICS.md lists (all stable):
   places ``k.g/open[h]``, ``k.g/closed[h]`` (element ``k.g``) and the transition
   ``k.g/none[h]`` (role ``none``: the run triggers no member), so a run's end needs exactly
   one of "a member fired" or "none";
+- a pipelined connection ``c`` into an input of ``k`` (SEMANTICS.md section 11) gets its
+  ``c/nin`` from ``k/ti`` (every colour variant) instead of ``k/ni``; a node none of whose
+  inputs is left unpipelined has no ``k/notify`` and no ``k/ni``, and its ``k/no``
+  produces only ``k/enabled``, as a source's does.  For a sub-graph node ``v``, ``v/ti``
+  notifies its pipelined outer inputs and ``v/to`` its pipelined inner connections into
+  ``*I``; ``v/ni`` (which re-enables ``v``) and ``v/no`` leave those out.  Connections into
+  slots and FSMs are never pipelined;
 - an iterating sub-graph node ``v`` at the colour level: ``v/next`` puts a message on the
   inner connections, ``v/gather[binding]`` takes whatever colours the inner graph answers,
   and ``v/to`` always sends a message (the gathered list, maybe empty).

@@ -1,4 +1,4 @@
-"""Graph -> Petri net, exactly as SEMANTICS.md sections 1-4, 6, 8 and 9 say.
+"""Graph -> Petri net, exactly as SEMANTICS.md sections 1-4, 6, 8, 9 and 11 say.
 
 The flow level (``colours=False``) is the plain net of sections 2-4: tokens carry nothing.
 The colour level (``colours=True``) unfolds the places that carry data into colour variants
@@ -701,7 +701,7 @@ def _check_level(graph: Graph, level: Level) -> None:
 
 def compile_graph(graph: Graph, level: Level | None = None, *, colours: bool = False,
                   pruning: bool | Mapping[str, bool] = True) -> Net:
-    """The Petri net of ``graph`` (SEMANTICS.md sections 1-4, 6, 8, 9).
+    """The Petri net of ``graph`` (SEMANTICS.md sections 1-4, 6, 8, 9 and 11).
 
     Parameters
     ----------

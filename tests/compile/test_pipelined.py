@@ -11,9 +11,15 @@ import pytest
 
 from petriflow.check import (
     check_deadlock,
+    check_live,
+    check_reversible,
     check_safe,
+    explain_marking,
     explain_trace,
+    find_dead_transitions,
+    find_deadlock_por,
     prove_deadlock_free,
+    prove_live,
     prove_safe,
 )
 from petriflow.check._result import Trace
@@ -249,6 +255,9 @@ def test_bottom_is_taken_and_notified_like_a_message_and_pruning_keeps_its_rule(
     result = check_deadlock(forced)
     assert result.violated and any("r/to[⊥:pruned]" in line
                                    for line in explain_trace(result.trace))
+    assert result.trace is not None
+    told = explain_marking(forced, result.trace.final)
+    assert "node j holds its lock and waits for input on r.out->j.x" in told
 
 
 def test_activity_crosses_a_pipelined_connection_with_the_message() -> None:
@@ -284,3 +293,13 @@ def test_a_drawn_graph_shows_pipelined_connections_with_a_double_arrowhead() -> 
     source = render(g).source
     assert "a -> j [arrowhead=normalnormal color=black]" in source
     assert "b -> j [color=black]" in source
+
+
+@pytest.mark.parametrize("colours", [False, True])
+def test_every_checker_method_decides_pipelined_nets(colours: bool) -> None:
+    for g in (_chain(True), _subgraph(True)):
+        net = compile_graph(g, colours=colours)
+        assert check_deadlock(net, structural=True).holds and find_deadlock_por(net).holds
+        assert prove_deadlock_free(net).holds and prove_safe(net).holds
+        assert check_reversible(net).holds and check_live(net).holds
+        assert prove_live(net).holds and find_dead_transitions(net).holds
