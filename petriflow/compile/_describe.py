@@ -13,7 +13,7 @@ from typing import Literal
 from petriflow.errors import CompileError
 from petriflow.nets import Net, Transition
 
-__all__ = ["Term", "connection_ends", "describe"]
+__all__ = ["Term", "connection_ends", "describe", "pipelined_connections"]
 
 #: roles whose bracketed argument is a connection id (slot and relay parts)
 _CONNECTION_ARG = ("fire", "done")
@@ -132,3 +132,26 @@ def describe(net: Net, transition: int | str | Transition) -> Term:
         connection = arg[arg.index("[") + 1:-1]
     return Term(tr.name, "port", role, node=owner, port=port, handler=arg,
                 connection=connection, colour=tr.colour)
+
+
+def pipelined_connections(net: Net) -> frozenset[str]:
+    """The connections of a compiled net that are pipelined (SEMANTICS.md section 11): those
+    whose ``c/nin`` the target's ``ti`` (or a sub-graph relay's ``to``) produces.
+
+    >>> from petriflow.compile import compile_graph
+    >>> from petriflow.graph import Graph, node
+    >>> @node
+    ... def cam() -> int: ...
+    >>> @node
+    ... def show(x: int) -> None: ...
+    >>> g = Graph("demo", pipelined=True)
+    >>> _ = g.connect(g.add(cam, "cam").out, g.add(show, "show").x)
+    >>> sorted(pipelined_connections(compile_graph(g)))
+    ['cam.out->show.x']
+    """
+    found = set()
+    for p, place in enumerate(net.places):
+        if place.role == "nin" and any(net.transitions[t].role in ("ti", "to")
+                                       for t in net.producers[p]):
+            found.add(place.element or "")
+    return frozenset(found)

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from functools import partial
 from typing import Any, Literal
 
-from petriflow.compile import compile_graph
+from petriflow.compile import compile_graph, pipelined_connections
 from petriflow.errors import ContractError, GraphError, NodeError, PetriflowError, RunError
 from petriflow.graph import Graph, Output, conforms, type_name
 from petriflow.nets import Marking, Net
@@ -1365,6 +1365,18 @@ class Runtime:
                 raise RunError(f"connection {conn} goes into node {dst!r}, which is in the "
                                f"middle of an iteration ({mid[0]} is marked); change the graph "
                                f"when {dst!r} is idle", node=dst)
+        # a target between ti and ni has notified a pipelined input already, and will
+        # notify a plain one: switching would lose that notification or send it twice
+        shared = {p.element for p in old.places if p.role == "nin"}
+        for conn in sorted((pipelined_connections(old) ^ pipelined_connections(new)) & shared):
+            (_, _), (dst, _) = split_connection(conn)
+            mid = [p.name for j, p in enumerate(old.places) if marks[j] and p.element == dst
+                   and p.role in ("busy", "running", "sent", "notify")]
+            if mid:
+                raise RunError(f"connection {conn} changes whether it is pipelined while "
+                               f"node {dst!r} is in the middle of an iteration ({mid[0]} is "
+                               f"marked), so its notification would be lost or sent twice; "
+                               f"change the graph when {dst!r} is idle", node=dst)
         return carried, vals
 
     def reset_activity(self) -> None:

@@ -9,6 +9,7 @@ import time
 
 import pytest
 
+from petriflow.errors import RunError
 from petriflow.graph import Graph, node
 from petriflow.runtime import Runtime, replay
 
@@ -95,3 +96,55 @@ def test_threaded_stages_overlap_on_a_pipelined_chain_and_not_on_a_plain_one() -
             rt.close()
         peaks[pipelined] = peak[0]
     assert peaks == {False: 1, True: 3}
+
+
+@node
+def count() -> int:
+    return 1
+
+
+@node
+def step(x: int) -> int:
+    return x
+
+
+@node
+def drop(x: int) -> None:
+    return None
+
+
+def _plain_or_piped(pipelined: bool) -> Graph:
+    # the same node types in both graphs: a change keeps the nodes and their handlers
+    g = Graph("switch", pipelined=pipelined)
+    s, k, d = g.add(count, "s"), g.add(step, "k"), g.add(drop, "d")
+    g.connect(s.out, k.x)
+    g.connect(k.out, d.x)
+    return g
+
+
+@pytest.mark.parametrize("to_pipelined", [True, False])
+def test_pipelining_changes_only_while_the_target_is_between_iterations(
+        to_pipelined: bool) -> None:
+    # a target between ti and ni has notified (pipelined) or will notify (plain) its input:
+    # the other net would lose that notification or send it twice
+    refused = accepted = 0
+    for n in range(1, 40):
+        rt = Runtime(_plain_or_piped(not to_pipelined), seed=n)
+        rt.run(steps=n)
+        marked = set(rt.net.describe_marking(rt.marking))
+        mid = [k for k in ("k", "d") if marked & {f"{k}/busy[B]", f"{k}/sent", f"{k}/notify"}]
+        before = rt.marking
+        try:
+            rt.change(_plain_or_piped(to_pipelined))
+        except RunError as error:
+            refused += 1
+            assert error.node in mid and "pipelined" in str(error)
+            assert rt.marking == before
+            continue
+        accepted += 1
+        assert not mid
+        rt.run(steps=400)
+        assert all(x <= 1 for x in rt.marking)
+        assert rt.profile()["d"].count > 10
+        assert replay(rt.nets, rt.record) == rt.marking
+    assert refused and accepted
