@@ -137,6 +137,9 @@ def main(argv: Sequence[str] | None = None) -> None:
           f"{IDEAL:.1f})")
     for name, values in results.items():
         print(f"  {name:24s} {spread(values)}")
+    # a window counts whole messages, one that began before it included
+    print(f"  (each figure counts whole messages in a {seconds:g} s window: "
+          f"+-{1 / seconds:.1f} messages/s)")
     ratios = [p / q for p, q in zip(results["pipelined, threaded"], results["plain, threaded"],
                                     strict=True)]
     print(f"pipelined / plain, threaded: x{statistics.median(ratios):.2f} (range "

@@ -177,6 +177,10 @@ def _graph_spec(graph: Graph, iterate: bool) -> NodeSpec:
 class Graph:
     """A dataflow graph at level ``"sdf+"``, ``"hfg"`` or ``"afg"``, validated as it is built.
 
+    ``pipelined=True`` makes every connection into an input pipelined unless
+    :meth:`connect` says otherwise (SEMANTICS.md section 11): a node is notified as soon as
+    its message was taken, so a chain runs at the pace of its slowest stage.
+
     >>> from petriflow.graph import Input, Node, Output
     >>> class Source(Node):
     ...     out = Output(int)
