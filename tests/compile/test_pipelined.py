@@ -303,3 +303,38 @@ def test_every_checker_method_decides_pipelined_nets(colours: bool) -> None:
         assert prove_deadlock_free(net).holds and prove_safe(net).holds
         assert check_reversible(net).holds and check_live(net).holds
         assert prove_live(net).holds and find_dead_transitions(net).holds
+
+
+class Lists(Node):
+    out = Output(list[int], emits="maybe")
+
+    def process(self): ...
+
+
+@node
+def take(x: list[int]) -> None: ...
+
+
+@pytest.mark.parametrize("colours", [False, True])
+def test_an_iterating_subgraph_pipelined_inside_and_out_gathers_as_before(
+        colours: bool) -> None:
+    inner = Graph("inner", level="hfg", pipelined=True)
+    x, y = inner.add_input("x", int), inner.add_output("y", int)
+    n = inner.add(stage, "n")
+    inner.connect(x, n.x)
+    inner.connect(n.out, y)
+    g = Graph("it", level="hfg", pipelined=True)
+    s, v, d = g.add(Lists, "s"), g.add(inner, "v", iterate=True), g.add(take, "d")
+    g.connect(s.out, v.x)
+    g.connect(v.y, d.x)
+    net = compile_graph(g, colours=colours)
+    cin, di, do = "s.out->v.x", "v:*x->v:n.x", "v:n.out->v:*y"
+    ti = [t.name for t in net.transitions if (t.logical or t.name) == "v/ti"]
+    assert ti and all(f"{cin}/nin" in arcs(net, t)[1] for t in ti)
+    # gather already notifies the inner answer at once; resume waits for n to take it
+    assert all(f"{do}/nin" in arcs(net, t.name)[1] for t in net.transitions
+               if (t.logical or t.name) == "v/gather")
+    assert f"{di}/nout" in arcs(net, "v/resume")[0]
+    assert f"{di}/nin" in arcs(net, next(t.name for t in net.transitions
+                                         if (t.logical or t.name) == "v:n/ti"))[1]
+    assert check_deadlock(net).holds and check_safe(net).holds
