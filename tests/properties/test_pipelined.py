@@ -11,14 +11,20 @@ import contextlib
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from petriflow.check import Result, check_deadlock, check_safe
 from petriflow.compile import compile_graph
 from petriflow.errors import GraphError
 from petriflow.graph import Event, Graph, Input, Node, Output, Slot
-from tests.properties.test_compile import _ports, connect_inputs, graphs, hybrid_graphs
+from tests.properties.test_compile import (
+    _figure_3_17_hybrid,
+    _ports,
+    connect_inputs,
+    graphs,
+    hybrid_graphs,
+)
 
 pytestmark = pytest.mark.filterwarnings("ignore::petriflow.errors.GraphWarning")
 
@@ -155,3 +161,16 @@ def test_pipelining_keeps_the_verdicts_where_bottom_flows_and_events_feed_inputs
 def test_pipelining_keeps_the_verdicts_where_locks_owed_events_and_slot_cycles_meet(
         g: Graph, colours: bool) -> None:
     _compare(g, lambda c: True, colours)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(hybrid_graphs())
+@example(_figure_3_17_hybrid())
+def test_default_pruning_never_deadlocks_a_pipelined_graph_that_is_deadlock_free_without(
+        g: Graph) -> None:
+    piped = pipelined_copy(g, lambda c: True)
+    plain = check_deadlock(compile_graph(piped, colours=True, pruning=False),
+                           max_states=BUDGET)
+    pruned = check_deadlock(compile_graph(piped, colours=True), max_states=BUDGET)
+    if plain.holds:
+        assert not pruned.violated, pruned.trace
