@@ -33,13 +33,21 @@ Names beyond those SEMANTICS.md lists (all stable):
   places ``k.g/open[h]``, ``k.g/closed[h]`` (element ``k.g``) and the transition
   ``k.g/none[h]`` (role ``none``: the run triggers no member), so a run's end needs exactly
   one of "a member fired" or "none";
+- a pipelined connection ``c`` into an input of ``k`` (SEMANTICS.md section 11) gets its
+  ``c/nin`` from ``k/ti`` (every colour variant) instead of ``k/ni``; a node none of whose
+  inputs is left unpipelined has no ``k/notify`` and no ``k/ni``, and its ``k/no``
+  produces only ``k/enabled``, as a source's does.  For a sub-graph node ``v``, ``v/ti``
+  notifies its pipelined outer inputs and ``v/to`` its pipelined inner connections into
+  ``*I``; ``v/ni`` (which re-enables ``v``) and ``v/no`` leave those out.  Connections into
+  slots and FSMs are never pipelined;
 - an iterating sub-graph node ``v`` at the colour level: ``v/next`` puts a message on the
   inner connections, ``v/gather[binding]`` takes whatever colours the inner graph answers,
   and ``v/to`` always sends a message (the gathered list, maybe empty).
 
 :func:`describe` reads any compiled transition back as a :class:`Term` (node, port,
-handler run, connection), and :func:`connection_ends` splits a connection id, so that no
-caller parses names.
+handler run, connection), :func:`connection_ends` splits a connection id, and
+:func:`pipelined_connections` names the pipelined connections of a net, so that no caller
+parses names.
 
 Colour level: place variants are ``p[B]``, ``p[⊥]``, ``p[B+]``, ``p[B-]``, ``p[E]``,
 ``p[E+]``, ``p[E-]`` and ``k/busy[B]`` (``fk`` runs) or ``k/busy[⊥]`` (skipped).  A
@@ -52,9 +60,10 @@ events fired by ``process`` are ``k.e/fire[process][B+;active]``.
 """
 
 from petriflow.compile._compiler import compile_graph
-from petriflow.compile._describe import Term, connection_ends, describe
+from petriflow.compile._describe import Term, connection_ends, describe, pipelined_connections
 from petriflow.compile._fsm_afg import FsmMapping, fsm_afg_mapping, fsm_to_afg
 from petriflow.compile._pruning import PruningInfo, analyse_pruning
 
 __all__ = ["FsmMapping", "PruningInfo", "Term", "analyse_pruning", "compile_graph",
-           "connection_ends", "describe", "fsm_afg_mapping", "fsm_to_afg"]
+           "connection_ends", "describe", "fsm_afg_mapping", "fsm_to_afg",
+           "pipelined_connections"]

@@ -33,11 +33,14 @@ GRAPH_PORT_KINDS: Mapping[str, PortKind] = MappingProxyType(
 
 @dataclass(frozen=True, slots=True, repr=False)
 class Connection:
-    """A connection ``src -> dst``; ``active`` ones carry activity (AFG only)."""
+    """A connection ``src -> dst``; ``active`` ones carry activity (AFG only);
+    ``pipelined`` ones notify their source as soon as the target took the message
+    (SEMANTICS.md section 11; connections into inputs only)."""
 
     src: PortRef
     dst: PortRef
     active: bool = False
+    pipelined: bool = False
 
     @property
     def id(self) -> str:
@@ -51,6 +54,7 @@ class Connection:
 
     def __repr__(self) -> str:
         extra = ", active=True" if self.active else ""
+        extra += ", pipelined=True" if self.pipelined else ""
         return f"connect({self.src!r}, {self.dst!r}{extra})"
 
 
@@ -145,6 +149,10 @@ def _graph_spec(graph: Graph, iterate: bool) -> NodeSpec:
 class Graph:
     """A dataflow graph at level ``"sdf+"``, ``"hfg"`` or ``"afg"``, validated as it is built.
 
+    ``pipelined=True`` makes every connection into an input pipelined unless
+    :meth:`connect` says otherwise (SEMANTICS.md section 11): a node is notified as soon as
+    its message was taken, so a chain runs at the pace of its slowest stage.
+
     >>> from petriflow.graph import Input, Node, Output
     >>> class Source(Node):
     ...     out = Output(int)
@@ -163,14 +171,19 @@ class Graph:
 [rule: unknown-port]
     """
 
-    def __init__(self, name: str, level: Level = "sdf+") -> None:
+    def __init__(self, name: str, level: Level = "sdf+", *, pipelined: bool = False) -> None:
         if not isinstance(name, str) or not _ID.match(name):
             raise _err(f"graph name {name!r} must be an identifier", None, None, "bad-id")
         if level not in LEVELS:
             raise _err(f"graph {name!r}: level {level!r} is unknown; levels are: "
                        f"{', '.join(LEVELS)}", None, None, "level")
+        if not isinstance(pipelined, bool):
+            raise _err(f"graph {name!r}: pipelined={pipelined!r} must be True or False",
+                       None, None, "pipelined")
         self.name = name
         self.level: Level = level
+        #: the default of :meth:`connect`'s ``pipelined`` for connections into inputs
+        self.pipelined = pipelined
         self._nodes: dict[str, NodeInstance] = {}
         self._ports: dict[str, GraphPort] = {}
         self._connections: list[Connection] = []
@@ -181,7 +194,8 @@ class Graph:
         self._sync: dict[str, set[str]] = {}
 
     def __repr__(self) -> str:
-        return f"Graph({self.name!r}, level={self.level!r})"
+        extra = ", pipelined=True" if self.pipelined else ""
+        return f"Graph({self.name!r}, level={self.level!r}{extra})"
 
     def _repr_mimebundle_(self, include: object = None, exclude: object = None) -> dict[str, str]:
         """A notebook shows the drawing (:func:`petriflow.graph.render.render`), or a text
@@ -382,11 +396,15 @@ class Graph:
         return ref
 
     def connect(self, src: PortRef | str, dst: PortRef | str, *,
-                active: bool = False) -> Connection:
+                active: bool = False, pipelined: bool | None = None) -> Connection:
         """Connect an output or event ``src`` to an input or slot ``dst``.
 
-        ``active`` connections carry activity (AFG).  A refused connection leaves the graph
-        unchanged.
+        ``active`` connections carry activity (AFG).  A ``pipelined`` connection into an
+        input notifies its source as soon as the target has taken the message, not after
+        everything down-stream of the target has finished (SEMANTICS.md section 11); it
+        defaults to the graph's ``pipelined``.  A connection into a slot is never
+        pipelined: a slot notifies once its handler is done, and notifying before would let
+        messages queue on the node's lock.  A refused connection leaves the graph unchanged.
         """
         s, d = self._ref(src, "source"), self._ref(dst, "target")
         label = f"{s.label} -> {d.label}"
@@ -398,7 +416,17 @@ class Graph:
             raise _err(f"connection {label}: the target {d.label!r} is an {d.kind}; "
                        f"connections go from an output or event to an input or slot",
                        d.owner, d.port, "direction")
-        conn = Connection(s, d, bool(active))
+        if pipelined is not None and not isinstance(pipelined, bool):
+            raise _err(f"connection {label}: pipelined={pipelined!r} must be True, False or "
+                       f"None (the graph's default)", d.owner, d.port, "pipelined")
+        if pipelined and d.kind != "input":
+            raise _err(f"connection {label} goes into the slot {d.label!r} and cannot be "
+                       f"pipelined: a slot notifies once its handler is done, so a pipelined "
+                       f"slot would let events queue on the node's lock; only connections "
+                       f"into inputs are pipelined (drop pipelined=True)", d.owner, d.port,
+                       "pipelined-slot")
+        piped = (self.pipelined if pipelined is None else pipelined) and d.kind == "input"
+        conn = Connection(s, d, bool(active), piped)
         if conn.is_hybrid and not self.at_least("hfg"):
             raise _err(f"connection {label} joins an {s.kind} to a {d.kind}, a hybrid "
                        f"connection that needs level 'hfg' or 'afg'; graph {self.name!r} is "

@@ -14,6 +14,8 @@
   asynchronous flow (event -> slot) is a light arc that does not; hybrid connections are
   dashed, dark where they end in an input and light where they end in a slot;
 - active connections are drawn doubly lined, as in figure 7.4;
+- pipelined connections (SEMANTICS.md section 11, not in the dissertation) have a double
+  arrowhead: the source may send its next message as soon as the target took this one;
 - graph ports are small circles ``*x``; an FSM is a box of its states (the initial one
   marked by an arrow from a dot, final ones doubly circled) with its transitions labelled
   by the events they wait for;
@@ -54,6 +56,8 @@ def _style(conn: Connection) -> dict[str, str]:
         attrs["constraint"] = "false"
     if conn.active:
         attrs["color"] = f"{colour}:invis:{colour}"
+    if conn.pipelined:
+        attrs["arrowhead"] = "normalnormal"
     return attrs
 
 
@@ -142,6 +146,9 @@ def _legend(dot: graphviz.Digraph, graph: Graph, ports: bool) -> None:
         kinds.append(("output → slot (hybrid)", {"color": _LIGHT, "style": "dashed"}))
     if any(active for _, _, active in present):
         kinds.append(("active connection", {"color": f"{_DARK}:invis:{_DARK}"}))
+    if any(c.pipelined for c in graph.connections):
+        kinds.append(("pipelined: notified when taken", {"color": _DARK,
+                                                         "arrowhead": "normalnormal"}))
     if graph.fsms:
         kinds.append(("FSM state entry → slot", {"color": _LIGHT, "style": "dotted"}))
     with dot.subgraph(name="cluster_legend") as box:
@@ -231,7 +238,7 @@ def render(graph: Graph, *, ports: bool = True, legend: bool = True,
     for c in graph.connections:
         key: tuple[str, ...] = (c.id,) if ports else (
             c.src.owner, c.dst.owner, str(c.dst.kind == "input"), str(c.is_hybrid),
-            str(c.active))
+            str(c.active), str(c.pipelined))
         arcs.setdefault(key, []).append(c)
     for conns in arcs.values():
         attrs = _style(conns[0])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from petriflow.compile import pipelined_connections
 from petriflow.errors import RunError
 from petriflow.nets import Net
 from petriflow.runtime._plan import BOTTOM, split_connection
@@ -56,4 +57,16 @@ def carry(old: Net, marks: list[int], old_vals: list[Any], new: Net,
             raise RunError(f"connection {conn} goes into node {dst!r}, which is in the "
                            f"middle of an iteration ({mid[0]} is marked); change the graph "
                            f"when {dst!r} is idle", node=dst)
+    # a target between ti and ni has notified a pipelined input already, and will
+    # notify a plain one: switching would lose that notification or send it twice
+    shared = {p.element for p in old.places if p.role == "nin"}
+    for conn in sorted((pipelined_connections(old) ^ pipelined_connections(new)) & shared):
+        (_, _), (dst, _) = split_connection(conn)
+        mid = [p.name for j, p in enumerate(old.places) if marks[j] and p.element == dst
+               and p.role in ("busy", "running", "sent", "notify")]
+        if mid:
+            raise RunError(f"connection {conn} changes whether it is pipelined while "
+                           f"node {dst!r} is in the middle of an iteration ({mid[0]} is "
+                           f"marked), so its notification would be lost or sent twice; "
+                           f"change the graph when {dst!r} is idle", node=dst)
     return carried, vals
