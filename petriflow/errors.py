@@ -19,6 +19,7 @@ __all__ = [
     "CheckError",
     "CompileError",
     "ContractError",
+    "DeployError",
     "ExportError",
     "FiringError",
     "GraphError",
@@ -27,6 +28,7 @@ __all__ = [
     "NetError",
     "NodeError",
     "ParameterError",
+    "PartError",
     "PetriflowError",
     "PetriflowWarning",
     "PnmlError",
@@ -230,3 +232,28 @@ class SimError(PetriflowError, ValueError):
     def __init__(self, message: str, *, element: str | None = None) -> None:
         super().__init__(message)
         self.element = element
+
+
+class DeployError(PetriflowError, ValueError):
+    """A graph cannot be deployed as given: a parts map that misses, repeats or invents a
+    node, or a split that would cut through a place.  ``node``, ``part`` and ``place`` name
+    the element at fault (or are ``None``)."""
+
+    def __init__(self, message: str, *, node: str | None = None, part: str | None = None,
+                 place: str | None = None) -> None:
+        super().__init__(message)
+        self.node = node
+        self.part = part
+        self.place = place
+
+
+class PartError(RunError):
+    """A deployed part failed, or another part it waits for died or stopped answering:
+    ``part`` names the part at fault and ``connection`` the connection it was waited on
+    (or is ``None``)."""
+
+    def __init__(self, message: str, *, part: str | None = None,
+                 connection: str | None = None) -> None:
+        super().__init__(message)
+        self.part = part
+        self.connection = connection

@@ -1,0 +1,334 @@
+"""One part of a deployed graph: petriflow's runtime over the part's share of the net.
+
+The part builds the whole graph's :class:`~petriflow.runtime.Runtime` (the one compiled
+net) and keeps only its share of the marking: places another part takes are emptied at
+the start, so the transitions of other parts are never enabled here.  When one of its own
+transitions puts a token on a place another part takes (a connection's ``c/buf[...]`` or
+``c/nback``: see :mod:`petriflow.deploy._partition`), the token leaves the local marking
+and goes, with its message, on the link's dora output; a token that arrives on a link's
+dora input is put on its place.  So the parts together play the token game of the one
+net, and each part's record is its own firing sequence of it.
+
+A control output ``ctl`` goes to every other part: ``end`` (this part ends, and why) and,
+while the part's token game runs, a beat every quarter of ``answer_timeout``.  A part ends
+when its ``duration`` or ``steps`` is up, when dora stops the dataflow, or when another
+part ends; it fails with :class:`~petriflow.errors.PartError` when a node fails here, when
+dora reports another part failed (``NODE_FAILED``), when another part's control input
+closes without its ``end``, or when another part sends nothing for ``answer_timeout``
+seconds.  Either way it writes its record before it exits.
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+import sys
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from petriflow.deploy._codec import decode, encode, message_types
+from petriflow.deploy._partition import Link, Partition
+from petriflow.errors import PartError, PetriflowError, RunError
+from petriflow.graph import Graph, conforms, type_name
+from petriflow.runtime import Runtime, save_record
+
+__all__ = ["PartOutcome", "Share", "run_part"]
+
+#: firings per slice of the token game between two looks at the dora event stream
+_SLICE = 256
+#: seconds of the runtime's clock a slice runs when the part has rated sources (their
+#: timers would otherwise keep the slice from returning to the event stream)
+_TIMED_SLICE = 0.01
+#: payloads up to this many bytes go by ``send_output``; larger ones are written once
+#: into dora's shared memory by ``send_output_raw``
+_RAW_FROM = 1 << 16
+
+
+@dataclass(frozen=True, slots=True)
+class PartOutcome:
+    """How a part's run ended: ``reason`` and the part's own ``firings``."""
+
+    part: str
+    reason: str
+    firings: int
+
+
+class Share:
+    """A :class:`Runtime` restricted to one part's share of the net.
+
+    ``send(link, index, value)`` is called for each token that leaves for another part
+    (``index`` into ``link.places``); :meth:`receive` puts an arriving token on its place.
+    """
+
+    def __init__(self, graph: Graph, split: Partition, part: str,
+                 send: Callable[[Link, int, Any], None], *, seed: int = 0) -> None:
+        if part not in split.parts:
+            raise PartError(f"graph {graph.name!r} has no part {part!r}; its parts are: "
+                            f"{', '.join(split.parts)}", part=part)
+        self.part = part
+        self.split = split
+        self.rt = rt = Runtime(graph, seed=seed)
+        net = rt.net
+        if net.name != split.net.name or len(net.places) != len(split.net.places):
+            raise AssertionError("the runtime compiled another net than the partition's")
+        mine = set(split.parts[part])
+        for p, owner in enumerate(split.place_part):
+            if owner != part and rt._marks[p]:
+                rt._set_tokens(p, 0)
+        # a foreign rated source would wake this part's token game for nothing
+        rt._timers[:] = [x for x in rt._timers if x[2] in mine]
+        heapq.heapify(rt._timers)
+        self._send = send
+        self.types = message_types(graph)
+        self.inbound: dict[str, tuple[Link, list[int], list[Any]]] = {}
+        ports = {c.id: c.dst.type for c in _connections(graph)}
+        for link in split.links_into(part):
+            idx = [net.place_index[name] for name in link.places]
+            self.inbound[link.id] = (link, idx, [ports.get(link.connection) for _ in idx])
+        outgoing: dict[int, list[tuple[int, Link, int]]] = {}
+        for link in split.links_from(part):
+            for i, name in enumerate(link.places):
+                p = net.place_index[name]
+                for t in net.producers[p]:
+                    if split.transition_part[t] == part:
+                        outgoing.setdefault(t, []).append((p, link, i))
+        for t, sends in outgoing.items():
+            rt._hooks[t] = self._sender(rt._hooks[t], tuple(sends))
+
+    def _sender(self, hook: Callable[[int], None] | None,
+                sends: tuple[tuple[int, Link, int], ...]) -> Callable[[int], None]:
+        rt = self.rt
+        vals, places = rt._vals, rt.net.places
+
+        def send(t: int) -> None:
+            if hook is not None:
+                hook(t)
+            for p, link, i in sends:
+                if rt._marks[p]:
+                    value = None if places[p].colour in (None, "⊥") else vals[p]
+                    rt._set_tokens(p, 0)
+                    self._send(link, i, value)
+        return send
+
+    def receive(self, link_id: str, index: int, value: Any) -> None:
+        """Put the token of ``link_id``'s ``index``-th place on it, with ``value``."""
+        entry = self.inbound.get(link_id)
+        if entry is None or not 0 <= index < len(entry[1]):
+            raise PartError(f"part {self.part!r} got a token on {link_id!r}[{index}], which "
+                            f"is no link into it", part=self.part)
+        link, idx, types = entry
+        p = idx[index]
+        place = self.rt.net.places[p]
+        if place.colour not in (None, "⊥") and types[index] is not None \
+                and not conforms(value, types[index]):
+            raise PartError(f"connection {link.connection!r} delivered a "
+                            f"{type(value).__name__} to part {self.part!r}, but its port "
+                            f"takes {type_name(types[index])}", part=link.source,
+                            connection=link.connection)
+        if self.rt._marks[p]:
+            raise PartError(f"place {place.name!r} got a second token from part "
+                            f"{link.source!r}: the two parts do not run the same net",
+                            part=link.source, connection=link.connection)
+        self.rt._vals[p] = value
+        self.rt._set_tokens(p, 1)
+
+    @property
+    def timed(self) -> bool:
+        """Whether a rated source of this part waits for its clock."""
+        return bool(self.rt._timers)
+
+
+def _connections(graph: Graph) -> list[Any]:
+    return list(graph.connections)
+
+
+def _payload(event: Mapping[str, Any]) -> memoryview:
+    value = event["value"]
+    if value is None or len(value) == 0:
+        return memoryview(b"")
+    array = value.to_numpy(zero_copy_only=True) if hasattr(value, "to_numpy") else value
+    return np.ascontiguousarray(array, dtype=np.uint8).data
+
+
+class _Peers:
+    """What this part knows of the others: when each last spoke, which have ended."""
+
+    def __init__(self, split: Partition, part: str, timeout: float) -> None:
+        self.split = split
+        self.part = part
+        self.timeout = timeout
+        now = time.monotonic()
+        self.heard = {q: now for q in split.parts if q != part}
+        self.ended: dict[str, str] = {}
+
+    def waits_on(self, peer: str) -> str:
+        links = [k.connection for k in self.split.links_into(self.part) if k.source == peer]
+        links += [k.connection for k in self.split.links_from(self.part) if k.target == peer]
+        return ", ".join(dict.fromkeys(links)) or "(no connection: control only)"
+
+    def first_connection(self, peer: str) -> str | None:
+        for k in (*self.split.links_into(self.part), *self.split.links_from(self.part)):
+            if peer in (k.source, k.target):
+                return k.connection
+        return None
+
+    def silent(self) -> str | None:
+        now = time.monotonic()
+        for q, at in self.heard.items():
+            if q not in self.ended and now - at > self.timeout:
+                return q
+        return None
+
+
+def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | None = None,
+             duration: float | None = None, steps: int | None = None,
+             answer_timeout: float = 10.0, seed: int = 0,
+             node: Any = None) -> PartOutcome:
+    """Run ``part`` of ``split`` as a dora node until the run ends; write its record.
+
+    ``node`` is the dora node (default: ``dora.Node()``, as inside ``dora run``).  Raises
+    :class:`~petriflow.errors.PartError` naming the part at fault and the connection when
+    another part died or went silent, and the node's own error when one of this part's
+    nodes failed.
+    """
+    # the graph is built and compiled before the dora node registers, so that dora's
+    # start barrier covers it and no part waits for another one's imports
+    share = Share(graph, split, part, lambda *a: None, seed=seed)
+    if node is None:
+        from dora import Node  # the extra: imported only where a part runs
+
+        node = Node()
+    share._send = lambda link, index, value: _send(node, share.types, link, index, value)
+    peers = _Peers(split, part, answer_timeout)
+    beat_every = answer_timeout / 4
+    last_beat = 0.0
+    rt = share.rt
+    began = time.monotonic()
+    deadline = None if duration is None else began + duration
+    reason = "stopped"
+    error: PetriflowError | None = None
+    try:
+        while True:
+            now = time.monotonic()
+            if now - last_beat >= beat_every:
+                node.send_output("ctl", b"", {"kind": "beat"})
+                last_beat = now
+            if deadline is not None and now >= deadline:
+                reason = "duration"
+                break
+            left = None if steps is None else steps - rt.steps
+            if left is not None and left <= 0:
+                reason = "steps"
+                break
+            chunk = _SLICE if left is None else min(_SLICE, left)
+            report = rt.run(steps=chunk, duration=_TIMED_SLICE if share.timed else None)
+            idle = report.reason == "dead" or (report.reason == "duration" and not report.steps)
+            wait = 0.0
+            if idle:
+                wait = min(beat_every, 0.05 if share.timed else beat_every)
+                if deadline is not None:
+                    wait = max(0.0, min(wait, deadline - time.monotonic()))
+            ended = _events(node, share, peers, wait)
+            if ended is not None:
+                reason = ended
+                break
+            silent = peers.silent()
+            if silent is not None:
+                raise PartError(f"part {silent!r} has not answered for {answer_timeout:g} s "
+                                f"(part {part!r} waits on {peers.waits_on(silent)})",
+                                part=silent, connection=peers.first_connection(silent))
+    except PetriflowError as failure:
+        error = failure
+        reason = "error"
+    finally:
+        message = "" if error is None else str(error)
+        # a part that has ended reads no more: a message to it would wait for its exit
+        if any(q not in peers.ended for q in peers.heard):
+            try:
+                node.send_output("ctl", json.dumps({"reason": reason,
+                                                    "error": message}).encode(),
+                                 {"kind": "end"})
+            except Exception as failure:  # the dataflow is going down: the record matters
+                print(f"petriflow part {part!r}: could not tell the others it ends: "
+                      f"{failure}", file=sys.stderr)
+        if record is not None:
+            Path(record).parent.mkdir(parents=True, exist_ok=True)
+            save_record(rt.record, record)
+    if error is not None:
+        raise error
+    return PartOutcome(part, reason, rt.steps)
+
+
+def _send(node: Any, types: Mapping[str, type], link: Link, index: int, value: Any) -> None:
+    meta = {"i": index}
+    if value is None:
+        node.send_output(link.id, b"", meta)
+        return
+    total, pieces = encode(value, types)
+    if total < _RAW_FROM:
+        buf = bytearray(total)
+        for at, piece in pieces:
+            buf[at:at + piece.nbytes] = piece
+        node.send_output(link.id, bytes(buf), meta)
+        return
+    sample = node.send_output_raw(link.id, total, meta)
+    view = sample.as_memoryview()
+    for at, piece in pieces:
+        view[at:at + piece.nbytes] = piece
+    view.release()
+    sample.send()
+
+
+def _events(node: Any, share: Share, peers: _Peers, wait: float) -> str | None:
+    """Take what arrived (waiting up to ``wait`` seconds for the first); the reason the
+    run ends, or ``None``."""
+    first = node.next(timeout=wait) if wait > 0 else None
+    events = ([first] if first is not None else []) + list(node.drain())
+    for event in events:
+        kind = event["type"]
+        if kind == "INPUT":
+            ident = event["id"]
+            meta = event.get("metadata") or {}
+            if ident.startswith("ctl_"):
+                peer = ident[4:]
+                peers.heard[peer] = time.monotonic()
+                if meta.get("kind") == "end":
+                    info = json.loads(bytes(_payload(event)) or b"{}")
+                    peers.ended[peer] = info.get("reason", "")
+                    if info.get("error"):
+                        raise PartError(f"part {peer!r} failed: {info['error']} (part "
+                                        f"{share.part!r} waits on {peers.waits_on(peer)})",
+                                        part=peer, connection=peers.first_connection(peer))
+                    return f"part {peer!r} ended ({info.get('reason', '')})"
+                continue
+            link = share.inbound.get(ident)
+            if link is None:
+                raise PartError(f"part {share.part!r} got input {ident!r}, which is no link "
+                                f"of its", part=share.part)
+            peers.heard[link[0].source] = time.monotonic()
+            data = _payload(event)
+            try:
+                value = decode(data, share.types) if len(data) else None
+            except RunError as error:
+                raise PartError(f"connection {link[0].connection!r} from part "
+                                f"{link[0].source!r}: {error}", part=link[0].source,
+                                connection=link[0].connection) from None
+            share.receive(ident, int(meta.get("i", 0)), value)
+        elif kind == "NODE_FAILED" or (kind == "INPUT_CLOSED"
+                                       and str(event.get("id", "")).startswith("ctl_")):
+            ident = str(event.get("id", ""))
+            peer = ident[4:] if ident.startswith("ctl_") else ident
+            if peer in peers.ended:
+                continue
+            peers.ended[peer] = "died"
+            raise PartError(f"part {peer!r} died (dora: {kind}); part {share.part!r} "
+                            f"stops: it waits on {peers.waits_on(peer)}", part=peer,
+                            connection=peers.first_connection(peer))
+        elif kind == "STOP":
+            return "stopped by dora"
+    return None
