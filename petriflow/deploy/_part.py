@@ -47,6 +47,8 @@ _TIMED_SLICE = 0.01
 #: payloads up to this many bytes go by ``send_output``; larger ones are written once
 #: into dora's shared memory by ``send_output_raw``
 _RAW_FROM = 1 << 16
+#: seconds a part waits for another's first message beyond ``answer_timeout``
+STARTUP_GRACE = 5.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,11 +167,16 @@ class _Peers:
         now = time.monotonic()
         self.heard = {q: now for q in split.parts if q != part}
         self.ended: dict[str, str] = {}
+        self.spoke: set[str] = set()
+
+    def hear(self, peer: str) -> None:
+        self.heard[peer] = time.monotonic()
+        self.spoke.add(peer)
 
     def waits_on(self, peer: str) -> str:
         links = [k.connection for k in self.split.links_into(self.part) if k.source == peer]
         links += [k.connection for k in self.split.links_from(self.part) if k.target == peer]
-        return ", ".join(dict.fromkeys(links)) or "(no connection: control only)"
+        return ", ".join(dict.fromkeys(links)) or f"no connection of {peer!r}, only the run"
 
     def first_connection(self, peer: str) -> str | None:
         for k in (*self.split.links_into(self.part), *self.split.links_from(self.part)):
@@ -180,7 +187,10 @@ class _Peers:
     def silent(self) -> str | None:
         now = time.monotonic()
         for q, at in self.heard.items():
-            if q not in self.ended and now - at > self.timeout:
+            # dora sets a link up with its first message (most of a second): a peer not
+            # heard yet gets STARTUP_GRACE more
+            allowed = self.timeout + (0.0 if q in self.spoke else STARTUP_GRACE)
+            if q not in self.ended and now - at > allowed:
                 return q
         return None
 
@@ -296,7 +306,7 @@ def _events(node: Any, share: Share, peers: _Peers, wait: float) -> str | None:
             meta = event.get("metadata") or {}
             if ident.startswith("ctl_"):
                 peer = ident[4:]
-                peers.heard[peer] = time.monotonic()
+                peers.hear(peer)
                 if meta.get("kind") == "end":
                     info = json.loads(bytes(_payload(event)) or b"{}")
                     peers.ended[peer] = info.get("reason", "")
@@ -310,7 +320,7 @@ def _events(node: Any, share: Share, peers: _Peers, wait: float) -> str | None:
             if link is None:
                 raise PartError(f"part {share.part!r} got input {ident!r}, which is no link "
                                 f"of its", part=share.part)
-            peers.heard[link[0].source] = time.monotonic()
+            peers.hear(link[0].source)
             data = _payload(event)
             try:
                 value = decode(data, share.types) if len(data) else None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import signal
@@ -84,3 +85,28 @@ def test_killing_one_of_three_parts_stops_the_others_naming_it(tmp_path, dora_ru
     # share missing: the survivors' records alone replay up to their last firing
     records = [tmp_path / "records" / f"{p}.json" for p in ("head", "tail")]
     assert all(r.exists() for r in records)
+
+
+def test_a_part_that_stops_answering_is_named_after_the_timeout(tmp_path, dora_run):
+    out = tmp_path / "sink.txt"
+    dataflow = deploy(CHAIN, 'head = ["source"]\nmiddle = ["double", "as_array"]\n'
+                      'tail = ["sink"]\n', tmp_path, "--duration", "60",
+                      "--answer-timeout", "5", "--env", f"PETRIFLOW_TEST_OUT={out}")
+    dora_run.start(dataflow)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (out.exists() and len(out.read_text()) > 50):
+        time.sleep(0.1)
+    pids = _pids(dora_run.output())
+    os.kill(pids["middle"], signal.SIGSTOP)  # alive, but silent (teardown kills it)
+    stopped = time.monotonic()
+    while time.monotonic() - stopped < 20 and (_alive(pids["head"]) or _alive(pids["tail"])):
+        time.sleep(0.02)
+    took = time.monotonic() - stopped
+    assert 5.0 <= took < 10.0, f"the others stopped {took:.2f} s after the part went silent"
+    with contextlib.suppress(ProcessLookupError):  # dora may have ended it already
+        os.kill(pids["middle"], signal.SIGKILL)
+    dora_run.wait(timeout=30)
+    log = dora_run.output()
+    for part in ("head", "tail"):
+        assert re.search(rf"petriflow part '{part}': error: part 'middle' has not answered "
+                         rf"for 5 s", log), log[-3000:]
