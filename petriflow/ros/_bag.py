@@ -55,8 +55,9 @@ def bag_source(path: str | Path, topic: str, *, realtime: bool = False,
 
     def __init__(self: Any, **params: Any) -> None:
         Node.__init__(self, **params)
-        self._messages: Iterator[tuple[int, bytes]] | None = None
-        self._start: tuple[float, int] | None = None
+        # the bag's message stream, and (wall time, stamp) of its first message
+        self._messages = None
+        self._start = None
 
     def messages(self: Any) -> Iterator[tuple[int, bytes]]:
         from rosbags.rosbag2 import Reader
