@@ -18,6 +18,7 @@ import dataclasses
 import enum
 import json
 import struct
+import sys
 import typing
 from collections.abc import Iterable, Mapping
 from typing import Any
@@ -48,9 +49,12 @@ def _walk_type(tp: Any, found: dict[str, type], seen: set[int]) -> None:
     found.setdefault(tp.__qualname__, tp)
     try:
         hints = typing.get_type_hints(tp)
-    except Exception:  # a class whose annotations do not resolve: its own fields only
+    except Exception:  # annotations that do not all resolve (rosbags' message classes)
         hints = dict(getattr(tp, "__annotations__", {}))
+    module = vars(sys.modules[tp.__module__]) if tp.__module__ in sys.modules else {}
     for hint in hints.values():
+        if isinstance(hint, str):  # a bare class name of the class's own module
+            hint = module.get(hint) if hint.isidentifier() else None
         _walk_type(hint, found, seen)
 
 

@@ -132,3 +132,39 @@ def test_realtime_play_keeps_the_recorded_rate(tmp_path):
     Runtime(graph).run(steps=60)
     # four messages recorded 0.1 s apart take at least 0.3 s
     assert time.monotonic() - began >= 0.3
+
+
+@pytest.mark.skipif(not __import__("tests.deploy.conftest", fromlist=["has_dora"]).has_dora(),
+                    reason="dora-rs is not installed (pip install -e '.[dora]'; .ci/run "
+                    "installs it)")
+def test_a_deployed_filter_records_every_scan_filtered(tmp_path, monkeypatch):
+    import os
+    import subprocess
+    import sys
+
+    from tests.conftest import REPO_ROOT
+    from tests.deploy.conftest import DoraRun
+
+    # not "out": dora run keeps its logs in the dataflow folder's out/
+    bag_in, bag_out = tmp_path / "scans", tmp_path / "clipped"
+    _make_bag(bag_in, 100)
+    monkeypatch.setenv("PETRIFLOW_TEST_BAG", str(bag_in))
+    monkeypatch.setenv("PETRIFLOW_TEST_BAG_OUT", str(bag_out))
+    graph_file = REPO_ROOT / "tests" / "ros" / "scan_graph.py"
+    dataflow = tmp_path / "dataflow.yml"
+    done = subprocess.run(
+        [sys.executable, "-m", "petriflow", "deploy", str(graph_file), "-o", str(dataflow),
+         "--duration", "12", "--env", f"PYTHONPATH={REPO_ROOT}",
+         "--env", f"PETRIFLOW_TEST_BAG={bag_in}", "--env", f"PETRIFLOW_TEST_BAG_OUT={bag_out}"],
+        cwd=REPO_ROOT, capture_output=True, text=True, check=False, env=os.environ)
+    assert done.returncode == 0, done.stderr
+    run = DoraRun(tmp_path)
+    try:
+        run.start(dataflow)
+        assert run.wait(timeout=90) == 0, run.output()[-3000:]
+    finally:
+        run.stop()
+    got, sent = _read(bag_out, "/scan_clipped"), _read(bag_in)
+    assert len(got) == len(sent) == 100
+    for out, inp in zip(got, sent, strict=True):
+        _same(out, clip(inp))
