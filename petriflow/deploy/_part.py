@@ -11,10 +11,11 @@ net, and each part's record is its own firing sequence of it.
 
 A control output ``ctl`` goes to every other part: ``end`` (this part ends, and why) and,
 while the part's token game runs, a beat every quarter of ``answer_timeout``.  A part ends
-when its ``duration`` or ``steps`` is up, when dora stops the dataflow, or when another
+when its ``duration`` (counted from when every other part has spoken) or ``steps`` is
+up, when dora stops the dataflow, or when another
 part ends; it fails with :class:`~petriflow.errors.PartError` when a node fails here, when
 dora reports another part failed (``NODE_FAILED``), when another part's control input
-closes without its ``end``, or when another part sends nothing for ``answer_timeout``
+closes and dora reports it failed, or when another part sends nothing for ``answer_timeout``
 seconds.  Either way it writes its record before it exits.
 """
 
@@ -49,6 +50,9 @@ _TIMED_SLICE = 0.01
 _RAW_FROM = 1 << 16
 #: seconds a part waits for another's first message beyond ``answer_timeout``
 STARTUP_GRACE = 5.0
+#: seconds a part waits, after another's control input closed without its end, for dora
+#: to say that it failed (else it ended cleanly)
+CLOSE_GRACE = 0.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -218,8 +222,9 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     beat_every = answer_timeout / 4
     last_beat = 0.0
     rt = share.rt
-    began = time.monotonic()
-    deadline = None if duration is None else began + duration
+    # a duration counts from when every other part has spoken: dora starts the parts'
+    # processes one after another, and a part's own start says nothing of the run's
+    deadline = None
     reason = "stopped"
     error: PetriflowError | None = None
     try:
@@ -228,6 +233,9 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
             if now - last_beat >= beat_every:
                 node.send_output("ctl", b"", {"kind": "beat"})
                 last_beat = now
+            if deadline is None and duration is not None and \
+                    len(peers.spoke) == len(peers.heard):
+                deadline = now + duration
             if deadline is not None and now >= deadline:
                 reason = "duration"
                 break
@@ -260,8 +268,11 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
         # a part that has ended reads no more: a message to it would wait for its exit
         if any(q not in peers.ended for q in peers.heard):
             try:
-                node.send_output("ctl", json.dumps({"reason": reason,
-                                                    "error": message}).encode(),
+                culprit = error.part if isinstance(error, PartError) else None
+                link = error.connection if isinstance(error, PartError) else None
+                node.send_output("ctl", json.dumps({"reason": reason, "error": message,
+                                                    "part": culprit,
+                                                    "connection": link}).encode(),
                                  {"kind": "end"})
             except Exception as failure:  # the dataflow is going down: the record matters
                 print(f"petriflow part {part!r}: could not tell the others it ends: "
@@ -294,6 +305,18 @@ def _send(node: Any, types: Mapping[str, type], link: Link, index: int, value: A
     sample.send()
 
 
+def _failure_within(node: Any, seconds: float) -> str | None:
+    """The part dora reports failed (``NODE_FAILED``) within ``seconds``, or ``None``."""
+    end = time.monotonic() + seconds
+    while (left := end - time.monotonic()) > 0:
+        event = node.next(timeout=left)
+        if event is None:
+            return None
+        if event["type"] == "NODE_FAILED":
+            return str(event.get("id", ""))
+    return None
+
+
 def _events(node: Any, share: Share, peers: _Peers, wait: float) -> str | None:
     """Take what arrived (waiting up to ``wait`` seconds for the first); the reason the
     run ends, or ``None``."""
@@ -311,9 +334,14 @@ def _events(node: Any, share: Share, peers: _Peers, wait: float) -> str | None:
                     info = json.loads(bytes(_payload(event)) or b"{}")
                     peers.ended[peer] = info.get("reason", "")
                     if info.get("error"):
-                        raise PartError(f"part {peer!r} failed: {info['error']} (part "
-                                        f"{share.part!r} waits on {peers.waits_on(peer)})",
-                                        part=peer, connection=peers.first_connection(peer))
+                        # the first part to see a fault names it; the others pass it on
+                        culprit = info.get("part") or peer
+                        lead = "" if info.get("part") else f"part {peer!r} failed: "
+                        raise PartError(f"{lead}{info['error']} (reported by part {peer!r}; "
+                                        f"part {share.part!r} waits on "
+                                        f"{peers.waits_on(peer)})", part=culprit,
+                                        connection=info.get("connection")
+                                        or peers.first_connection(peer))
                     return f"part {peer!r} ended ({info.get('reason', '')})"
                 continue
             link = share.inbound.get(ident)
@@ -329,10 +357,23 @@ def _events(node: Any, share: Share, peers: _Peers, wait: float) -> str | None:
                                 f"{link[0].source!r}: {error}", part=link[0].source,
                                 connection=link[0].connection) from None
             share.receive(ident, int(meta.get("i", 0)), value)
-        elif kind == "NODE_FAILED" or (kind == "INPUT_CLOSED"
-                                       and str(event.get("id", "")).startswith("ctl_")):
-            ident = str(event.get("id", ""))
-            peer = ident[4:] if ident.startswith("ctl_") else ident
+        elif kind == "INPUT_CLOSED" and str(event.get("id", "")).startswith("ctl_"):
+            peer = str(event["id"])[4:]
+            if peer in peers.ended:
+                continue
+            # a part that exits cleanly has ended (its end message may be lost with its
+            # process); one that died is reported by dora as NODE_FAILED right after
+            failed = _failure_within(node, CLOSE_GRACE)
+            if failed is None:
+                peers.ended[peer] = "closed"
+                return f"part {peer!r} ended (its outputs closed)"
+            peer, kind = failed, "NODE_FAILED"
+            peers.ended[peer] = "died"
+            raise PartError(f"part {peer!r} died (dora: {kind}); part {share.part!r} "
+                            f"stops: it waits on {peers.waits_on(peer)}", part=peer,
+                            connection=peers.first_connection(peer))
+        elif kind == "NODE_FAILED":
+            peer = str(event.get("id", ""))
             if peer in peers.ended:
                 continue
             peers.ended[peer] = "died"
