@@ -13,8 +13,8 @@ between its first and last message, so start-up is not in them.
   petriflow's ten-node chain deployed one node per part.  Reported: messages/s at the sink
   and messages lost (sequence numbers the sink never saw, up to the last it saw).
 
-    python benchmarks/bench_dora.py            # 3 rounds of 4 s each (about 2 minutes)
-    python benchmarks/bench_dora.py --rounds 1 --seconds 3
+    python benchmarks/bench_dora.py            # 3 rounds (about 6 minutes on 2 cores)
+    python benchmarks/bench_dora.py --rounds 1 # about 2 minutes
 
 Ratios are petriflow over plain dora; best, median and spread (max - min) over the rounds.
 """
@@ -217,7 +217,10 @@ def _stats(values: list[float]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--seconds", type=float, default=4.0)
+    parser.add_argument("--seconds", type=float, default=5.0, help="of each ping-pong run")
+    parser.add_argument("--chain-seconds", type=float, default=25.0,
+                        help="of each chain run (dora sets each of a chain's 18 links up "
+                        "with its first message, most of a second each on a loaded machine)")
     parser.add_argument("--stages", type=int, default=8,
                         help="stages between source and sink in the chain (8: ten nodes)")
     args = parser.parse_args()
@@ -234,8 +237,8 @@ def main() -> None:
         ping["petriflow"].append(us_ours)
         ping["ratio"].append(us_ours / us_plain)
         with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
-            plain = plain_chain(Path(a), args.seconds, args.stages)
-            ours = petriflow_run(Path(b), args.seconds, args.stages)
+            plain = plain_chain(Path(a), args.chain_seconds, args.stages)
+            ours = petriflow_run(Path(b), args.chain_seconds, args.stages)
         rate_plain = (plain["n"] - 1) / plain["t"]
         rate_ours = (ours["n"] - 1) / ours["t"]
         chain["plain"].append(rate_plain)
