@@ -209,9 +209,10 @@ def petriflow_run(folder: Path, seconds: float, stages: int) -> dict[str, float]
     return json.loads(out.read_text())
 
 
-def _stats(values: list[float]) -> str:
-    return (f"best {max(values):8.3f}  median {statistics.median(values):8.3f}  "
-            f"spread {max(values) - min(values):7.3f}")
+def _stats(values: list[float], low: bool = False) -> str:
+    best = min(values) if low else max(values)
+    return (f"best {best:8.1f}  median {statistics.median(values):8.1f}  "
+            f"spread {max(values) - min(values):7.1f}")
 
 
 def main() -> None:
@@ -223,45 +224,53 @@ def main() -> None:
                         "with its first message, most of a second each on a loaded machine)")
     parser.add_argument("--stages", type=int, default=8,
                         help="stages between source and sink in the chain (8: ten nodes)")
+    parser.add_argument("--only", choices=("pingpong", "chain"),
+                        help="measure one of the two")
     args = parser.parse_args()
     ping: dict[str, list[float]] = {"plain": [], "petriflow": [], "ratio": []}
     chain: dict[str, list[float]] = {"plain": [], "petriflow": [], "ratio": []}
     lost: dict[str, list[int]] = {"plain": [], "petriflow": []}
     for r in range(args.rounds):
-        with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
-            plain = plain_pingpong(Path(a), args.seconds)
-            ours = petriflow_run(Path(b), args.seconds, 0)
-        us_plain = 1e6 * plain["t"] / max(plain["n"] - 1, 1)
-        us_ours = 1e6 * ours["t"] / max(ours["n"] - 1, 1)
-        ping["plain"].append(us_plain)
-        ping["petriflow"].append(us_ours)
-        ping["ratio"].append(us_ours / us_plain)
-        with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
-            plain = plain_chain(Path(a), args.chain_seconds, args.stages)
-            ours = petriflow_run(Path(b), args.chain_seconds, args.stages)
-        rate_plain = (plain["n"] - 1) / plain["t"]
-        rate_ours = (ours["n"] - 1) / ours["t"]
-        chain["plain"].append(rate_plain)
-        chain["petriflow"].append(rate_ours)
-        chain["ratio"].append(rate_ours / rate_plain)
-        lost["plain"].append(int(plain["lost"]))
-        lost["petriflow"].append(int(ours["lost"]))
-        print(f"round {r + 1}: ping-pong {us_plain:.0f} µs plain, {us_ours:.0f} µs petriflow; "
-              f"chain {rate_plain:.0f}/s plain (lost {plain['lost']} of "
-              f"{plain['n'] + plain['lost']}), {rate_ours:.0f}/s petriflow (lost "
-              f"{ours['lost']})", flush=True)
-    print(f"\nping-pong, µs per crossing message (lower is better), {args.rounds} rounds:")
-    print(f"  plain dora  : {_stats(ping['plain'])}")
-    print(f"  petriflow   : {_stats(ping['petriflow'])}")
-    print(f"  ratio p/d   : best {min(ping['ratio']):.2f}  median "
-          f"{statistics.median(ping['ratio']):.2f}  spread "
-          f"{max(ping['ratio']) - min(ping['ratio']):.2f}  (target: within 1.5)")
-    print(f"\n{args.stages + 2}-node chain, messages/s at the sink (higher is better):")
-    print(f"  plain dora  : {_stats(chain['plain'])}  lost {lost['plain']}")
-    print(f"  petriflow   : {_stats(chain['petriflow'])}  lost {lost['petriflow']}")
-    print(f"  ratio p/d   : best {max(chain['ratio']):.2f}  median "
-          f"{statistics.median(chain['ratio']):.2f}  spread "
-          f"{max(chain['ratio']) - min(chain['ratio']):.2f}  (target: at least 0.8)")
+        line = [f"round {r + 1}:"]
+        if args.only != "chain":
+            with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
+                plain = plain_pingpong(Path(a), args.seconds)
+                ours = petriflow_run(Path(b), args.seconds, 0)
+            us_plain = 1e6 * plain["t"] / max(plain["n"] - 1, 1)
+            us_ours = 1e6 * ours["t"] / max(ours["n"] - 1, 1)
+            ping["plain"].append(us_plain)
+            ping["petriflow"].append(us_ours)
+            ping["ratio"].append(us_ours / us_plain)
+            line.append(f"ping-pong {us_plain:.0f} µs plain, {us_ours:.0f} µs petriflow;")
+        if args.only != "pingpong":
+            with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
+                plain = plain_chain(Path(a), args.chain_seconds, args.stages)
+                ours = petriflow_run(Path(b), args.chain_seconds, args.stages)
+            rate_plain = (plain["n"] - 1) / plain["t"]
+            rate_ours = (ours["n"] - 1) / ours["t"]
+            chain["plain"].append(rate_plain)
+            chain["petriflow"].append(rate_ours)
+            chain["ratio"].append(rate_ours / rate_plain)
+            lost["plain"].append(int(plain["lost"]))
+            lost["petriflow"].append(int(ours["lost"]))
+            line.append(f"chain {rate_plain:.0f}/s plain (lost {plain['lost']} of "
+                        f"{plain['n'] + plain['lost']}), {rate_ours:.0f}/s petriflow (lost "
+                        f"{ours['lost']})")
+        print(" ".join(line), flush=True)
+    if ping["ratio"]:
+        print(f"\nping-pong, µs per crossing message (lower is better), {args.rounds} rounds:")
+        print(f"  plain dora  : {_stats(ping['plain'], low=True)}")
+        print(f"  petriflow   : {_stats(ping['petriflow'], low=True)}")
+        print(f"  ratio p/d   : best {min(ping['ratio']):.2f}  median "
+              f"{statistics.median(ping['ratio']):.2f}  spread "
+              f"{max(ping['ratio']) - min(ping['ratio']):.2f}  (target: within 1.5)")
+    if chain["ratio"]:
+        print(f"\n{args.stages + 2}-node chain, messages/s at the sink (higher is better):")
+        print(f"  plain dora  : {_stats(chain['plain'])}  lost {lost['plain']}")
+        print(f"  petriflow   : {_stats(chain['petriflow'])}  lost {lost['petriflow']}")
+        print(f"  ratio p/d   : best {max(chain['ratio']):.2f}  median "
+              f"{statistics.median(chain['ratio']):.2f}  spread "
+              f"{max(chain['ratio']) - min(chain['ratio']):.2f}  (target: at least 0.8)")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,9 @@ from __future__ import annotations
 
 import heapq
 import json
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -222,6 +224,14 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     beat_every = answer_timeout / 4
     last_beat = 0.0
     rt = share.rt
+    interrupted = threading.Event()
+    if threading.current_thread() is threading.main_thread():
+        # a Ctrl-C ends the run after the slice under way, record written; with this
+        # handler in place the runtime does not install its own on every slice
+        def interrupt(signum: int, frame: object) -> None:
+            interrupted.set()
+            rt.stop()
+        signal.signal(signal.SIGINT, interrupt)
     # a duration counts from when every other part has spoken: dora starts the parts'
     # processes one after another, and a part's own start says nothing of the run's
     deadline = None
@@ -238,6 +248,9 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
                 deadline = now + duration
             if deadline is not None and now >= deadline:
                 reason = "duration"
+                break
+            if interrupted.is_set():
+                reason = "interrupted"
                 break
             left = None if steps is None else steps - rt.steps
             if left is not None and left <= 0:
