@@ -333,8 +333,13 @@ def _failure_within(node: Any, seconds: float) -> str | None:
 def _events(node: Any, share: Share, peers: _Peers, wait: float) -> str | None:
     """Take what arrived (waiting up to ``wait`` seconds for the first); the reason the
     run ends, or ``None``."""
-    first = node.next(timeout=wait) if wait > 0 else None
-    events = ([first] if first is not None else []) + list(node.drain())
+    # an idle part takes the one event it waited for (the next token, most often) and goes
+    # back to its token game; a busy one takes whatever has come meanwhile
+    if wait > 0:
+        first = node.next(timeout=wait)
+        events = [] if first is None else [first]
+    else:
+        events = list(node.drain())
     for event in events:
         kind = event["type"]
         if kind == "INPUT":

@@ -32,8 +32,8 @@ def double(x: int) -> int:
 
 @node
 def as_array(x: int) -> np.ndarray:
-    """The input as a small array."""
-    return np.full(4, x, dtype=np.float64)
+    """The input as an array of 160 kB (larger messages go by dora's zero-copy path)."""
+    return np.full(20_000, x, dtype=np.float64)
 
 
 class Sink(Node):
@@ -45,7 +45,7 @@ class Sink(Node):
         path = os.environ.get("PETRIFLOW_TEST_OUT")
         if path:
             with open(path, "a", encoding="utf-8") as f:
-                f.write(f"{float(x[0])!r}\n")
+                f.write(f"{float(x[0])!r} {int(np.all(x == x[0]))} {x.size}\n")
 
 
 graph = Graph("chain")

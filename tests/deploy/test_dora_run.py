@@ -31,10 +31,13 @@ def test_two_parts_run_the_chain_and_their_records_replay(tmp_path, dora_run):
                       tmp_path, "--steps", "3000", "--env", f"PETRIFLOW_TEST_OUT={out}")
     dora_run.start(dataflow)
     assert dora_run.wait(timeout=120) == 0, dora_run.output()[-3000:]
-    values = [float(v) for v in out.read_text().split()]
-    # every message the sink got is double(n) for n = 0, 1, 2 ... in order: none lost
+    rows = [line.split() for line in out.read_text().splitlines()]
+    values = [float(r[0]) for r in rows]
+    # every message the sink got is double(n) for n = 0, 1, 2 ... in order: none lost; the
+    # arrays (160 kB, over dora's raw path) arrived whole
     assert len(values) > 20
     assert values == [2.0 * n for n in range(len(values))]
+    assert {(r[1], r[2]) for r in rows} == {("1", "20000")}
     records = [tmp_path / "records" / "front.json", tmp_path / "records" / "back.json"]
     done = _replay(records)
     assert done.returncode == 0, done.stderr
