@@ -1,8 +1,9 @@
 """One part of a deployed graph: petriflow's runtime over the part's share of the net.
 
 The part builds the whole graph's :class:`~petriflow.runtime.Runtime` (the one compiled
-net) and keeps only its share of the marking: places another part takes are emptied at
-the start, so the transitions of other parts are never enabled here.  When one of its own
+net; the node objects of its own part only) and keeps only its share of the marking:
+places another part takes are emptied at the start, so the transitions of other parts are
+never enabled here.  When one of its own
 transitions puts a token on a place another part takes (a connection's ``c/buf[...]`` or
 ``c/nback``: see :mod:`petriflow.deploy._partition`), the token leaves the local marking
 and goes, with its message, on the link's dora output; a token that arrives on a link's
@@ -66,6 +67,32 @@ class PartOutcome:
     firings: int
 
 
+class _Elsewhere:
+    """What stands for a node of another part: its code never runs in this process."""
+
+    __slots__ = ("node",)
+
+    def __init__(self, node: str) -> None:
+        self.node = node
+
+    def __repr__(self) -> str:
+        return f"<node {self.node!r} of another part>"
+
+
+class _PartRuntime(Runtime):
+    """A runtime that builds the node objects of its own part only: the nodes of other
+    parts (their devices, their models) are built where they run."""
+
+    def __init__(self, graph: Graph, mine: frozenset[str], **options: Any) -> None:
+        self._mine = mine
+        super().__init__(graph, **options)
+
+    def _instantiate(self, pn: Any) -> Any:
+        if pn.id.split(":", 1)[0] not in self._mine:
+            return _Elsewhere(pn.id)
+        return super()._instantiate(pn)
+
+
 class Share:
     """A :class:`Runtime` restricted to one part's share of the net.
 
@@ -80,11 +107,11 @@ class Share:
                             f"{', '.join(split.parts)}", part=part)
         self.part = part
         self.split = split
-        self.rt = rt = Runtime(graph, seed=seed)
+        mine = frozenset(split.parts[part])
+        self.rt = rt = _PartRuntime(graph, mine, seed=seed)
         net = rt.net
         if net.name != split.net.name or len(net.places) != len(split.net.places):
             raise AssertionError("the runtime compiled another net than the partition's")
-        mine = set(split.parts[part])
         for p, owner in enumerate(split.place_part):
             if owner != part and rt._marks[p]:
                 rt._set_tokens(p, 0)

@@ -84,8 +84,7 @@ def test_killing_one_of_three_parts_stops_the_others_naming_it(tmp_path, dora_ru
                              ("tail", "as_array.out->sink.x")):
         assert re.search(rf"petriflow part '{part}': error: part 'middle' died .*"
                          rf"{re.escape(connection)}", log), log[-3000:]
-    # what each survivor recorded still joins into a run of the net with the dead part's
-    # share missing: the survivors' records alone replay up to their last firing
+    # the survivors wrote their records as they stopped (the dead part's share died with it)
     records = [tmp_path / "records" / f"{p}.json" for p in ("head", "tail")]
     assert all(r.exists() for r in records)
 

@@ -111,7 +111,7 @@ def test_the_dataflow_never_drops_and_never_restarts():
     assert len(data_inputs) == 4
     assert all("queue_policy: backpressure" in line for line in data_inputs)
     assert text.count("restart_policy: never") == 3
-    import yaml
-
+    yaml = pytest.importorskip("yaml", reason="PyYAML is not installed (it comes with the "
+                               "dora extra: pip install -e '.[dora]')")
     doc = yaml.safe_load(text)
     assert [n["id"] for n in doc["nodes"]] == ["a", "b", "c"]

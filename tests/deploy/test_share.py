@@ -96,3 +96,11 @@ def test_arrays_cross_without_a_copy_and_classes_must_be_declared():
         buf[at:at + piece.nbytes] = piece
     with pytest.raises(Exception, match="no port of the graph declares"):
         decode(memoryview(buf), {})
+
+
+def test_a_part_builds_only_its_own_nodes():
+    graph = load_graph_file(HERE / "chain_graph.py").graph()
+    split = partition(graph, {"a": ["source", "double"], "b": ["as_array", "sink"]})
+    share = Share(graph, split, "b", lambda *a: None)
+    assert "another part" in repr(share.rt.node("source"))
+    assert type(share.rt.node("sink")).__name__ == "Sink"
