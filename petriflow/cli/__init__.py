@@ -42,7 +42,7 @@ EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141
 
 #: Sub-command modules, in the order ``petriflow --help`` lists them.
-_COMMANDS: tuple[str, ...] = ("info", "render", "export", "check", "equiv", "run")
+_COMMANDS: tuple[str, ...] = ("info", "render", "export", "check", "equiv", "run", "replay")
 
 
 class _Version(argparse.Action):

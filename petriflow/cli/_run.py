@@ -1,8 +1,10 @@
 """``petriflow run FILE``: run a graph file's graph with the reference runtime.
 
 The run ends after ``--steps`` firings, ``--duration`` seconds, when nothing can happen any
-more, or on Ctrl-C; then a per-node profile table is printed.  ``--record FILE`` writes the
-firing record (JSON) that :func:`petriflow.runtime.replay` checks.  A live progress line goes
+more, or on Ctrl-C; then a per-node profile table is printed.  ``--record FILE`` streams the
+firing record to FILE as the run goes (``petriflow-record/2``, about a byte a firing, in
+bounded memory; a crash leaves the chunks written up to a second before it), which
+``petriflow replay`` and :func:`petriflow.runtime.replay` check.  A live progress line goes
 to stderr when it is a terminal, or with ``--progress``.
 
 Ctrl-C ends the run after the firing and handler under way (a second one interrupts a
@@ -47,7 +49,7 @@ from petriflow.cli._args import Parser, count, seconds
 from petriflow.errors import ContractError, GraphFileError, NodeError, PetriflowError
 from petriflow.graph import Graph, GraphFile, load_graph_file
 from petriflow.graph._load import run_user_code
-from petriflow.runtime import RealClock, RunReport, Runtime, SimClock, save_record
+from petriflow.runtime import RealClock, RunReport, Runtime, SimClock
 
 if TYPE_CHECKING:
     from petriflow.nodes.sim_nodes import SimLink
@@ -133,7 +135,9 @@ def _options(parser: argparse.ArgumentParser) -> None:
                         help="simulated time (rated sources run as fast as possible)")
     parser.add_argument("--on-error", choices=("stop", "disable"), default="stop",
                         help="what a failing node does: stop the run or get disabled")
-    parser.add_argument("--record", metavar="FILE", help="write the firing record (JSON)")
+    parser.add_argument("--record", metavar="FILE",
+                        help="stream the firing record to FILE as the run goes "
+                             "(petriflow replay checks it)")
     parser.add_argument("--plot", metavar="PNG",
                         help="missions: draw the robots' trajectories into this PNG file")
     progress = parser.add_mutually_exclusive_group()
@@ -233,7 +237,7 @@ def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
     status = 0
     began = time.perf_counter()
     with Runtime(graph, scheduler=args.scheduler, seed=args.seed, clock=clock,
-                 on_error=args.on_error) as rt:
+                 on_error=args.on_error, record=args.record or False) as rt:
         end = None if duration is None else clock.now() + duration
         report: RunReport | None = None
         interrupted = False
@@ -267,8 +271,7 @@ def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
         with _holding_interrupts() as caught:
             if show:
                 print(file=sys.stderr)
-            if args.record:
-                save_record(rt.record, args.record)
+            rt.close()  # the record's last chunk and closing frame
         interrupted = interrupted or bool(caught)
         if interrupted:
             status = EXIT_INTERRUPTED

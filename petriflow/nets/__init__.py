@@ -17,6 +17,7 @@ from petriflow.nets._firing import (
     to_bits,
 )
 from petriflow.nets._net import Arc, Marking, Net, NetBuilder, Place, Transition
+from petriflow.nets._replay import fire_prefix
 from petriflow.nets.pnml import parse_pnml, read_pnml, to_pnml, write_pnml
 from petriflow.nets.promela import (
     SpinResult,
@@ -49,6 +50,7 @@ __all__ = [
     "enabled_bits",
     "fire",
     "fire_bits",
+    "fire_prefix",
     "fire_sequence",
     "from_bits",
     "incidence_matrix",

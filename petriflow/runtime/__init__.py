@@ -55,6 +55,7 @@ from petriflow.runtime._report import (
     TapMessage,
 )
 from petriflow.runtime._runtime import Runtime
+from petriflow.runtime._stream import RecordFile, RecordWriter, SegmentHead, open_record
 
 __all__ = [
     "Clock",
@@ -64,14 +65,18 @@ __all__ = [
     "NodeState",
     "RealClock",
     "Record",
+    "RecordFile",
+    "RecordWriter",
     "RunReport",
     "Runtime",
     "Segment",
+    "SegmentHead",
     "SimClock",
     "Snapshot",
     "Tap",
     "TapMessage",
     "load_record",
+    "open_record",
     "replay",
     "save_record",
 ]

@@ -17,14 +17,18 @@ not enable, another end marking) are refused with a
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Any, NoReturn
+
+import numpy as np
+import numpy.typing as npt
 
 from petriflow.errors import FiringError, RecordError, ReplayError
-from petriflow.nets import Marking, Net, fire
+from petriflow.nets import Marking, Net, fire, fire_prefix
+from petriflow.runtime._stream import RecordFile, SegmentHead, is_streamed, open_record
 from petriflow.runtime._text import describe
 
 __all__ = ["Record", "Segment", "load_record", "replay", "save_record"]
@@ -267,7 +271,17 @@ def _parse(data: object) -> tuple[tuple[Segment, ...], tuple[str, ...]]:
 
 
 def save_record(record: Record, path: str | Path) -> None:
-    """Write ``record`` to ``path`` as JSON (:func:`load_record` reads it back).
+    """Write ``record`` to ``path`` as JSON (``petriflow-record/1``; :func:`load_record`
+    reads it back, example there)."""
+    Path(path).write_text(record.to_json() + "\n", encoding="utf-8")
+
+
+def load_record(path: str | Path) -> Record:
+    """Read a record that :func:`save_record` (JSON) or a streamed run
+    (:class:`~petriflow.runtime.RecordWriter`, ``Runtime(record=path)``) wrote, every
+    firing into memory; :func:`open_record` indexes a long streamed record instead (it
+    replays in bounded memory).  A file that holds no record raises
+    :class:`~petriflow.errors.RecordError` naming the file and the part at fault.
 
     >>> import pathlib, tempfile
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.json"
@@ -275,25 +289,28 @@ def save_record(record: Record, path: str | Path) -> None:
     >>> load_record(path).firings
     ('t',)
     """
-    Path(path).write_text(record.to_json() + "\n", encoding="utf-8")
-
-
-def load_record(path: str | Path) -> Record:
-    """Read a record that :func:`save_record` wrote (example there); a file that holds
-    no record raises :class:`~petriflow.errors.RecordError` naming the file and the part
-    at fault."""
+    if is_streamed(path):
+        record: Record = open_record(path).to_record()
+        return record
     return Record.from_json(Path(path).read_bytes(), source=str(path))
 
 
-def replay(net: Net | Sequence[Net], record: Record) -> Marking:
+def replay(net: Net | Sequence[Net], record: Record | RecordFile) -> Marking:
     """Check that ``record`` is a run of ``net``; return the final marking.
 
     Each segment must be a firing sequence of its net (the one it names) from its start
     marking (the net's initial marking when ``start`` is ``None``), and must end in its
     recorded ``end`` marking.  ``net`` is one net for every segment, or one net per
-    segment.  A record that is not such a run raises :class:`~petriflow.errors.ReplayError`
-    (a :class:`~petriflow.errors.RecordError`) naming the record's file, the part at fault
+    segment.  ``record`` is a :class:`Record` or a streamed record on disk
+    (:func:`open_record`), checked chunk by chunk in bounded memory.  A record that is not
+    such a run raises :class:`~petriflow.errors.ReplayError` (a
+    :class:`~petriflow.errors.RecordError`) naming the record's file, the part at fault
     and, for a firing, the ``step`` (counted over the whole record) and the ``transition``.
+
+    Every step is :func:`petriflow.nets.fire`'s, played by
+    :func:`petriflow.nets.fire_prefix` (the same token game on bitsets, checked against
+    ``fire`` in the tests) and, where a firing is not enabled, by ``fire`` itself, whose
+    error the ``ReplayError`` carries.
 
     Examples
     --------
@@ -306,9 +323,13 @@ def replay(net: Net | Sequence[Net], record: Record) -> Marking:
     petriflow.errors.ReplayError: step 1 of the record: transition 't' is not enabled: \
 place 'p' holds 0 tokens, it needs 1
     """
-    if not isinstance(record, Record):
+    if isinstance(record, RecordFile):
+        heads: Sequence[Segment | SegmentHead] = record.heads
+    elif isinstance(record, Record):
+        heads = record.segments
+    else:
         raise RecordError(f"replay needs a Record, got {_kind(record)}")
-    file, count = record.source, len(record.segments)
+    file, count = record.source, len(heads)
     if isinstance(net, Net):
         nets = [net] * count
     elif isinstance(net, Sequence) and all(isinstance(n, Net) for n in net):
@@ -320,39 +341,79 @@ place 'p' holds 0 tokens, it needs 1
                           f"give one net, or one per segment", file=file, element="segments")
     step = 0
     marking = Marking()
-    for index, (n, segment) in enumerate(zip(nets, record.segments, strict=True)):
+    for index, (n, head) in enumerate(zip(nets, heads, strict=True)):
         where = f"segments[{index}]"
-        if segment.net != n.name:
-            raise ReplayError(f"segment {index} is a run of net {segment.net!r}, but net "
+        if head.net != n.name:
+            raise ReplayError(f"segment {index} is a run of net {head.net!r}, but net "
                               f"{n.name!r} was given for it", step=step, file=file,
                               element=f"{where}.net")
         try:
-            marking = n.initial if segment.start is None else n.marking(segment.start)
+            marking = n.initial if head.start is None else n.marking(head.start)
         except ValueError as error:
             raise ReplayError(f"segment {index} starts in a marking net {n.name!r} cannot "
                               f"hold: {error}", step=step, file=file,
                               element=f"{where}.start") from None
-        for i, name in enumerate(segment.firings):
-            if name not in n.transition_index:
-                raise ReplayError(f"step {step} of the record: net {n.name!r} has no "
-                                  f"transition {name!r}", step=step, transition=name,
-                                  file=file, element=f"{where}.firings[{i}]")
+        chunks: Iterator[tuple[list[int], Sequence[str] | _Names]]
+        if isinstance(head, Segment):
+            index_of = n.transition_index
+            chunks = iter([([index_of.get(name, -1) for name in head.firings],
+                            head.firings)])
+        elif isinstance(record, RecordFile):
+            chunks = _numbered(n, head.transitions, record, index)
+        first = step
+        for ids, chunk_names in chunks:
+            marking, fired = fire_prefix(n, marking, ids)
+            if fired < len(ids):
+                _refuse(n, marking, ids[fired], chunk_names[fired], step + fired,
+                        step + fired - first, file, where)
+            step += len(ids)
+        if head.end is not None:
             try:
-                marking = fire(n, marking, name)
-            except (FiringError, ValueError) as error:
-                raise ReplayError(f"step {step} of the record: {error}", step=step,
-                                  transition=name, file=file,
-                                  element=f"{where}.firings[{i}]") from None
-            step += 1
-        if segment.end is not None:
-            try:
-                end = n.marking(segment.end)
+                end = n.marking(head.end)
             except ValueError as error:
                 raise ReplayError(f"segment {index} ends in a marking net {n.name!r} cannot "
                                   f"hold: {error}", step=step, file=file,
                                   element=f"{where}.end") from None
             if end != marking:
                 raise ReplayError(f"segment {index} ends in {n.describe_marking(marking)} but "
-                                  f"the record says {dict(segment.end)}", step=step, file=file,
+                                  f"the record says {dict(head.end)}", step=step, file=file,
                                   element=f"{where}.end")
     return marking
+
+
+def _numbered(n: Net, names: tuple[str, ...], record: RecordFile, index: int,
+              ) -> Iterator[tuple[list[int], _Names]]:
+    """Segment ``index``'s chunks as indices of ``n`` (-1 for a name ``n`` lacks): the
+    record numbers transitions by its own list of their names."""
+    same = names == tuple(t.name for t in n.transitions)
+    table = np.array([n.transition_index.get(name, -1) for name in names] or [0],
+                     dtype=np.int64)
+    for chunk in record.numbers(index):
+        yield chunk.tolist() if same else table[chunk].tolist(), _Names(names, chunk)
+
+
+class _Names:
+    """The transition names of a chunk of numbers, looked up only where one is needed."""
+
+    def __init__(self, names: Sequence[str], numbers: npt.NDArray[np.int64]) -> None:
+        self._names, self._numbers = names, numbers
+
+    def __getitem__(self, i: int) -> str:
+        return self._names[int(self._numbers[i])]
+
+
+def _refuse(n: Net, marking: Marking, t: int, name: str, step: int, position: int,
+            file: str | None, where: str) -> NoReturn:
+    """Raise the ReplayError of firing ``name`` (index ``t`` of ``n``, -1 when ``n`` has no
+    such transition) at ``step``: ``fire``'s own error where the marking does not enable it."""
+    element = f"{where}.firings[{position}]"
+    if t < 0:
+        raise ReplayError(f"step {step} of the record: net {n.name!r} has no "
+                          f"transition {name!r}", step=step, transition=name,
+                          file=file, element=element)
+    try:
+        fire(n, marking, t)
+    except (FiringError, ValueError) as error:
+        raise ReplayError(f"step {step} of the record: {error}", step=step,
+                          transition=name, file=file, element=element) from None
+    raise AssertionError(f"fire_prefix stopped before {name!r}, which fire() fires")

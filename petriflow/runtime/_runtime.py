@@ -21,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import heapq
 import math
+import os
 import random
 import signal
 import threading
@@ -48,6 +49,7 @@ from petriflow.runtime._report import (
     Tap,
     TapMessage,
 )
+from petriflow.runtime._stream import RecordFile, RecordWriter
 from petriflow.runtime._text import describe, describe_error
 
 __all__ = ["Runtime"]
@@ -212,7 +214,10 @@ class Runtime:
         run goes on.  A ``KeyboardInterrupt`` in node code stops the run under either
         policy, and is raised on.
     record
-        Whether to record the firing sequence (:attr:`record`).
+        Whether to record the firing sequence (:attr:`record`): ``True`` keeps it in
+        memory, a path streams it to that file as the run goes (``petriflow-record/2``,
+        memory bounded whatever the length of the run; see
+        :class:`~petriflow.runtime.RecordWriter`), closed by :meth:`close`.
 
     Examples
     --------
@@ -235,7 +240,7 @@ class Runtime:
     def __init__(self, graph: Graph, *, scheduler: Scheduler = "sequential", seed: int = 0,
                  clock: Clock | None = None, rates: Mapping[str, float] | None = None,
                  groups: Mapping[str, Iterable[str]] | None = None, on_error: Policy = "stop",
-                 record: bool = True) -> None:
+                 record: bool | str | os.PathLike[str] = True) -> None:
         if scheduler not in ("sequential", "threaded"):
             raise RunError(f"scheduler {scheduler!r} is unknown; use 'sequential' or "
                            f"'threaded'")
@@ -248,7 +253,9 @@ class Runtime:
         self.seed = seed
         self.clock: Clock = clock if clock is not None else RealClock()
         self.on_error: Policy = on_error
-        self.recording = record
+        self.recording = record is not False
+        #: where the record streams to (``None``: it is kept in memory)
+        self._sink = None if isinstance(record, bool) else RecordWriter(record)
         self._rng = random.Random(seed)
         self._param_lock = threading.Lock()
         self._stop = False
@@ -370,7 +377,7 @@ class Runtime:
             if not self._missing[t] and self._armed[t]:
                 self._add(t)
         start = None if marking is None else net.describe_marking(marking)
-        reason = "start" if not self._segments else "change"
+        reason = "start" if not self._nets else "change"
         self._begin_segment(start, reason)
         for live in self._live.values():
             if live.disabled:
@@ -412,7 +419,10 @@ class Runtime:
         return obj
 
     def _begin_segment(self, start: Mapping[str, int] | None, reason: str) -> None:
-        self._firings: list[int] = []
+        self._firings: list[int] | RecordWriter = []
+        if self._sink is not None:
+            self._sink.begin(self.net, start, reason)
+            self._firings = self._sink
         self._segment_start = start
         self._segment_reason = reason
         self._segment_net = self.net
@@ -670,6 +680,9 @@ class Runtime:
             if not worker.busy:
                 worker.join()
         self._workers.clear()
+        if self._sink is not None:
+            self._sink.close(self._segment_net.describe_marking(self._marks),
+                             [str(i) for i in self._incidents])
 
     def __enter__(self) -> Runtime:
         return self
@@ -1263,16 +1276,30 @@ class Runtime:
         return live.obj
 
     @property
-    def record(self) -> Record:
-        """The run so far as a :class:`Record` (segments of firing names)."""
+    def record(self) -> Record | RecordFile:
+        """The run so far as a :class:`Record` (segments of firing names), or for a record
+        streamed to a file, that file (:class:`~petriflow.runtime.RecordFile`) as it is
+        now."""
         if not self.recording:
             raise RunError(f"the runtime of {self.graph.name!r} was made with record=False")
+        if self._sink is not None:
+            return self._sink.snapshot(self._segment_net.describe_marking(self._marks),
+                                       [str(i) for i in self._incidents])
         segments = [*self._segments, self._current_segment()]
         return Record(tuple(segments), tuple(str(i) for i in self._incidents))
 
+    def _end_segment(self) -> None:
+        if self._sink is not None:
+            self._sink.end(self._segment_net.describe_marking(self._marks),
+                           [str(i) for i in self._incidents])
+        else:
+            self._segments.append(self._current_segment())
+
     def _current_segment(self) -> Segment:
-        names = self._segment_net.transitions
-        return Segment(self._segment_net.name, tuple(names[t].name for t in self._firings),
+        names, firings = self._segment_net.transitions, self._firings
+        if not isinstance(firings, list):
+            raise AssertionError("a streamed record keeps no segment in memory")
+        return Segment(self._segment_net.name, tuple(names[t].name for t in firings),
                        self._segment_start, self._segment_net.describe_marking(self._marks),
                        self._segment_reason)
 
@@ -1317,7 +1344,7 @@ class Runtime:
             raise RunError(f"change needs a Graph, got {type(graph).__name__}")
         new = compile_graph(graph, colours=True)
         marks, vals = self._carry(new)
-        self._segments.append(self._current_segment())
+        self._end_segment()
         self._nets.append(self._segment_net)
         self._timers.clear()
         self.graph = graph
@@ -1375,7 +1402,7 @@ class Runtime:
         """
         if self._running and self.scheduler == "threaded":
             raise RunError("reset_activity while a threaded run is going: stop it first")
-        self._segments.append(self._current_segment())
+        self._end_segment()
         for pn in self._plan.nodes.values():
             if pn.activity is not None and self._marks[pn.activity[0]]:
                 self._set_tokens(pn.activity[0], 0)
