@@ -185,14 +185,21 @@ class RecordWriter:
     def close(self, end: Mapping[str, int], incidents: Sequence[str] = ()) -> None:
         """End the open segment in ``end`` and close the record (then ``fsync`` it)."""
         if self._file is None:
-            return
-        offset = self._file.tell()
+            if not self._buf:  # closed, and nothing fired since
+                return
+            self._reopen()
+        if self._file is None:
+            raise AssertionError("a reopened record has no file")
+        self._write_chunk()
+        offset, written = self._file.tell(), self._incidents
         self.end(end, incidents)
         self._write(_frame(b"Z", _json({"segments": self._segments, "firings": self._total})))
         os.fsync(self._file.fileno())
         self._file.close()
         self._file, self._reopen_at = None, offset
-        # what a later run appends continues this segment
+        # what a later run appends continues this segment: the frames from ``offset`` on
+        # (these incidents, the segment's end, the closing frame) are then cut off
+        self._incidents = written
         self._segments -= 1
         self._total -= self._count
         self._open = True
