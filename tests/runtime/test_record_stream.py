@@ -314,3 +314,51 @@ def test_a_record_file_that_cannot_be_written_fails_before_the_run(
                  "--record", str(tmp_path / "no" / "such" / "dir.pfr")]) == 2
     assert time.perf_counter() - began < 20  # refused at once, not after the run
     assert "No such file or directory" in capsys.readouterr().err
+
+
+# -- every example ---------------------------------------------------------------------
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _example_graphs() -> list[tuple[str, str]]:
+    from petriflow.graph import load_graphs
+
+    sys.path.insert(0, str(EXAMPLES))  # the mission examples import their neighbour
+    try:
+        return [(path.name, name) for path in sorted(EXAMPLES.glob("[!_]*.py"))
+                for name, _ in load_graphs(path)]
+    finally:
+        sys.path.remove(str(EXAMPLES))
+
+
+@pytest.mark.parametrize(("file", "name"), _example_graphs())
+def test_every_example_streams_the_record_it_keeps_and_fire_prefix_agrees_with_fire(
+        tmp_path: Path, file: str, name: str) -> None:
+    from petriflow.graph import load_graphs
+    from petriflow.nets import Marking, fire, fire_prefix
+
+    def graph() -> Graph:
+        sys.path.insert(0, str(EXAMPLES))
+        try:
+            return dict(load_graphs(EXAMPLES / file))[name]
+        finally:
+            sys.path.remove(str(EXAMPLES))
+
+    path = tmp_path / "run.pfr"
+    # some examples are sketches whose stand-in nodes break their contracts: disabled,
+    # as incidents of both records
+    with Runtime(graph(), seed=5, clock=SimClock(), on_error="disable") as kept, \
+            Runtime(graph(), seed=5, clock=SimClock(), on_error="disable",
+                    record=path) as streamed:
+        kept.run(steps=1500)
+        streamed.run(steps=1500)
+    memory = kept.record
+    assert isinstance(memory, Record) and load_record(path) == memory
+    net = kept.net
+    ids = [net.transition_index[t] for t in memory.firings]
+    marking = Marking(net.initial)
+    for t in ids:
+        marking = fire(net, marking, t)
+    assert fire_prefix(net, net.initial, ids) == (marking, len(ids)) == (kept.marking, len(ids))
+    assert replay(net, open_record(path)) == kept.marking
