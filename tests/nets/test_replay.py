@@ -66,6 +66,17 @@ def test_a_second_token_leaves_the_bitsets_and_counts_on_exactly() -> None:
     assert net.describe_marking(marking) == {"q": 3} and fired == 5
 
 
+def test_long_sequences_stop_at_the_first_refusal() -> None:
+    net = Net.from_arcs(pre={"go": ["a"], "back": ["b"]}, post={"go": ["b"], "back": ["a"]},
+                        initial={"a": 1})
+    go, back = net.transition_id("go"), net.transition_id("back")
+    cycle = [go, back] * 20_000
+    assert fire_prefix(net, net.initial, cycle) == (net.initial, 40_000)
+    assert fire_prefix(net, net.initial, [*cycle, go, back, back, go]) == (net.initial, 40_002)
+    assert fire_prefix(net, net.initial, [*cycle[:30_001], 5, go]) == \
+        (net.marking({"b": 1}), 30_001)
+
+
 def test_numbers_that_are_no_transition_stop_the_prefix_and_markings_are_checked() -> None:
     net = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, initial={"p": 1})
     assert fire_prefix(net, net.initial, [7, 0])[1] == 0
