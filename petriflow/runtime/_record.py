@@ -290,8 +290,7 @@ def load_record(path: str | Path) -> Record:
     ('t',)
     """
     if is_streamed(path):
-        record: Record = open_record(path).to_record()
-        return record
+        return open_record(path).to_record()
     return Record.from_json(Path(path).read_bytes(), source=str(path))
 
 

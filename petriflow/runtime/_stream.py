@@ -42,13 +42,16 @@ import zlib
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 
 from petriflow.errors import RecordError
 from petriflow.nets import Net
+
+if TYPE_CHECKING:
+    from petriflow.runtime._record import Record
 
 __all__ = ["CHUNK", "RecordFile", "RecordWriter", "SegmentHead", "is_streamed", "open_record"]
 
@@ -329,7 +332,7 @@ class RecordFile:
                        head.chunks else 0, f"says the segment fired {head.firings} times, "
                        f"but its chunks hold {total} firings")
 
-    def to_record(self) -> Any:
+    def to_record(self) -> Record:
         """The whole record as a :class:`~petriflow.runtime.Record` (every firing in
         memory, by name)."""
         from petriflow.runtime._record import Record, Segment
