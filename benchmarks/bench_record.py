@@ -213,22 +213,33 @@ def two_nodes(args: argparse.Namespace, tmp: Path) -> None:
     a, b = g.add(source, "a"), g.add(sink, "b")
     g.connect(a.out, b.x)
     net = compile_graph(g, colours=True)
-    runs, replays, sizes = [], [], []
+    rates: dict[str, list[float]] = {"streamed": [], "memory": [], "none": []}
+    replays, sizes = [], []
+    modes = list(rates)
     for i in range(args.rounds):
-        path = tmp / f"two{i}.pfr"
-        rt = Runtime(g, clock=SimClock(), record=path, seed=i)
-        began = time.perf_counter()
-        rt.run(steps=args.two_steps)
-        rt.close()
-        runs.append(rt.steps / (time.perf_counter() - began))
-        record = open_record(path)
-        began = time.perf_counter()
-        replay(net, record)
-        replays.append(rt.steps / (time.perf_counter() - began))
-        sizes.append(path.stat().st_size / rt.steps)
+        for mode in modes[i % 3:] + modes[:i % 3]:  # the order rotates round by round
+            path = tmp / f"two{i}.pfr"
+            record: bool | Path = path if mode == "streamed" else mode == "memory"
+            rt = Runtime(g, clock=SimClock(), record=record, seed=i)
+            began = time.perf_counter()
+            rt.run(steps=args.two_steps)
+            rt.close()
+            rates[mode].append(rt.steps / (time.perf_counter() - began))
+            if mode == "streamed":
+                on_disk = open_record(path)
+                began = time.perf_counter()
+                replay(net, on_disk)
+                replays.append(rt.steps / (time.perf_counter() - began))
+                sizes.append(path.stat().st_size / rt.steps)
+    runs, kept = rates["streamed"], rates["memory"]
     ratios = [r / s for r, s in zip(replays, runs, strict=True)]
     print(f"3. two nodes, {args.two_steps:,} firings a round, streamed")
-    print(f"   run: {_spread(runs, ' firings/s')}")
+    print(f"   run, record streamed: {_spread(runs, ' firings/s')}")
+    print(f"   run, record in memory: {_spread(kept, ' firings/s')}; not recorded: "
+          f"{_spread(rates['none'], ' firings/s')}")
+    cost = [s / k for s, k in zip(runs, kept, strict=True)]
+    print(f"   streamed/in memory per round: median x{statistics.median(cost):.2f} (range "
+          f"x{min(cost):.2f}-x{max(cost):.2f})")
     print(f"   replay: {_spread(replays, ' firings/s')}")
     print(f"   replay/run per round: median x{statistics.median(ratios):.1f} (range "
           f"x{min(ratios):.1f}-x{max(ratios):.1f}); target at least x1: "
@@ -255,8 +266,8 @@ def main() -> None:
         args.sim_seconds, args.baseline_seconds, args.rounds = 120.0, 90.0, 3
         args.two_steps = 100_000
     with tempfile.TemporaryDirectory() as tmp:
-        two_nodes(args, Path(tmp))
         patsy(args, Path(tmp))
+        two_nodes(args, Path(tmp))
 
 
 if __name__ == "__main__":

@@ -255,7 +255,7 @@ class Runtime:
         self.on_error: Policy = on_error
         self.recording = record is not False
         #: where the record streams to (``None``: it is kept in memory)
-        self._sink = None if isinstance(record, bool) else RecordWriter(record)
+        self._sink: RecordWriter | None = None
         self._rng = random.Random(seed)
         self._param_lock = threading.Lock()
         self._stop = False
@@ -282,7 +282,14 @@ class Runtime:
         self._groups = {g: tuple(ks) for g, ks in (groups or {}).items()}
         self._nets: list[Net] = []
         net = compile_graph(graph, colours=True)
-        self._install(net, None, None, {})
+        if not isinstance(record, bool):
+            self._sink = RecordWriter(record)
+        try:
+            self._install(net, None, None, {})
+        except BaseException:
+            if self._sink is not None:  # no run, no record
+                self._sink.discard()
+            raise
 
     # -- set-up ------------------------------------------------------------------------
 

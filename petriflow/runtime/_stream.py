@@ -207,6 +207,13 @@ class RecordWriter:
         self._total -= self._count
         self._open = True
 
+    def discard(self) -> None:
+        """Close and remove the record (of a run that could not start)."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+        self.path.unlink(missing_ok=True)
+
     def snapshot(self, end: Mapping[str, int], incidents: Sequence[str] = ()) -> RecordFile:
         """The record as it is now, its open segment ending in ``end`` and with all of
         ``incidents`` (what :attr:`petriflow.runtime.Runtime.record` gives)."""

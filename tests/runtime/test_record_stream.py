@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from petriflow.cli import main
-from petriflow.errors import RecordError, ReplayError
+from petriflow.errors import RecordError, ReplayError, RunError
 from petriflow.graph import Graph, Node, Output
 from petriflow.nets import Net
 from petriflow.runtime import (
@@ -129,6 +129,13 @@ def test_incidents_are_streamed_and_a_closed_record_goes_on_after_another_run(
     assert again.complete and again.heads[0].firings == rt.steps == 100
     assert again.incidents == first.incidents
     assert replay(rt.net, again) == rt.marking
+
+
+def test_a_runtime_that_cannot_start_leaves_no_record(tmp_path: Path) -> None:
+    path = tmp_path / "never.pfr"
+    with pytest.raises(RunError, match="has no node 'ghost'"):
+        Runtime(_chain(), rates={"ghost": 10.0}, record=path)
+    assert not path.exists()
 
 
 def test_memory_stays_bounded_the_file_grows_as_the_run_goes(tmp_path: Path) -> None:
