@@ -1,16 +1,18 @@
 """Long recorded runs: resident memory, record size and replay speed against the run.
 
-Run with ``python benchmarks/bench_record.py`` (the full measurement: a one-hour
-simulated-clock run of the PATSY mission graph, about 15-25 minutes of wall time on a busy
-2-core machine) or ``--sim-seconds 180`` (a few minutes; ``--quick``: 120 s and fewer
-rounds).  Prints:
+Run with ``python benchmarks/bench_record.py`` (the full measurement: two one-hour
+simulated-clock runs of the PATSY mission graph, streamed and unrecorded, each about
+10-30 minutes of wall time on a busy 2-core machine) or ``--sim-seconds 180`` (a few
+minutes; ``--quick``: 120 s and fewer rounds).  Prints:
 
 1. **PATSY, streamed.**  ``examples/patsy_mission.py``'s graph on a simulated clock with
    ``Runtime(record=path)`` (what ``petriflow run --sim-clock --record FILE`` does),
    run on past the mission's end for ``--sim-seconds`` simulated seconds, in a child process
    whose resident memory (VmRSS) is sampled every 10 simulated seconds.  Target: resident
-   memory flat after the first minute (its growth from the 60 s sample to the end, against
-   the baseline's growth over the same firings); record under 2 bytes a firing.
+   memory flat after the first minute: the record's share of the growth (the streamed
+   run's growth less that of the same run unrecorded, in a third child: the simulator
+   keeps a trajectory log of its own) within 2 MiB at every sample; record under 2 bytes a
+   firing.
    Baseline, in its own child process and interleaved: the same run keeping the record in
    memory (``record=True``) for the first ``--baseline-seconds`` and writing it as JSON
    (``petriflow-record/1``) at the end, as ``petriflow run --record`` did before.
@@ -60,7 +62,7 @@ def child(mode: str, seconds: float, path: str) -> None:
     from petriflow.runtime import Runtime, SimClock, save_record
 
     graph, _ = patsy_mission.build(echo=None)
-    record: bool | str = path if mode == "streamed" else True
+    record: bool | str = path if mode == "streamed" else mode == "memory"
     rt = Runtime(graph, clock=SimClock(), record=record)
     done = 0.0
     while done < seconds:
@@ -74,8 +76,10 @@ def child(mode: str, seconds: float, path: str) -> None:
     began = time.perf_counter()
     if mode == "streamed":
         rt.close()
-    else:
+    elif mode == "memory":
         save_record(rt.record, path)  # type: ignore[arg-type]
+    else:
+        Path(path).write_bytes(b"")
     print(json.dumps({"saved": time.perf_counter() - began, "rss": _rss(),
                       "steps": rt.steps, "bytes": os.path.getsize(path)}), flush=True)
 
@@ -131,6 +135,8 @@ def patsy(args: argparse.Namespace, tmp: Path) -> None:
     began = time.perf_counter()
     base = _spawn("memory", args.baseline_seconds, json_path)
     streamed = _spawn("streamed", args.sim_seconds, streamed_path)
+    # the same run unrecorded: what grows without any record (the simulator's own logs)
+    control = _spawn("none", args.sim_seconds, tmp / "none")
     print(f"   (children took {time.perf_counter() - began:.0f} s of wall time)")
     pieces, end = streamed[:-1], streamed[-1]
     bpieces, bend = base[:-1], base[-1]
@@ -154,11 +160,21 @@ def patsy(args: argparse.Namespace, tmp: Path) -> None:
     print(f"   the baseline's growth over the streamed run's firings would be "
           f"{per_hour:,.0f} MiB; streamed/baseline slope {slope / bslope:.3f}"
           if bslope > 0 else "   the baseline did not grow")
-    # flat: what the run grows after the first minute is under 1 % of the baseline's
-    flat = [abs(p["rss"] - minute["rss"]) <= max(0.01 * bslope * (p["steps"] - minute["steps"]),
-                                                 4 * mib) for p in later]
-    print(f"   target resident memory flat after the first minute (within 4 MiB or 1 % of "
-          f"the baseline's growth, at each of {len(later)} samples): {_verdict(flat)}")
+    cpieces = control[:-1]
+    cminute = next(p for p in cpieces if p["sim"] >= 60.0)
+    cgrowth = cpieces[-1]["rss"] - cminute["rss"]
+    print(f"   unrecorded, the same run: RSS {cminute['rss'] / mib:.1f} MiB at 60 s, "
+          f"{cpieces[-1]['rss'] / mib:.1f} MiB at the end: growth {cgrowth / mib:+.1f} MiB "
+          f"without any record")
+    # the record's share of the growth: the streamed run's growth since the first minute
+    # less the unrecorded run's at the same simulated time (the runs are the same: seeded,
+    # simulated clock); flat when it stays within 2 MiB at every sample
+    shares = [(p["rss"] - minute["rss"]) - (c["rss"] - cminute["rss"])
+              for p, c in zip(later, cpieces[cpieces.index(cminute) + 1:], strict=False)]
+    print(f"   the record's share of the growth after the first minute: "
+          f"{min(shares) / mib:+.1f} to {max(shares) / mib:+.1f} MiB over {len(shares)} "
+          f"samples; target flat (within 2 MiB at every sample): "
+          f"{_verdict([abs(x) <= 2 * mib for x in shares])}")
     size = end["bytes"] / end["steps"]
     bsize = bend["bytes"] / bend["steps"]
     print(f"   record: {end['bytes']:,} bytes, {size:.3f} B/firing; baseline JSON "
