@@ -5,12 +5,19 @@ of one net from a start marking.  A run that never changes its graph or its mark
 outside the token game has one segment starting at the net's initial marking; a change
 (a graph edit, an activity reset) starts a new segment from the marking carried over.
 
-:func:`replay` checks a record against the nets with :func:`petriflow.nets.fire` only, so
-it is independent of the runtime's own firing code: a record that replays is a run the
-model allows.  What is not a record (a file that is not UTF-8 JSON, nested too deeply, a
-key missing, unknown or of the wrong type, no segments) and a record that is not a run of
-its nets (a segment of another net, a transition or place the net lacks, a firing it does
-not enable, another end marking) are refused with a
+A record lives in memory (:class:`Record`, segments of transition names; written as JSON,
+``petriflow-record/1``, by :func:`save_record`) or streams to disk as the run goes
+(``Runtime(record=path)``, ``petriflow-record/2``, :mod:`petriflow.runtime._stream`;
+:func:`open_record` indexes it without loading it).  :func:`load_record` reads both.
+
+:func:`replay` checks a record against the nets with the semantics of
+:func:`petriflow.nets.fire` only (played fast by :func:`petriflow.nets.fire_prefix`, with
+``fire`` itself raising where a firing is not enabled), so it is independent of the
+runtime's own firing code: a record that replays is a run the model allows.  What is not
+a record (a file that is not UTF-8 JSON, nested too deeply, a key missing, unknown or of
+the wrong type, no segments; a streamed file damaged or cut off) and a record that is not
+a run of its nets (a segment of another net, a transition or place the net lacks, a firing
+it does not enable, another end marking) are refused with a
 :class:`~petriflow.errors.RecordError` naming the file and the part at fault.
 """
 
