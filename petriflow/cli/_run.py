@@ -7,8 +7,10 @@ each slot apart) its runs, their rate in Hz on the runtime's clock and their dur
 parameter's declared type, a value of another type refused with the ``param-type`` error)
 and ``--rate node=Hz`` runs a source at a rate.  A node that raises stops the run: its own
 traceback (its file and line) goes to stderr, the summary says ``failed``, exit status 1.
-``--record FILE`` writes the firing record (JSON) that :func:`petriflow.runtime.replay`
-checks.  A live progress line goes
+``--record FILE`` streams the firing record to FILE as the run goes
+(``petriflow-record/2``, about a byte a firing, in bounded memory; a crash leaves the chunks
+written up to a second before it), which ``petriflow replay`` and
+:func:`petriflow.runtime.replay` check.  A live progress line goes
 to stderr when it is a terminal, or with ``--progress``: firings, their rate, the time on
 the runtime's clock and the real-time factor.
 
@@ -47,7 +49,7 @@ from petriflow.cli import EXIT_INTERRUPTED
 from petriflow.cli._args import Parser, count, seconds
 from petriflow.errors import ContractError, GraphFileError, NodeError, PetriflowError
 from petriflow.graph import Graph, GraphFile, load_graph_file
-from petriflow.runtime import RealClock, RunReport, Runtime, SimClock, save_record
+from petriflow.runtime import RealClock, RunReport, Runtime, SimClock
 
 if TYPE_CHECKING:
     from petriflow.robots import SimLink
@@ -93,7 +95,9 @@ def _options(parser: argparse.ArgumentParser) -> None:
                         "literal otherwise), and refused when it does not conform")
     parser.add_argument("--rate", action="append", default=[], type=_rate, metavar="NODE=HZ",
                         help="run source NODE at HZ (repeatable), over its type's rate")
-    parser.add_argument("--record", metavar="FILE", help="write the firing record (JSON)")
+    parser.add_argument("--record", metavar="FILE",
+                        help="stream the firing record to FILE as the run goes "
+                             "(petriflow replay checks it)")
     parser.add_argument("--plot", metavar="PNG",
                         help="missions: draw the world and the robots' trajectories into "
                         "this PNG (or .svg) file")
@@ -311,7 +315,8 @@ def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
     status = 0
     began = time.perf_counter()
     with Runtime(graph, scheduler=args.scheduler, seed=args.seed, clock=clock,
-                 on_error=args.on_error, rates=dict(args.rate)) as rt:
+                 on_error=args.on_error, rates=dict(args.rate),
+                 record=args.record or False) as rt:
         _set_params(rt, graph, args.param)
         start = clock.now()
         end = None if duration is None else start + duration
@@ -346,8 +351,7 @@ def _execute(graph: Graph, args: argparse.Namespace, link: SimLink | None,
         with _holding_interrupts() as caught:
             if show:
                 print(file=sys.stderr)
-            if args.record:
-                save_record(rt.record, args.record)
+            rt.close()  # the record's last chunk and closing frame
         interrupted = interrupted or bool(caught)
         if interrupted:
             status = EXIT_INTERRUPTED

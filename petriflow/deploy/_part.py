@@ -39,7 +39,7 @@ from petriflow.deploy._codec import decode, encode, message_types
 from petriflow.deploy._partition import Link, Partition
 from petriflow.errors import PartError, PetriflowError, RunError
 from petriflow.graph import Graph, conforms, type_name
-from petriflow.runtime import Runtime, save_record
+from petriflow.runtime import Record, Runtime, save_record
 
 __all__ = ["PartOutcome", "Share", "run_part"]
 
@@ -325,7 +325,8 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
                       f"{failure}", file=sys.stderr)
         if record is not None:
             Path(record).parent.mkdir(parents=True, exist_ok=True)
-            save_record(rt.record, record)
+            kept = rt.record  # the part's runtime keeps its record in memory
+            save_record(kept if isinstance(kept, Record) else kept.to_record(), record)
     if error is not None:
         raise error
     return PartOutcome(part, reason, rt.steps)
