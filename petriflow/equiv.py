@@ -70,10 +70,11 @@ from petriflow.check import (
     trace_equivalent,
     weakly_bisimilar,
 )
+from petriflow.check._confluence import CONFLUENT, confluent_graph, expand_path
 from petriflow.compile import FsmMapping, compile_graph, connection_ends, fsm_afg_mapping
 from petriflow.errors import CheckError
 from petriflow.graph import FSM, Graph
-from petriflow.nets import Net
+from petriflow.nets import Net, fire_sequence
 
 __all__ = [
     "EQUIVALENCES",
@@ -94,6 +95,9 @@ _DECIDE: dict[str, Callable[[LTS, LTS], Result]] = {
 }
 _KINDS = ("fsm", "enter", "activate", "activity", "message", "transition")
 JOIN = " & "
+#: The markings the partial-order reduction may explore before the confluence reduction
+#: takes over.
+_POR_PROBE = 5_000
 
 #: label -> (observations in model a, observations in model b)
 Observation = Mapping[str, tuple[str | Sequence[str], str | Sequence[str]]]
@@ -267,8 +271,14 @@ def _offers(side: _Side, state: int) -> list[str]:
     return sorted(found)
 
 
-def _trace(net: Net, graph: ReachabilityGraph, path: list[int], final: int) -> Trace:
-    return Trace(net, tuple(path), graph.marking(final))
+def _trace(side: _Side, path: list[int], final: int) -> Trace:
+    """The firing sequence of the original net behind ``path`` of the explored graph,
+    replayed on the net (a reduced graph's edges stand for longer sequences)."""
+    fired, cut = side.expand(path)
+    if tuple(fire_sequence(side.net, fired)) != tuple(side.space.marking(final)):
+        raise AssertionError(f"graph {side.graph.name!r}: the firings behind a path of the "
+                             f"reduced graph end elsewhere than the path")
+    return Trace(side.net, tuple(fired[:cut]), fire_sequence(side.net, fired[:cut]))
 
 
 def _fsm_walk(fsm: FSM, trace: Sequence[str]) -> list[str]:
@@ -301,6 +311,11 @@ def _decide(name: str, left: LTS, right: LTS) -> Result:
     return _equivalence(name)(left, right)
 
 
+def _whole(path: Sequence[int]) -> tuple[list[int], int]:
+    """A path of an unreduced graph: its own firing sequence."""
+    return list(path), len(path)
+
+
 @dataclass(frozen=True, slots=True)
 class _Side:
     """One graph of a comparison, explored: its net, reachability graph and labels."""
@@ -310,17 +325,27 @@ class _Side:
     space: ReachabilityGraph
     codes: np.ndarray
     labels: tuple[str, ...]
+    #: a path of ``space`` (its transitions) -> the firing sequence of ``net`` it stands for
+    expand: Callable[[Sequence[int]], tuple[list[int], int]] = _whole
+    #: what the reduction did (module documentation of :func:`check_equivalent`)
+    reduction: Mapping[str, object] | None = None
 
     @property
     def lts(self) -> LTS:
         return _lts(self.space, self.codes, self.labels)
 
 
+def _left(deadline: float | None) -> float | None:
+    """The seconds left before ``deadline`` (at least a millisecond), or ``None``."""
+    return None if deadline is None else max(deadline - time.monotonic(), 1e-3)
+
+
 def _explore(graph: Graph, specs: Mapping[str, Sequence[str]], max_states: int | None,
-             timeout: float | None, reduce: bool, activity: bool = False) -> _Side:
+             deadline: float | None, reduce: bool, activity: bool = False) -> _Side:
     """Compile ``graph`` and explore it, reduced (keeping branching bisimilarity under the
     labels of ``specs``) when ``reduce``; ``activity``: the activity invariant will be
-    checked on the states found, so steps that move activity are never fired alone."""
+    checked on the states found, so steps that move activity are never taken eagerly.
+    ``deadline`` (of :func:`time.monotonic`) bounds the whole exploration."""
     if not isinstance(graph, Graph):
         raise CheckError(f"expected a Graph; got {type(graph).__name__}")
     net = compile_graph(graph, colours=True)
@@ -328,21 +353,44 @@ def _explore(graph: Graph, specs: Mapping[str, Sequence[str]], max_states: int |
             for label, group in specs.items()}
     codes, labels = _codes(net, seen)
     if not reduce:
-        space = reachability_graph(net, max_states=max_states, timeout=timeout, progress=False)
+        space = reachability_graph(net, max_states=max_states, timeout=_left(deadline),
+                                   progress=False)
         return _Side(graph, net, space, codes, labels)
     watched = {h[0] for h in _holders(graph, net)} if activity else set()
     moves = np.zeros(len(net.transitions), dtype=np.bool_)
     for p in watched:
         moves[list(net.consumers[p]) + list(net.producers[p])] = True
     invisible = np.flatnonzero((codes == 0) & ~moves).tolist()
-    space = reduced_graph(net, invisible, max_states=max_states, timeout=timeout)
-    return _Side(graph, net, space, codes, labels)
+    sizes = {"places": len(net.places), "transitions": len(net.transitions)}
+    # First the partial-order reduction, on a small budget: where nodes idle while others
+    # hold the activity it is the smaller graph.  Then the confluence reduction, which
+    # takes a compiled graph's bookkeeping eagerly, with what is left.
+    probe = _POR_PROBE if max_states is None else min(_POR_PROBE, max_states)
+    left = _left(deadline)
+    space = reduced_graph(net, invisible, max_states=probe,
+                          timeout=None if left is None else left / 4)
+    tried = [{"method": "partial-order", "states": len(space), "complete": space.complete}]
+    if space.complete:
+        return _Side(graph, net, space, codes, labels,
+                     reduction={**sizes, "method": "partial-order", "tried": tried})
+    space, confluence = confluent_graph(net, invisible, max_states=max_states,
+                                        timeout=_left(deadline))
+    tried.append({"method": "tau-confluence", "states": len(space),
+                  "complete": space.complete})
+
+    def expand(path: Sequence[int]) -> tuple[list[int], int]:
+        return expand_path(confluence, path)
+
+    return _Side(graph, net, space, codes, labels, expand,
+                 {**sizes, "method": "tau-confluence", "confluent": confluence.confluent,
+                  "explored_transitions": len(net.transitions) - confluence.confluent,
+                  "tried": tried})
 
 
 def _stats(result: Result, started: float, *sides: _Side) -> Stats:
     """The explorations' sizes; the method of the decision, ``+reduced`` when the state
     spaces were reduced."""
-    reduced = any(s.space.space.method == REDUCED for s in sides)
+    reduced = any(s.space.space.method in (REDUCED, CONFLUENT) for s in sides)
     return Stats(states=sum(len(s.space) for s in sides),
                  edges=sum(len(s.space.sources) for s in sides),
                  seconds=time.perf_counter() - started,
@@ -354,7 +402,7 @@ def _graph_lines(side: _Side, trace: Sequence[str]) -> tuple[Trace, list[str], l
     """The graph's firings along ``trace`` (as far as it can follow), told in graph terms,
     and the labels it offers where it stops (``None`` when it follows all of it)."""
     path, shown, final = _realize(side.space, side.codes, side.labels, trace)
-    found = _trace(side.net, side.space, path, final)
+    found = _trace(side, path, final)
     offers = None if shown == len(trace) else _offers(side, final)
     return found, explain_trace(found), offers
 
@@ -416,6 +464,7 @@ def check_fsm_equivalence(fsm: FSM, graph: Graph, mapping: FsmMapping | None = N
                          f"internal label is {TAU!r}, and {JOIN!r} joins simultaneous "
                          f"labels); rename it with transition(..., name=...)")
     started = time.perf_counter()
+    deadline = None if timeout is None else time.monotonic() + timeout
     own = graph.fsms.get(fsm.name) is fsm
     if own:
         if mapping is not None:
@@ -432,10 +481,12 @@ def check_fsm_equivalence(fsm: FSM, graph: Graph, mapping: FsmMapping | None = N
             mapping = fsm_afg_mapping(fsm, literal=literal)
         _check_mapping(fsm, graph, mapping)
         specs = {t: [f"activity:{c}"] for t, c in mapping.transitions.items()}
-    side = _explore(graph, specs, max_states, timeout, reduce, activity=not own)
+    side = _explore(graph, specs, max_states, deadline, reduce, activity=not own)
     answer = _decide(equivalence, fsm_lts(fsm), side.lts)
     stats = _stats(answer, started, side)
     details: dict[str, object] = {"equivalence": equivalence}
+    if reduce:
+        details["reduction"] = {"graph": side.reduction}
     if answer.inconclusive:
         return Result("fsm-equivalence", Verdict.INCONCLUSIVE, stats,
                       reason=f"graph {graph.name!r}: {answer.reason}", details=details)
@@ -459,7 +510,7 @@ def check_fsm_equivalence(fsm: FSM, graph: Graph, mapping: FsmMapping | None = N
     if broken is None:
         return Result("fsm-equivalence", Verdict.HOLDS, stats, details=details)
     path, final, state, message = broken
-    found = _trace(side.net, side.space, path, final)
+    found = _trace(side, path, final)
     labels = tuple(side.labels[int(side.codes[t])] for t in path if side.codes[t])
     details.update(trace=labels, invariant=message, fsm_trace=_fsm_walk(fsm, labels),
                    graph_trace=explain_trace(found), graph_transitions=list(found.names),
@@ -688,11 +739,14 @@ def check_equivalent(graph_a: Graph, graph_b: Graph, mapping: Observation, *,
     _equivalence(equivalence)  # refuse a bad name before compiling anything
     specs_a, specs_b = _specs(mapping)
     started = time.perf_counter()
-    a = _explore(graph_a, specs_a, max_states, timeout, reduce)
-    b = _explore(graph_b, specs_b, max_states, timeout, reduce)
+    deadline = None if timeout is None else time.monotonic() + timeout
+    a = _explore(graph_a, specs_a, max_states, deadline, reduce)
+    b = _explore(graph_b, specs_b, max_states, deadline, reduce)
     answer = _decide(equivalence, a.lts, b.lts)
     stats = _stats(answer, started, a, b)
     details: dict[str, object] = {"equivalence": equivalence}
+    if reduce:
+        details["reduction"] = {"a": a.reduction, "b": b.reduction}
     if answer.inconclusive:
         return Result("equivalence", Verdict.INCONCLUSIVE, stats, reason=answer.reason,
                       details=details)

@@ -133,6 +133,17 @@ def _idle(engine: _Engine[Any], m: Any, enabled: int, invisible: int) -> int:
     return 0
 
 
+def _matrix(engine: _Engine[Any], states: list[Any]) -> np.ndarray:
+    """The markings as a ``(states, places)`` array of token counts."""
+    n = len(engine.net.places)
+    if isinstance(engine, _Bits):
+        width = max(1, (n + 7) // 8)
+        raw = np.frombuffer(b"".join(s.to_bytes(width, "little") for s in states),
+                            dtype=np.uint8).reshape(len(states), width)
+        return np.unpackbits(raw, axis=1, bitorder="little")[:, :n].astype(np.int64)
+    return np.array(states, dtype=np.int64).reshape(len(states), n)
+
+
 def _search(engine: _Engine[Any], invisible: int, max_states: int | None,
             timeout: float | None, max_memory: int | None, started: float,
             ) -> ReachabilityGraph:
@@ -187,8 +198,7 @@ def _search(engine: _Engine[Any], invisible: int, max_states: int | None,
         stored = len(states)
         keep = [i for i, d in enumerate(targets) if d < stored and sources[i] < head]
         sources, fired, targets = ([xs[i] for i in keep] for xs in (sources, fired, targets))
-    markings = np.array([tuple(engine.marking(s)) for s in states], dtype=np.int64)
-    markings = markings.reshape(len(states), len(net.places))
+    markings = _matrix(engine, states)
     top = int(markings.max()) if markings.size else 0
     space = StateSpace(
         states=len(states), edges=len(sources), complete=reason is None, reason=reason,

@@ -52,7 +52,7 @@ def test_equiv_json_gives_the_distinguishing_trace(capsys: pytest.CaptureFixture
 
 def test_equiv_budget_gives_inconclusive(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(capsys, "equiv", f"{BLINKER}:blinker", f"{BLINKER}:blinker_afg",
-                       "--map", MAP, "--max-states", "50")
+                       "--map", MAP, "--max-states", "20")
     assert code == 3 and "inconclusive" in out
 
 
