@@ -353,8 +353,13 @@ def _explore(graph: Graph, specs: Mapping[str, Sequence[str]], max_states: int |
             for label, group in specs.items()}
     codes, labels = _codes(net, seen)
     if not reduce:
-        space = reachability_graph(net, max_states=max_states, timeout=_left(deadline),
-                                   progress=False)
+        if deadline is None:
+            space = reachability_graph(net, max_states=max_states, progress=False)
+        else:
+            # the vectorised explorer builds its graph after the budget has run out,
+            # which can take longer than the exploration did; this search stops on time
+            space, _ = confluent_graph(net, (), max_states=max_states,
+                                       timeout=_left(deadline))
         return _Side(graph, net, space, codes, labels)
     watched = {h[0] for h in _holders(graph, net)} if activity else set()
     moves = np.zeros(len(net.transitions), dtype=np.bool_)
@@ -741,10 +746,18 @@ def check_equivalent(graph_a: Graph, graph_b: Graph, mapping: Observation, *,
     started = time.perf_counter()
     deadline = None if timeout is None else time.monotonic() + timeout
     a = _explore(graph_a, specs_a, max_states, deadline, reduce)
+    details: dict[str, object] = {"equivalence": equivalence}
+    if not a.space.complete:
+        # the answer is inconclusive whatever b does: b is not explored
+        if reduce:
+            details["reduction"] = {"a": a.reduction}
+        return Result("equivalence", Verdict.INCONCLUSIVE,
+                      _stats(Result("equivalence", Verdict.INCONCLUSIVE), started, a),
+                      reason=f"the left LTS is incomplete ({a.space.space.reason}); graph "
+                             f"{graph_b.name!r} was not explored", details=details)
     b = _explore(graph_b, specs_b, max_states, deadline, reduce)
     answer = _decide(equivalence, a.lts, b.lts)
     stats = _stats(answer, started, a, b)
-    details: dict[str, object] = {"equivalence": equivalence}
     if reduce:
         details["reduction"] = {"a": a.reduction, "b": b.reduction}
     if answer.inconclusive:

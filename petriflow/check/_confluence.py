@@ -380,7 +380,7 @@ def _search(engine: _Engine[Any], conf: int, max_states: int | None,
         states=len(states), edges=len(sources), complete=reason is None, reason=reason,
         safe=False if top > 1 else None, bounded=None, max_tokens=top, deadlocks=deadlocks,
         seconds=time.monotonic() - started, peak_bytes=peak + markings.nbytes,
-        levels=max(depth) + 1, method=CONFLUENT)
+        levels=max(depth) + 1, method=CONFLUENT if conf else "explicit")
     graph = ReachabilityGraph(net, markings.astype(np.uint8 if top < 256 else np.int64),
                               np.asarray(sources, dtype=np.int64),
                               np.asarray(fired, dtype=np.int64),
@@ -397,7 +397,10 @@ def confluent_graph(net: Net, invisible: Collection[int], *, max_states: int | N
     bisimilar to the full one when the transitions of ``invisible`` are internal.
 
     Returns the graph (``space.method`` is ``"explicit+confluence"``; its edges are
-    labelled with the non-confluent transition each starts with) and the
+    labelled with the non-confluent transition each starts with; with no ``invisible``
+    transitions it is the full reachability graph, ``"explicit"``, explored within its
+    budgets to the letter, as the vectorised explorer's graph construction after a
+    timeout is not) and the
     :class:`Confluence` that :func:`expand_path` needs to turn a path into real firings.
 
     >>> from petriflow.nets import Net
@@ -416,7 +419,7 @@ def confluent_graph(net: Net, invisible: Collection[int], *, max_states: int | N
     if wrong:
         raise CheckError(f"invisible names transition {wrong[0]!r}, but net {net.name!r} has "
                          f"transitions 0..{n - 1}")
-    conf = sum(1 << t for t in confluent_transitions(net, invisible))
+    conf = sum(1 << t for t in confluent_transitions(net, invisible)) if invisible else 0
     started = time.monotonic()
     if net.is_ordinary and all(k <= 1 for k in net.initial):
         try:

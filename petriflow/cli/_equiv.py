@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 from typing import TYPE_CHECKING
 
 from petriflow.check import Result, Verdict
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
     from petriflow.graph import Graph
     from petriflow.nets import Net
 
-__all__ = ["detail_lines", "fsm_equivalence", "register"]
+__all__ = ["detail_lines", "fsm_equivalence", "reduction_line", "register"]
 
 FSM_PROPERTY = "fsm-equivalence"
 
@@ -58,9 +59,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("--max-states", type=positive_count, default=None, metavar="N",
                         help="stop each exploration after N states (answer: inconclusive)")
     parser.add_argument("--timeout", type=positive_seconds, default=None, metavar="SECONDS",
-                        help="stop each exploration after SECONDS (answer: inconclusive)")
-    parser.add_argument("--no-por", action="store_true",
-                        help="explore the full state spaces instead of the reduced ones")
+                        help="stop the whole comparison after SECONDS (answer: inconclusive)")
+    parser.add_argument("--no-reduce", "--no-por", dest="no_reduce", action="store_true",
+                        help="explore the full state spaces instead of the reduced ones "
+                        "(partial-order, then tau-confluence reduction)")
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object instead of text")
     parser.set_defaults(func=run)
@@ -97,6 +99,22 @@ def detail_lines(result: Result, *, graph_follows: bool = False) -> list[str]:
     return lines
 
 
+def reduction_line(name: str, reduction: object) -> str | None:
+    """One line saying what the reduction of graph ``name``'s exploration did."""
+    if not isinstance(reduction, dict):
+        return None
+    tried = reduction.get("tried") or []
+    states = tried[-1]["states"] if tried else "?"
+    head = (f"  {name}: {reduction['places']} places, {reduction['transitions']} "
+            f"transitions; ")
+    if reduction.get("method") == "tau-confluence":
+        return (head + f"{reduction['confluent']} confluent internal transitions taken "
+                f"eagerly, {reduction['explored_transitions']} explored: {states} markings "
+                f"(tau-confluence, after the partial-order probe stopped at "
+                f"{tried[0]['states']})")
+    return head + f"{states} markings (partial-order reduction)"
+
+
 def _short(value: object) -> str:
     """``repr(value)`` of a value of the user's file, cut to one readable piece."""
     try:
@@ -116,12 +134,15 @@ def run(args: argparse.Namespace) -> int:
     """Compare the two models; the exit status."""
     from petriflow.equiv import check_equivalent, load_mapping
 
+    started = time.monotonic()  # --timeout bounds the whole command, loading included
     mapping, chosen = load_mapping(args.map)
     equivalence = args.equivalence or chosen or "branching"
     a, b = _graph(args.a), _graph(args.b)
+    timeout = (None if args.timeout is None
+               else max(args.timeout - (time.monotonic() - started), 1e-3))
     result = check_equivalent(a, b, mapping, equivalence=equivalence,
-                              max_states=args.max_states, timeout=args.timeout,
-                              reduce=not args.no_por)
+                              max_states=args.max_states, timeout=timeout,
+                              reduce=not args.no_reduce)
     if args.json:
         record = {"a": args.a, "b": args.b, "map": args.map, "property": result.property,
                   "equivalence": equivalence, "verdict": result.verdict.value,
@@ -129,10 +150,16 @@ def run(args: argparse.Namespace) -> int:
                   "stats": {"states": result.stats.states, "edges": result.stats.edges,
                             "seconds": round(result.stats.seconds, 6),
                             "peak_bytes": result.stats.peak_bytes},
-                  "details": result.details}
+                  "method": result.stats.method, "details": result.details}
         print(json.dumps(record, ensure_ascii=False, default=_jsonable))
     else:
         head = f"{a.name} ~ {b.name}: {equivalence} equivalence"
+        reduction = result.details.get("reduction")
+        if isinstance(reduction, dict):
+            for side, graph in (("a", a), ("b", b)):
+                line = reduction_line(graph.name, reduction.get(side))
+                if line:
+                    print(line)
         if result.holds:
             print(f"{head} holds  ({result.stats.states} states)")
         elif result.inconclusive:
@@ -157,9 +184,16 @@ def fsm_equivalence(net: Net, args: argparse.Namespace) -> Result:
     file = load_graph_file(args.file)
     graph = file.graph(net.name)
     budget = {"max_states": args.max_states, "timeout": args.timeout,
-              "equivalence": args.equivalence, "reduce": not args.no_por}
+              "equivalence": args.equivalence,
+              "reduce": not (args.no_por or getattr(args, "no_reduce", False))}
     if graph.fsms:
-        results = [check_fsm_equivalence(f, graph, **budget) for f in graph.fsms.values()]
+        # one deadline for all the graph's machines
+        deadline = None if args.timeout is None else time.monotonic() + args.timeout
+        results = []
+        for f in graph.fsms.values():
+            if deadline is not None:
+                budget["timeout"] = max(deadline - time.monotonic(), 1e-3)
+            results.append(check_fsm_equivalence(f, graph, **budget))
         for verdict in (Verdict.VIOLATED, Verdict.INCONCLUSIVE):
             worst = next((r for r in results if r.verdict is verdict), None)
             if worst is not None:
