@@ -155,11 +155,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         head = f"{a.name} ~ {b.name}: {equivalence} equivalence"
         reduction = result.details.get("reduction")
-        if isinstance(reduction, dict):
-            for side, graph in (("a", a), ("b", b)):
-                line = reduction_line(graph.name, reduction.get(side))
-                if line:
-                    print(line)
+        told = ([line for side, graph in (("a", a), ("b", b))
+                 if (line := reduction_line(graph.name, reduction.get(side)))]
+                if isinstance(reduction, dict) else [])
         if result.holds:
             print(f"{head} holds  ({result.stats.states} states)")
         elif result.inconclusive:
@@ -168,7 +166,9 @@ def run(args: argparse.Namespace) -> int:
             trace = result.details.get("trace")
             shown = "·".join(map(str, trace)) if isinstance(trace, tuple) else ""
             print(f"{head} violated after {shown or 'the start'}")
-            print("\n".join(detail_lines(result)))
+            told += detail_lines(result)
+        if told:
+            print("\n".join(told))
     return {Verdict.HOLDS: EXIT_HOLDS, Verdict.VIOLATED: EXIT_VIOLATED,
             Verdict.INCONCLUSIVE: EXIT_INCONCLUSIVE}[result.verdict]
 
