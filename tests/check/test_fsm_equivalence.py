@@ -7,12 +7,17 @@ from pathlib import Path
 from types import ModuleType
 
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
+from benchmarks import sdf40
 from petriflow.check import TAU, Verdict
-from petriflow.compile import FsmMapping, fsm_afg_mapping, fsm_to_afg
+from petriflow.compile import FsmMapping, compile_graph, fsm_afg_mapping, fsm_to_afg
 from petriflow.equiv import check_fsm_equivalence, fsm_lts
 from petriflow.errors import CheckError
 from petriflow.graph import FSM, Event, Graph, Node, Slot
+from petriflow.nets import fire_sequence
+from tests.properties.test_fsm_equivalence import Mutation, apply, mutated
 
 FIXTURES = Path(__file__).parent / "fixtures"
 
@@ -282,3 +287,40 @@ def test_tau_is_never_an_fsm_label_in_the_evidence() -> None:
     fsm = two_way()
     result = check_fsm_equivalence(fsm, fsm_to_afg(fsm, literal=True), equivalence="weak")
     assert result.violated and TAU not in result.details["trace"]  # type: ignore[operator]
+
+
+# -- the reduction changes no verdict ------------------------------------------------------
+
+def _same_verdicts(fsm: FSM, graph: Graph, mapping: FsmMapping | None = None) -> None:
+    """Reduced and unreduced checks agree on all three equivalences, and a trace the
+    reduced one shows fires on the original net."""
+    for equivalence in ("branching", "weak", "trace"):
+        full = check_fsm_equivalence(fsm, graph, mapping, equivalence=equivalence,
+                                     reduce=False, max_states=20_000)
+        assume(not full.inconclusive)
+        reduced = check_fsm_equivalence(fsm, graph, mapping, equivalence=equivalence)
+        assert reduced.verdict is full.verdict, (equivalence, reduced.details, full.details)
+        assert reduced.stats.states <= full.stats.states
+        if reduced.violated:
+            assert reduced.trace is not None
+            net = compile_graph(graph, colours=True)
+            assert tuple(fire_sequence(net, reduced.trace.transitions)) == tuple(
+                reduced.trace.final)
+
+
+@settings(max_examples=10, deadline=None)
+@given(mutated())
+def test_a_random_fsm_mutation_gets_the_same_verdict_reduced_and_not(
+        case: tuple[FSM, Mutation]) -> None:
+    fsm, mutation = case
+    graph, mapping = apply(fsm, mutation)
+    _same_verdicts(fsm, graph, mapping)
+
+
+@settings(max_examples=6, deadline=None)
+@given(st.integers(3, 5), st.integers(0, 10_000), st.integers(0, 1))
+def test_a_random_sdf_graph_gets_the_same_verdict_reduced_and_not(nodes: int, seed: int,
+                                                                   maybe: int) -> None:
+    # the generator of benchmarks/sdf40.py, small enough for the unreduced search
+    graph = sdf40.build(nodes, seed, n_events=1, n_maybe=maybe)
+    _same_verdicts(graph.fsms["mode"], graph)
