@@ -12,6 +12,13 @@ Run: ``python benchmarks/bench_fsm_equivalence.py [MAX_N [FULL_N]]`` (defaults 8
 the full state space grows about twentyfold per state, since every state node cycles
 through its processing concurrently with the others: ring 4 is a million markings and
 five minutes).
+
+``python benchmarks/bench_fsm_equivalence.py --missions [ROUNDS [BUDGET]]`` (defaults 3
+and 60) measures the fetch-and-delivery *mission* graphs of ``examples/`` instead: ``check
+--property fsm-equivalence`` of ``fetch_sdf`` against its FSM (branching and trace) and
+``equiv`` of ``fetch_sdf`` against ``fetch_afg`` under ``examples/fetch_delivery.toml``
+(trace and branching), each reduced (the default) and unreduced with BUDGET seconds, in
+interleaved rounds; it prints best, median and range of the rounds and the verdicts.
 """
 
 from __future__ import annotations
@@ -78,7 +85,51 @@ def row(fsm: FSM, full: bool) -> None:
           f"{reduced.stats.peak_bytes / 2**20:>9.1f} {rss:>8.0f}", flush=True)
 
 
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def missions(rounds: int, budget: float) -> None:
+    """The mission graphs, reduced and unreduced, interleaved (module documentation)."""
+    import statistics
+
+    from petriflow.equiv import check_equivalent, load_mapping
+    from petriflow.graph import load_graph_file
+
+    sys.path.insert(0, str(EXAMPLES))
+    sdf = load_graph_file(str(EXAMPLES / "fetch_delivery_sdf.py")).graph("fetch_sdf")
+    afg = load_graph_file(str(EXAMPLES / "fetch_delivery_afg.py")).graph("fetch_afg")
+    mapping, _ = load_mapping(EXAMPLES / "fetch_delivery.toml")
+    fsm = sdf.fsms["control"]
+    checks = {}
+    for equivalence in ("trace", "branching"):
+        for reduce in (True, False):
+            timeout = None if reduce else budget
+            how = "reduced" if reduce else f"unreduced, {budget:g} s"
+            checks[f"fsm-equivalence {equivalence} ({how})"] = (
+                lambda e=equivalence, r=reduce, t=timeout:
+                check_fsm_equivalence(fsm, sdf, equivalence=e, reduce=r, timeout=t))
+            checks[f"equiv sdf~afg {equivalence} ({how})"] = (
+                lambda e=equivalence, r=reduce, t=timeout:
+                check_equivalent(sdf, afg, mapping, equivalence=e, reduce=r, timeout=t))
+    times: dict[str, list[float]] = {name: [] for name in checks}
+    results = {}
+    for _ in range(rounds):
+        for name, check in checks.items():
+            started = time.perf_counter()
+            results[name] = check()
+            times[name].append(time.perf_counter() - started)
+    for name, runs in times.items():
+        r = results[name]
+        print(f"{name:46} {r.verdict.value:12} best {min(runs):7.2f} s  median "
+              f"{statistics.median(runs):7.2f} s  range {max(runs) - min(runs):6.2f} s  "
+              f"{r.stats.states:>9,} states", flush=True)
+
+
 def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == "--missions":
+        missions(int(sys.argv[2]) if len(sys.argv) > 2 else 3,
+                 float(sys.argv[3]) if len(sys.argv) > 3 else 60.0)
+        return
     top = int(sys.argv[1]) if len(sys.argv) > 1 else 8
     full_top = int(sys.argv[2]) if len(sys.argv) > 2 else 3
     print(f"{'fsm':>10} {'n':>2} {'places':>6} {'trans':>6} {'verdict':>8} {'reduced':>9} "

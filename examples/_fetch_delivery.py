@@ -11,13 +11,13 @@ Both mission graphs start from :func:`mission`: the odometry source (10 Hz), the
 velocity actuator and the watch; each file adds the behaviours of
 :mod:`petriflow.nodes.fetch_nodes` and its control (an FSM, or activity).
 
-:func:`control_graph` builds the *control sub-graph* that the equivalence proof compares:
-each behaviour replaced by its :func:`stand_in` (its slot and its exits, no data flow),
-wired by the same function that wires the control of the file's mission graph.  Why not
-the mission graphs themselves: their behaviours run on every odometry message, and the
-interleavings of the nodes that cycle make more markings than a proof of seconds can
-explore (a direct comparison of the two mission graphs had not finished after 150 s, at
-358,478 states); the stand-ins keep what the control sees of a behaviour.
+:func:`control_graph` builds the *control sub-graph*: each behaviour replaced by its
+:func:`stand_in` (its slot and its exits, no data flow), wired by the same function that
+wires the control of the file's mission graph.  ``petriflow equiv`` compares the mission
+graphs themselves (``examples/fetch_delivery.toml``; decided in seconds by the
+tau-confluence reduction, where the full search of some 10^6 markings does not finish);
+the control sub-graphs give the same answers from a few dozen markings, the small example
+to read the traces on.
 """
 
 from __future__ import annotations

@@ -3,7 +3,9 @@ observations, model against model, mapping files."""
 
 from __future__ import annotations
 
+import functools
 import json
+import time
 from pathlib import Path
 
 import pytest
@@ -11,7 +13,8 @@ import pytest
 from petriflow.compile import compile_graph, fsm_to_afg
 from petriflow.equiv import check_equivalent, load_mapping, observe
 from petriflow.errors import CheckError
-from petriflow.graph import FSM, Event, Graph, Node
+from petriflow.graph import FSM, Event, Graph, Node, load_graph_file
+from petriflow.nets import fire_sequence
 
 
 class Ticker(Node):
@@ -158,3 +161,44 @@ def test_bad_mapping_files_are_refused(tmp_path: Path, name: str, text: str,
         load_mapping(path)
     with pytest.raises(CheckError, match="cannot read mapping file"):
         load_mapping(tmp_path / "missing.toml")
+
+
+# -- the fetch-and-delivery missions (reduced by confluence) -------------------------------
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@functools.cache
+def _missions() -> tuple[Graph, Graph, dict[str, tuple[list[str], list[str]]]]:
+    sdf_file = load_graph_file(str(EXAMPLES / "fetch_delivery_sdf.py"))
+    afg_file = load_graph_file(str(EXAMPLES / "fetch_delivery_afg.py"))
+    mapping, _ = load_mapping(EXAMPLES / "fetch_delivery.toml")
+    return sdf_file.graph("fetch_sdf"), afg_file.graph("fetch_afg"), mapping
+
+
+def test_the_mission_graphs_are_trace_equivalent_and_not_branching_bisimilar() -> None:
+    sdf_graph, afg_graph, mapping = _missions()
+    same = check_equivalent(sdf_graph, afg_graph, mapping, equivalence="trace")
+    assert same.holds, same.details
+    reduction = same.details["reduction"]
+    assert reduction["a"]["method"] == "tau-confluence"  # type: ignore[index]
+    assert reduction["a"]["places"] == 155 and reduction["a"]["transitions"] == 134  # type: ignore[index]
+    assert same.stats.states < 50_000
+    other = check_equivalent(sdf_graph, afg_graph, mapping, equivalence="branching")
+    assert other.violated and other.details["trace"] == ("go", "timeout")
+    trace = other.trace
+    assert trace is not None and trace.net.name == "fetch_sdf"
+    assert tuple(fire_sequence(trace.net, trace.transitions)) == tuple(trace.final)
+    assert other.details["a_transitions"][-1] == "control/delta[timeout][E]"  # type: ignore[index]
+
+
+def test_the_timeout_bounds_the_whole_comparison() -> None:
+    sdf_graph, afg_graph, mapping = _missions()
+    for reduce in (False, True):
+        started = time.monotonic()
+        result = check_equivalent(sdf_graph, afg_graph, mapping, equivalence="trace",
+                                  timeout=2.0, reduce=reduce)
+        took = time.monotonic() - started
+        assert result.inconclusive and "timeout" in (result.reason or "")
+        # compiling both nets and the invariant proofs run outside the searches' clocks
+        assert took < 2.0 + 8.0, took
