@@ -435,10 +435,16 @@ def check_fsm_equivalence(fsm: FSM, graph: Graph, mapping: FsmMapping | None = N
     max_states, timeout
         Budgets of the exploration; when one runs out the answer is inconclusive.
     reduce
-        Explore the graph's net with the partial-order reduction that keeps branching
-        bisimilarity (:func:`~petriflow.check.reduced_graph`): the same answer from far
-        fewer markings (the fetch-cube machine of figure 4.10: about 1,200 instead of some
-        10^10).  The firing sequences shown are real ones, but not always the shortest.
+        Explore the graph's net reduced so that it stays branching bisimilar to the full
+        one: first the partial-order reduction (:func:`~petriflow.check.reduced_graph`) on
+        a budget of 5,000 markings (the fetch-cube machine of figure 4.10: about 1,200
+        instead of some 10^10), then, where that does not finish, the tau-confluence
+        reduction of :mod:`petriflow.check._confluence` (the fetch-and-delivery mission:
+        1,530 markings).  ``details["reduction"]`` says, per graph, its places and
+        transitions, how many transitions were taken eagerly, the markings each method
+        explored and which decided.  The firing sequences shown are real ones of the
+        original net (replayed on it), but not always the shortest.  ``timeout`` bounds
+        the whole check.
 
     Returns
     -------
@@ -730,6 +736,8 @@ def check_equivalent(graph_a: Graph, graph_b: Graph, mapping: Observation, *,
         (``"a"`` or ``"b"``), ``"label"``, ``"a_trace"``, ``"b_trace"`` (each model's
         firings told in graph terms, as far as it can follow the trace) and
         ``"explanation"``; ``trace`` is the firing sequence of the side that can do it all.
+        With ``reduce``, ``details["reduction"]`` says per model (``"a"``, ``"b"``) what
+        the reduction did (see :func:`check_fsm_equivalence`).
 
     Examples
     --------
