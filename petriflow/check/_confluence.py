@@ -190,6 +190,10 @@ def confluent_transitions(net: Net, invisible: Collection[int]) -> frozenset[int
     return frozenset(found)
 
 
+class _TooMany(Exception):
+    """A cycle of confluent steps too large to search for its representative."""
+
+
 class Confluence:
     """Representatives of markings under the confluent transitions ``mask`` of an engine."""
 
@@ -262,9 +266,8 @@ class Confluence:
         head = 0
         while head < len(states):
             if len(states) > _CYCLE_STATES:
-                raise CheckError(f"the confluent internal steps of net {engine.net.name!r} "
-                                 f"go round more than {_CYCLE_STATES} markings; explore it "
-                                 f"without reduction")
+                raise _TooMany(f"the confluent internal steps go round more than "
+                               f"{_CYCLE_STATES} markings")
             x = states[head]
             for t in _bits_of(engine.enabled_among(x, mask)):
                 y = engine.fire(x, t)
@@ -332,7 +335,13 @@ def _search(engine: _Engine[Any], conf: int, max_states: int | None,
     deadline = None if timeout is None else started + timeout
     confluence = Confluence(engine, conf)
     others = ((1 << len(net.transitions)) - 1) & ~conf
-    start = confluence.rep(engine.initial())
+    try:
+        start = confluence.rep(engine.initial())
+    except _TooMany:
+        # no representative of the initial marking: search without taking steps eagerly
+        confluence = Confluence(engine, 0)
+        conf, others = 0, (1 << len(net.transitions)) - 1
+        start = engine.initial()
     index: dict[Any, int] = {start: 0}
     states: list[Any] = [start]
     depth: list[int] = [0]
@@ -353,7 +362,11 @@ def _search(engine: _Engine[Any], conf: int, max_states: int | None,
         ready = engine.enabled_among(m, conf) if m in confluence.cyclic else 0
         deadlocks += not enabled and not ready
         for t in _bits_of(enabled):
-            successor = confluence.rep(*confluence.after(m, ready, t))
+            try:
+                successor = confluence.rep(*confluence.after(m, ready, t))
+            except _TooMany as error:
+                reason = str(error)
+                break
             target = index.get(successor)
             if target is None:
                 if max_states is not None and len(states) >= max_states:

@@ -256,3 +256,17 @@ def test_exclusion_needs_a_bounding_invariant() -> None:
     assert Exclusion(net).exclusive({0, 1})
     assert not Exclusion(net.with_initial({"idle": 2})).exclusive({0, 1})
     assert not Exclusion(net, budget=0).exclusive({0, 1})
+
+
+def test_a_cycle_of_confluent_steps_too_large_to_search_is_explored_in_full(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from petriflow.check import _confluence
+
+    monkeypatch.setattr(_confluence, "_CYCLE_STATES", 1)
+    net = Net.from_arcs(pre={"a": ["p"], "b": ["q"], "c": ["r"], "go": ["s"]},
+                        post={"a": ["q"], "b": ["r"], "c": ["p"], "go": ["u"]},
+                        initial={"p": 1, "s": 1})
+    graph, confluence = confluent_graph(net, [0, 1, 2])
+    assert graph.complete and graph.space.method == "explicit"
+    assert len(graph) == len(reachability_graph(net))
+    _replays(net, graph, confluence)
