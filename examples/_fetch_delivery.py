@@ -16,7 +16,7 @@ velocity actuator and the watch; each file adds the behaviours of
 wires the control of the file's mission graph.  ``petriflow equiv`` compares the mission
 graphs themselves (``examples/fetch_delivery.toml``; decided in seconds by the
 tau-confluence reduction, where the full search of some 10^6 markings does not finish);
-the control sub-graphs give the same answers from a few hundred markings, the small example
+the control sub-graphs give the same verdicts from a few hundred markings, the small example
 to read the traces on.
 """
 
