@@ -53,9 +53,11 @@ from petriflow.check._explore import Budget, Search, search
 from petriflow.check._result import Result, Run, Stats, Trace, Verdict
 from petriflow.check._stubborn_bfs import reduced_search
 from petriflow.check.properties import _stats
-from petriflow.nets import Marking, Net, fire_sequence
+from petriflow.check.reductions import Reduction
+from petriflow.nets import Marking, Net, enabled, fire_sequence
 
-__all__ = ["check_deadlock_portfolio", "check_safe_portfolio"]
+__all__ = ["check_deadlock_portfolio", "check_safe_portfolio", "reduced_deadlock",
+           "reduced_safe"]
 
 IntArray = np.ndarray
 #: Places plus transitions up to which structural proofs go first.
@@ -89,6 +91,9 @@ _NOTIFY_AFTER = 1.0
 _GO_ON = 0.2
 #: The share of the memory budget the depth-first search may hold.
 _DFS_MEMORY = 4
+#: The share of a timeout the fullest deadlock reduction gets before the agglomeration
+#: of sequences alone is tried (see reduced_deadlock).
+_FIRST_REDUCTION = 0.5
 
 Proof = Callable[[Net, float | None], Result | None]
 
@@ -649,3 +654,189 @@ def check_safe_portfolio(
         p.runs.append(p.dfs_run("stopped"))
     shortest = True if result.violated else None
     return _merge_runs(replace(result, shortest=shortest), p.runs)
+
+
+# -- on a reduced net ------------------------------------------------------------------
+
+
+def _lifted(
+    net: Net,
+    red: Reduction,
+    inner: Result,
+    clock: _Clock,
+    budget: Budget,
+    shorten: Callable[[Budget], tuple[Result | None, Run]],
+) -> Result:
+    """``inner`` (an answer on ``red.net``) as an answer on ``net``: the reduction in its
+    details and runs, a violation's trace lifted to ``net`` (fired there) and shortened
+    on ``net`` by ``shorten`` in the time left (without a timeout, ``_SHORTEN`` seconds
+    or as long as the check took, whichever is longer)."""
+    summary = red.summary()
+    places, transitions = summary["places"], summary["transitions"]
+    ran = Run("reduce", red.seconds, f"{places[0]}->{places[1]} places, "  # type: ignore[index]
+              f"{transitions[0]}->{transitions[1]} transitions")  # type: ignore[index]
+    details = dict(inner.details, reduction=summary,
+                   states_of="the reduced net (its reachable markings are fewer than the "
+                             "original's: counts are not preserved)")
+    if not inner.violated or inner.trace is None:
+        return replace(inner, details=details, runs=(ran, *inner.runs))
+    lifted = red.lift(inner.trace)
+    _check_trace(net, lifted)
+    left = clock.left()
+    if left is None:
+        left = max(_SHORTEN, _SHORTEN_FACTOR * clock.elapsed())
+    runs = (ran, *inner.runs)
+    if left > 0:
+        shorter, run = shorten(Budget(budget.max_states, max(left, 1e-3), budget.max_memory,
+                                      len(lifted) + 1))
+        runs = (*runs, run)
+        if shorter is not None and shorter.trace is not None \
+                and len(shorter.trace) <= len(lifted):
+            _check_trace(net, shorter.trace)
+            return replace(inner, trace=shorter.trace, shortest=True, runs=runs,
+                           details=dict(details, **{k: v for k, v in shorter.details.items()
+                                                    if k != "shortest"}, shortest=True))
+    details["shortest"] = False
+    if inner.property == "safe":
+        details["place"] = net.places[int(np.argmax(lifted.final))].name
+    return replace(inner, trace=lifted, shortest=False, details=details, runs=runs,
+                   reason=inner.reason)
+
+
+def _time_left(budget: Budget, clock: _Clock, share: float = 1.0) -> Budget:
+    left = clock.left()
+    return replace(budget, timeout=None if left is None else max(share * left, 1e-3))
+
+
+def reduced_deadlock(
+    net: Net,
+    *,
+    mask: Callable[[IntArray], IntArray],
+    terminal: Callable[[Marking], bool] | None,
+    budget: Budget,
+    por: bool,
+    dfs: bool,
+    structural: bool,
+    progress: bool | None,
+    on_found: Callable[[Result], None] | None = None,
+    keep: tuple[str, ...] = (),
+    delay: bool = True,
+) -> Result | None:
+    """Deadlock freedom decided on ``net`` reduced by the deadlock-preserving rules, or
+    ``None`` when they remove nothing.  Terminal markings are judged on the original
+    marking each reduced one stands for (:meth:`Reduction.expand`): the terminal places
+    ``keep`` are kept by the agglomerations, and ``delay=False`` (a terminal predicate
+    over whole markings) turns pre-agglomeration off."""
+    from petriflow.check.reductions import DEADLOCK, reduce_net
+
+    clock = _Clock(budget.timeout)
+    red = reduce_net(net, DEADLOCK, keep=keep, delay=delay)
+    if not red.removed_anything:
+        return None
+    first = _on_reduced(net, red, mask=mask, terminal=terminal, clock=clock,
+                        budget=budget, share=_FIRST_REDUCTION if delay else 1.0, por=por,
+                        dfs=dfs, structural=structural, progress=progress, on_found=on_found)
+    if not first.inconclusive or not delay or (clock.left() is not None
+                                               and clock.left() == 0):
+        return first
+    # Pre-agglomeration can hide from the stubborn sets which steps are independent (a
+    # deep deadlock the depth-first search reaches at once on the original): the
+    # agglomeration of sequences alone gets the time left.
+    again = reduce_net(net, DEADLOCK, keep=keep, delay=False)
+    if again.net == red.net or not again.removed_anything:
+        return first
+    second = _on_reduced(net, again, mask=mask, terminal=terminal, clock=clock,
+                         budget=budget, share=1.0, por=por, dfs=dfs, structural=structural,
+                         progress=progress, on_found=on_found)
+    return replace(second, runs=(*first.runs, *second.runs)) if not second.inconclusive \
+        else replace(first, runs=(*first.runs, *second.runs))
+
+
+def _on_reduced(
+    net: Net,
+    red: Reduction,
+    *,
+    mask: Callable[[IntArray], IntArray],
+    terminal: Callable[[Marking], bool] | None,
+    clock: _Clock,
+    budget: Budget,
+    share: float,
+    por: bool,
+    dfs: bool,
+    structural: bool,
+    progress: bool | None,
+    on_found: Callable[[Result], None] | None,
+) -> Result:
+    """Deadlock freedom of ``net`` decided on ``red.net`` with ``share`` of the time left."""
+
+    def reduced_mask(counts: IntArray) -> IntArray:
+        return mask(red.expand_rows(counts))
+
+    reduced_terminal: Callable[[Marking], bool] | None = None
+    if terminal is not None:
+        is_terminal = terminal
+
+        def reduced_terminal(marking: Marking) -> bool:
+            return is_terminal(red.expand(marking))
+
+    report: Callable[[Result], None] | None = None
+    if on_found is not None:
+        tell = on_found
+
+        def report(found: Result) -> None:
+            lifted = red.lift(found.trace) if found.trace is not None else None
+            tell(replace(found, trace=lifted))
+
+    inner = check_deadlock_portfolio(
+        red.net, mask=reduced_mask, terminal=reduced_terminal,
+        budget=_time_left(budget, clock, share), por=por, dfs=dfs, structural=structural,
+        progress=progress, on_found=report)
+
+    def shorten(b: Budget) -> tuple[Result | None, Run]:
+        started = time.monotonic()
+        s = search(net, b, progress=progress, deadlock=mask, cover=True)
+        took = time.monotonic() - started
+        if s.hit is None or s.hit.kind != "deadlock":
+            return None, Run("explicit", took, "stopped", s.states)
+        trace = Trace(net, tuple(s.trace(s.hit.level, s.hit.index)),
+                      s.marking(s.hit.level, s.hit.index))
+        return (Result("deadlock", Verdict.VIOLATED, _stats(s), trace=trace),
+                Run("explicit", took, "shortened", s.states))
+
+    answer = _lifted(net, red, inner, clock, budget, shorten)
+    if answer.trace is not None:
+        final = np.asarray([list(answer.trace.final)], dtype=np.int64)
+        if enabled(net, answer.trace.final) or mask(final)[0]:
+            raise AssertionError(f"the lifted trace of net {net.name!r} does not end in a "
+                                 f"dead marking that is not terminal")
+    return answer
+
+
+def reduced_safe(
+    net: Net,
+    *,
+    budget: Budget,
+    dfs: bool,
+    structural: bool,
+    progress: bool | None,
+) -> Result | None:
+    """1-safety decided on ``net`` reduced by the rules that keep it for every place, or
+    ``None`` when they remove nothing."""
+    from petriflow.check.properties import _bounded, _safe
+    from petriflow.check.reductions import SAFE, reduce_net
+
+    clock = _Clock(budget.timeout)
+    red = reduce_net(net, SAFE)
+    if not red.removed_anything:
+        return None
+    inner = _safe(red.net, _time_left(budget, clock), dfs, structural, progress)
+
+    def shorten(b: Budget) -> tuple[Result | None, Run]:
+        started = time.monotonic()
+        found = _bounded(net, 1, "safe", b, progress)
+        took = time.monotonic() - started
+        if not found.violated or found.trace is None:
+            return None, Run("explicit", took, "stopped", found.stats.states)
+        return found, Run("explicit", took, "shortened", found.stats.states)
+
+    return _lifted(net, red, inner, clock, budget, shorten)

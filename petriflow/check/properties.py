@@ -178,6 +178,16 @@ def _less_time(budget: Budget, spent: float) -> Budget:
     return Budget(budget.max_states, left, budget.max_memory, budget.max_depth)
 
 
+#: Places plus transitions above which the checks reduce a net by default.
+REDUCE_ABOVE = 200
+
+
+def _reduces(net: Net, reduce: bool | None) -> bool:
+    if reduce is None:
+        return len(net.places) + len(net.transitions) > REDUCE_ABOVE
+    return bool(reduce)
+
+
 # -- the properties --------------------------------------------------------------------
 
 
@@ -188,6 +198,7 @@ def check_deadlock(
     por: bool = True,
     dfs: bool = True,
     structural: bool = False,
+    reduce: bool | None = None,
     max_states: int | None = None,
     timeout: float | None = None,
     max_memory: int | None = None,
@@ -220,6 +231,15 @@ def check_deadlock(
     structural : bool
         Try the structural proofs (siphons and traps, the state equation) too.  They rule
         out every dead marking, terminal ones included.
+    reduce : bool, optional
+        Check the net reduced by the deadlock-preserving rules of
+        :mod:`petriflow.check.reductions` instead (when they remove anything); a deadlock
+        found there is lifted to a firing sequence of ``net``, checked by firing it, and
+        shortened on ``net`` in the time left.  ``details["reduction"]`` says what was
+        removed; the state counts are then those of the reduced net.  By default
+        (``None``) nets of more than ``REDUCE_ABOVE`` places and transitions are
+        reduced: on smaller ones the searches and proofs answer at once anyway, with
+        shortest traces; ``True`` reduces any net, ``False`` none.
     max_states, timeout, max_memory, progress
         Budgets and progress, as for :func:`~petriflow.check.explore`; ``timeout`` and
         ``max_memory`` bound the whole check, ``max_states`` each search.
@@ -256,6 +276,17 @@ def check_deadlock(
             row = np.asarray([list(marking)], dtype=np.int64)
             return bool(mask(row)[0])
 
+    if _reduces(net, reduce):
+        from petriflow.check._portfolio import reduced_deadlock
+
+        named = (() if terminal is None or callable(terminal) else
+                 (terminal,) if isinstance(terminal, str) else tuple(terminal))
+        answer = reduced_deadlock(net, mask=mask, terminal=is_terminal, budget=budget,
+                                  por=por, dfs=dfs, structural=structural,
+                                  progress=progress, on_found=on_found, keep=named,
+                                  delay=not callable(terminal))
+        if answer is not None:
+            return in_whole_budget(answer, budget)
     return in_whole_budget(check_deadlock_portfolio(
         net, mask=mask, terminal=is_terminal, budget=budget, por=por, dfs=dfs,
         structural=structural, progress=progress, on_found=on_found), budget)
@@ -300,6 +331,7 @@ def check_safe(
     *,
     dfs: bool = True,
     structural: bool = False,
+    reduce: bool | None = None,
     max_states: int | None = None,
     timeout: float | None = None,
     max_memory: int | None = None,
@@ -310,6 +342,11 @@ def check_safe(
     The methods allowed share the one budget, as for :func:`check_deadlock`: the place
     invariant proof (``structural``), a depth-first search for an unsafe step (``dfs``)
     and the breadth-first search, which also shortens what the depth-first one finds.
+    With ``reduce`` (by default on nets of more than ``REDUCE_ABOVE`` places and
+    transitions, as for :func:`check_deadlock`) they run on the net reduced by the rules
+    of :mod:`petriflow.check.reductions` that keep 1-safety of every place (a place is
+    only removed once it is proved to hold at most one token); a violation found there is
+    lifted to ``net`` and shortened on it in the time left.
 
     Returns
     -------
@@ -323,17 +360,31 @@ def check_safe(
     >>> r.verdict, r.trace.names, r.details["place"]
     (Verdict.VIOLATED, ('t',), 'q')
     """
-    from petriflow.check._portfolio import check_safe_portfolio, in_whole_budget
+    from petriflow.check._portfolio import in_whole_budget
 
     budget = Budget.of(max_states, timeout, max_memory)
+    if _reduces(net, reduce):
+        from petriflow.check._portfolio import reduced_safe
+
+        answer = reduced_safe(net, budget=budget, dfs=dfs, structural=structural,
+                              progress=progress)
+        if answer is not None:
+            return in_whole_budget(answer, budget)
+    return in_whole_budget(_safe(net, budget, dfs, structural, progress), budget)
+
+
+def _safe(net: Net, budget: Budget, dfs: bool, structural: bool,
+          progress: bool | None) -> Result:
+    from petriflow.check._portfolio import check_safe_portfolio
+
     if not dfs and not structural:
         return _bounded(net, 1, "safe", budget, progress)
 
     def full_check(b: Budget, tick: Callable[[int], None] | None) -> Result:
         return _bounded(net, 1, "safe", b, progress, tick)
 
-    return in_whole_budget(check_safe_portfolio(net, full_check=full_check, budget=budget,
-                                                dfs=dfs, structural=structural), budget)
+    return check_safe_portfolio(net, full_check=full_check, budget=budget, dfs=dfs,
+                                structural=structural)
 
 
 def _bounded(net: Net, k: int, name: str, budget: Budget, progress: bool | None,

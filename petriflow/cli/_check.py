@@ -80,6 +80,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                         help="fsm-equivalence: the equivalence to prove (default: branching)")
     parser.add_argument("--no-structural", action="store_true",
                         help="skip the structural proofs (siphons and traps, invariants)")
+    parser.add_argument("--no-reduce", action="store_true",
+                        help="deadlock, safe: check the net as it is, not first reduced by "
+                        "the structural rules that keep the answer (agglomeration of "
+                        "sequential steps, constant places, dead parts, duplicates)")
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object per net and property instead of text")
     parser.add_argument("--prune", metavar="NODES", default=None,
@@ -119,12 +123,28 @@ def _load(args: argparse.Namespace) -> list[tuple[str, Net]]:
             for name, graph in load_graphs(args.file)]
 
 
+#: Seconds of ``--timeout`` kept back from the checks for what follows the last one (the
+#: explanation of a trace, the output): a search stops after the chunk in which its
+#: time ran out, not at once.
+_RESERVE_SHARE = 0.1
+_RESERVE_MOST = 2.0
+
+
 def _timeout(args: argparse.Namespace) -> float | None:
     """What is left of ``--timeout``, which bounds the whole command."""
     deadline: float | None = getattr(args, "deadline", None)
     if deadline is None:
         return None
     return max(deadline - time.monotonic(), 1e-3)
+
+
+def _expired(args: argparse.Namespace, prop: str) -> Result | None:
+    """An inconclusive answer when ``--timeout`` ran out before ``prop`` was checked."""
+    deadline: float | None = getattr(args, "deadline", None)
+    if deadline is None or time.monotonic() < deadline:
+        return None
+    return Result(prop, Verdict.INCONCLUSIVE,
+                  reason=f"--timeout={args.timeout:g} s ran out before this check started")
 
 
 def _found(name: str) -> Callable[[Result], None]:
@@ -142,12 +162,14 @@ def _deadlock(net: Net, args: argparse.Namespace) -> Result:
     # One portfolio under the one budget: the structural proofs get slices of it too, so a
     # large net's z3 query cannot starve the searches (see petriflow.check._portfolio).
     return check_deadlock(net, por=not args.no_por, structural=not args.no_structural,
-                          progress=False, max_states=args.max_states, timeout=_timeout(args),
+                          reduce=False if args.no_reduce else None, progress=False,
+                          max_states=args.max_states, timeout=_timeout(args),
                           on_found=_found(net.name))
 
 
 def _safe(net: Net, args: argparse.Namespace) -> Result:
-    return check_safe(net, structural=not args.no_structural, progress=False,
+    return check_safe(net, structural=not args.no_structural,
+                      reduce=False if args.no_reduce else None, progress=False,
                       max_states=args.max_states, timeout=_timeout(args))
 
 
@@ -274,6 +296,7 @@ def _json(name: str, file: str, prop: str, result: Result) -> str:
         "explained": None if trace is None else explain_trace(trace),
         "final": None if trace is None else explain_marking(trace.net, trace.final),
         "details": result.details,
+        "reduction": result.details.get("reduction"),
         "shortest": result.shortest,
         "methods": [{"method": r.method, "seconds": round(r.seconds, 6), "outcome": r.outcome,
                      "states": r.states} for r in result.runs],
@@ -307,8 +330,10 @@ def run(args: argparse.Namespace) -> int:
             # refused before the search, which may take long, not after it
             raise ExportError(f"--render-trace {args.render_trace!r}: give a file ending in "
                               f"{', '.join(DRAWING_SUFFIXES)}")
-    # --timeout bounds the whole command: every check gets what is left of it.
-    args.deadline = None if args.timeout is None else time.monotonic() + args.timeout
+    # --timeout bounds the whole command: every check gets what is left of it, less a
+    # reserve for the explanation and output after the last one.
+    args.deadline = None if args.timeout is None else (
+        time.monotonic() + args.timeout - min(_RESERVE_MOST, _RESERVE_SHARE * args.timeout))
     nets = _load(args)
     outputs = ([None] * len(nets) if args.render_trace is None else
                output_paths(args.render_trace, [name for name, _ in nets], "--render-trace"))
@@ -316,7 +341,7 @@ def run(args: argparse.Namespace) -> int:
     for (name, net), out in zip(nets, outputs, strict=True):
         drawn = False
         for prop in properties:
-            result = _CHECKS[prop](net, args)
+            result = _expired(args, prop) or _CHECKS[prop](net, args)
             verdicts.add(result.verdict)
             if args.json:
                 print(_json(name, args.file, prop, result))

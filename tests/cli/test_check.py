@@ -305,13 +305,22 @@ def test_a_60_node_chain_is_answered_by_a_search_not_a_slow_proof(
     # Its siphon-trap and invariant queries took z3 15 s each; 475 markings settle both.
     path = tmp_path / "chain.py"
     path.write_text(CHAIN)
-    code, lines, _ = run(capsys, str(path), "--json")
+    code, lines, _ = run(capsys, str(path), "--json", "--no-reduce")
     assert code == 0
     deadlock, safe = (json.loads(line) for line in lines)
     assert deadlock["verdict"] == safe["verdict"] == "holds"
     assert deadlock["method"] in ("dfs+por", "explicit") and deadlock["stats"]["states"] == 475
     assert safe["method"] in ("dfs", "explicit") and safe["stats"]["states"] == 475
     assert not any(m["method"].startswith("structural:") for m in deadlock["methods"])
+    # reduced by default (it is large): the same answers from fewer states of the
+    # reduced nets, which the output says it counted
+    code, lines, _ = run(capsys, str(path), "--json")
+    assert code == 0
+    for line in lines:
+        record = json.loads(line)
+        assert record["verdict"] == "holds" and record["reduction"] is not None
+        assert record["stats"]["states"] < 475
+        assert not any(m["method"].startswith("structural:") for m in record["methods"])
 
 
 def test_a_small_timeout_still_finds_the_philosophers_deadlock(

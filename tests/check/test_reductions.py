@@ -1,0 +1,211 @@
+"""Structural reductions: each rule on a net made for it, and soundness on random nets.
+
+The properties compare every verdict (deadlock freedom, 1-safety) of the reduced net with
+that of the original, on the full reachability graphs built here by brute force, and on
+the checkers with and without ``reduce``; every trace found on a reduced net must fire on
+the original net once lifted, and end where the property says.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from petriflow.check import Trace, check_deadlock, check_safe
+from petriflow.check.reductions import DEADLOCK, SAFE, reduce_net
+from petriflow.compile import compile_graph
+from petriflow.errors import CheckError
+from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
+from tests.properties.strategies import nets, safe_nets
+from tests.properties.test_compile import graphs
+
+pytestmark = pytest.mark.filterwarnings("ignore::petriflow.errors.GraphWarning")
+CAP = 600
+
+
+def reachable(net: Net) -> dict[Marking, tuple[int, ...]] | None:
+    """Every reachable marking with a shortest trace to it; ``None`` past ``CAP``."""
+    seen: dict[Marking, tuple[int, ...]] = {net.initial: ()}
+    queue = deque([net.initial])
+    while queue:
+        m = queue.popleft()
+        for t in enabled(net, m):
+            n = fire(net, m, t)
+            if n not in seen:
+                if len(seen) >= CAP:
+                    return None
+                seen[n] = (*seen[m], net.transition_id(t))
+                queue.append(n)
+    return seen
+
+
+def dead(net: Net, space: dict[Marking, tuple[int, ...]]) -> list[Marking]:
+    return [m for m in space if not enabled(net, m)]
+
+
+# -- the rules, one by one -------------------------------------------------------------
+
+
+def test_a_sequence_is_fused_and_its_trace_lifted() -> None:
+    net = Net.from_arcs(pre={"a": ["p"], "b": ["q"]}, post={"a": ["q"], "b": ["r"]},
+                        initial={"p": 1})
+    r = reduce_net(net, DEADLOCK)
+    assert [t.name for t in r.net.transitions] == ["a;b"]
+    assert r.rules == {"post-agglomeration": 1}
+    lifted = r.lift(Trace(r.net, (0,), r.net.marking({"r": 1})))
+    assert lifted.names == ("a", "b") and lifted.final == net.marking({"r": 1})
+
+
+def test_duplicate_transitions_are_removed() -> None:
+    net = Net.from_arcs(pre={"a": ["p"], "b": ["p"]}, post={"a": ["q"], "b": ["q"]},
+                        read={"a": ["s"], "b": ["s"]}, initial={"p": 1, "s": 1})
+    r = reduce_net(net, SAFE, rules=[])
+    assert r.net == net  # no rule: nothing changes
+    from petriflow.check.reductions import duplicate_transitions
+
+    r = reduce_net(net, SAFE, rules=[duplicate_transitions])
+    assert [t.name for t in r.net.transitions] == ["a"]
+
+
+def test_dead_parts_go_and_their_places_stay_empty() -> None:
+    net = Net.from_arcs(pre={"a": ["p"], "b": ["never"]}, post={"a": ["q"], "b": ["r"]},
+                        initial={"p": 1})
+    r = reduce_net(net, SAFE)
+    assert "b" not in r.net.transition_index and "never" not in r.net.place_index
+    assert r.rules["dead transitions"] == 1 and r.rules["never-marked places"] == 2
+
+
+def test_a_constant_place_with_two_tokens_is_kept_for_safety() -> None:
+    net = Net.from_arcs(pre={"a": ["p"]}, post={"a": ["q"]}, read={"a": ["c"]},
+                        initial={"p": 1, "c": 2})
+    assert "c" in reduce_net(net, SAFE).net.place_index
+    assert "c" not in reduce_net(net, DEADLOCK).net.place_index
+    assert check_safe(net, reduce=True).violated
+
+
+def test_an_unsafe_place_is_not_agglomerated_away() -> None:
+    # t puts two tokens on p in a row before u takes them: p must stay for 1-safety
+    net = Net.from_arcs(pre={"t": ["s"], "u": ["p"]}, post={"t": ["p", "s"], "u": ["done"]},
+                        initial={"s": 1})
+    assert "p" in reduce_net(net, SAFE).net.place_index
+    r = check_safe(net, reduce=True)
+    assert r.violated and r.details["place"] == "p"
+    assert fire_sequence(net, r.trace.transitions) == r.trace.final
+
+
+def test_pre_agglomeration_completes_a_lifted_deadlock() -> None:
+    # h is put off until f needs it; f also needs g's token, which never comes
+    net = Net.from_arcs(pre={"h": ["a"], "f": ["p", "b"]}, post={"h": ["p"], "f": ["c"]},
+                        initial={"a": 1}, places=["b"])
+    r = check_deadlock(net, reduce=True)
+    assert r.violated and r.trace.names == ("h",)
+    assert not enabled(net, r.trace.final)
+
+
+def test_terminal_places_are_kept() -> None:
+    net = Net.from_arcs(pre={"go": ["s"], "end": ["m"]}, post={"go": ["m"], "end": ["fin"]},
+                        initial={"s": 1})
+    assert check_deadlock(net, terminal=["fin"], reduce=True).holds
+    assert check_deadlock(net, terminal=["m"], reduce=True).violated
+    r = check_deadlock(net, terminal=lambda m: m[net.place_id("fin")] > 0, reduce=True)
+    assert r.holds
+
+
+def test_the_result_says_what_was_removed() -> None:
+    net = Net.from_arcs(pre={"go": ["idle"], "work": ["busy"], "back": ["done"]},
+                        post={"go": ["busy"], "work": ["done"], "back": ["idle"]},
+                        initial={"idle": 1})
+    r = check_deadlock(net, reduce=True)
+    assert r.holds and r.details["reduction"]["places"] == [3, 0]  # type: ignore[index]
+    assert r.runs[0].method == "reduce"
+    plain = check_deadlock(net, reduce=False)
+    assert plain.holds and "reduction" not in plain.details
+
+
+def test_a_constant_place_needs_the_larger_of_its_consumed_and_read_weights() -> None:
+    # t gives back the two tokens it takes, and reads one: with one token it never fires
+    net = Net.from_arcs(pre={"t": {"p": 2}}, post={"t": {"p": 2}}, read={"t": {"p": 1}},
+                        initial={"p": 1})
+    assert check_deadlock(net, reduce=True).violated
+    assert reduce_net(net, DEADLOCK).net.transitions == ()
+
+
+def test_an_unknown_goal_is_refused() -> None:
+    with pytest.raises(CheckError, match="not a property class"):
+        reduce_net(Net.from_arcs(pre={"t": ["p"]}), "liveness")
+
+
+# -- soundness on random nets ----------------------------------------------------------
+
+
+def _lifted_ends_dead(net: Net, r: object) -> None:
+    from petriflow.check import Result
+
+    assert isinstance(r, Result)
+    if r.violated and r.trace is not None:
+        assert r.trace.net is net
+        assert fire_sequence(net, r.trace.transitions) == r.trace.final
+        assert not enabled(net, r.trace.final)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(nets(max_places=6, max_transitions=6), safe_nets()))
+def test_reduction_keeps_deadlocks_and_safety_of_random_nets(net: Net) -> None:
+    space = reachable(net)
+    assume(space is not None)
+    assert space is not None
+    for goal in (DEADLOCK, SAFE):
+        red = reduce_net(net, goal)
+        small = reachable(red.net)
+        assert small is not None  # the reduced net never has more markings
+        assert len(small) <= len(space)
+        for m, steps in small.items():
+            # every reduced marking and trace stands for an original one
+            lifted = red.lift(Trace(red.net, steps, m))
+            assert fire_sequence(net, lifted.transitions) == lifted.final
+        if goal == DEADLOCK:
+            assert bool(dead(net, space)) == bool(dead(red.net, small))
+            for m in dead(red.net, small):
+                lifted = red.lift(Trace(red.net, small[m], m))
+                assert not enabled(net, lifted.final)
+        else:
+            assert all(m.is_safe() for m in space) == all(m.is_safe() for m in small)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(nets(max_places=6, max_transitions=6), safe_nets()))
+def test_checkers_answer_alike_with_and_without_reduction(net: Net) -> None:
+    for check in (check_deadlock, check_safe):
+        plain = check(net, max_states=5_000, reduce=False)
+        reduced = check(net, max_states=5_000, reduce=True)
+        if not plain.inconclusive and not reduced.inconclusive:
+            assert plain.verdict == reduced.verdict, check.__name__
+        if reduced.violated and reduced.trace is not None:
+            assert reduced.trace.net is net
+            assert fire_sequence(net, reduced.trace.transitions) == reduced.trace.final
+            if reduced.shortest:
+                assert plain.trace is None or len(reduced.trace) <= len(plain.trace)
+        if check is check_deadlock:
+            _lifted_ends_dead(net, reduced)
+        elif reduced.violated and reduced.trace is not None:
+            assert not reduced.trace.final.is_safe()
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(graphs(colours=True))
+def test_compiled_graphs_answer_alike_with_and_without_reduction(drawn: object) -> None:
+    g, _ = drawn  # type: ignore[misc]
+    net = compile_graph(g, colours=True)
+    for check in (check_deadlock, check_safe):
+        plain = check(net, max_states=20_000, reduce=False)
+        reduced = check(net, max_states=20_000, reduce=True)
+        if not plain.inconclusive and not reduced.inconclusive:
+            assert plain.verdict == reduced.verdict, (check.__name__, g.level)
+        if check is check_deadlock:
+            _lifted_ends_dead(net, reduced)
+        elif reduced.violated and reduced.trace is not None:
+            assert fire_sequence(net, reduced.trace.transitions) == reduced.trace.final
+            assert not reduced.trace.final.is_safe()
