@@ -266,8 +266,8 @@ _PROOF_SECONDS = 2.0
 _PROOF_PLACES = 24
 
 
-def _one_token(work: _Work, cons: dict[int, set[int]], prod: dict[int, set[int]],
-               p: int) -> frozenset[int] | None:
+def _one_token(trans: dict[int, _T], fill: Sequence[int], until: float,
+               prod: dict[int, set[int]], p: int) -> frozenset[int] | None:
     """Places that provably never hold two tokens, ``p`` among them, or ``None``.
 
     A depth-first search for a support ``S`` holding ``p`` whose indicator ``y`` is a
@@ -284,7 +284,7 @@ def _one_token(work: _Work, cons: dict[int, set[int]], prod: dict[int, set[int]]
     def gain(i: int, support: frozenset[int]) -> int:
         effect = delta.get(i)
         if effect is None:
-            t = work.trans[i]
+            t = trans[i]
             effect = dict(t.post)
             for q, w in t.pre:
                 effect[q] = effect.get(q, 0) - w
@@ -294,7 +294,7 @@ def _one_token(work: _Work, cons: dict[int, set[int]], prod: dict[int, set[int]]
     def grow(support: frozenset[int], tokens: int) -> frozenset[int] | None:
         nonlocal steps
         steps += 1
-        if steps > _PROOF_STEPS or time.monotonic() > work.proofs_until:
+        if steps > _PROOF_STEPS or time.monotonic() > until:
             steps = _PROOF_STEPS + 1
             return None
         i = next((i for i in sorted({i for q in support for i in prod[q]})
@@ -303,19 +303,62 @@ def _one_token(work: _Work, cons: dict[int, set[int]], prod: dict[int, set[int]]
             return support
         if gain(i, support) > 1 or len(support) >= _PROOF_PLACES:
             return None
-        writer = work.trans[i]
+        writer = trans[i]
         options = sorted((q for q, w in writer.pre if q not in support and w == 1
-                          and tokens + work.fill[q] <= 1),
-                         key=lambda q: (len(prod[q]), work.fill[q], q))
+                          and tokens + fill[q] <= 1),
+                         key=lambda q: (len(prod[q]), fill[q], q))
         for q in options:
-            found = grow(support | {q}, tokens + work.fill[q])
+            found = grow(support | {q}, tokens + fill[q])
             if found is not None or steps > _PROOF_STEPS:
                 return found
         return None
 
-    if work.fill[p] > 1:
+    if fill[p] > 1:
         return None
-    return grow(frozenset((p,)), work.fill[p])
+    return grow(frozenset((p,)), fill[p])
+
+
+class _Live:
+    """The users of each place, kept up to date while a rule fuses transitions, and the
+    places still to look at (a place goes back on the list when its users change)."""
+
+    def __init__(self, work: _Work) -> None:
+        self.trans = dict(work.trans)
+        self.cons, self.prod, self.read = work.users()
+        self.todo = sorted(work.places, reverse=True)
+        self.queued = set(self.todo)
+
+    def next(self) -> int | None:
+        while self.todo:
+            p = self.todo.pop()
+            self.queued.discard(p)
+            if p in self.cons:  # not removed since it was queued
+                return p
+        return None
+
+    def remove(self, i: int) -> _T:
+        t = self.trans.pop(i)
+        for table, arcs in ((self.cons, t.pre), (self.prod, t.post), (self.read, t.read)):
+            for q, _ in arcs:
+                table[q].discard(i)
+                self._again(q)
+        return t
+
+    def add(self, i: int, t: _T) -> None:
+        self.trans[i] = t
+        for table, arcs in ((self.cons, t.pre), (self.prod, t.post), (self.read, t.read)):
+            for q, _ in arcs:
+                table[q].add(i)
+                self._again(q)
+
+    def drop_place(self, p: int) -> None:
+        for table in (self.cons, self.prod, self.read):
+            del table[p]
+
+    def _again(self, q: int) -> None:
+        if q not in self.queued and q in self.cons:
+            self.queued.add(q)
+            self.todo.append(q)
 
 
 # -- the rules -------------------------------------------------------------------------
@@ -468,16 +511,14 @@ def post_agglomerate(work: _Work, goal: str) -> _Work:
     token (:func:`_one_token`) before it is removed.  Applied where
     ``|H| * |F| <= max(|H| + |F|, _MOST_FUSED)``.
     """
-    trans = dict(work.trans)
+    live = _Live(work)
+    trans, cons, prod, read = live.trans, live.cons, live.prod, live.read
     places = set(work.places)
     fused = 0
     next_id = work.next_id
-    cons, prod, read = work.users()
-    touched: set[int] = set()  # places whose users changed in this pass: next pass
     safe, gave_up = set(work.one_token), set(work.no_proof)
-    for p in sorted(work.places):
-        if (p in touched or p in work.protected or work.fill[p] or read[p] or not cons[p]
-                or not prod[p]):
+    while (p := live.next()) is not None:
+        if p in work.protected or work.fill[p] or read[p] or not cons[p] or not prod[p]:
             continue
         hs, fs = sorted(prod[p]), sorted(cons[p])
         if set(hs) & set(fs) or len(hs) * len(fs) > max(len(hs) + len(fs), _MOST_FUSED):
@@ -486,27 +527,22 @@ def post_agglomerate(work: _Work, goal: str) -> _Work:
             continue
         if any(dict(trans[h].post).get(p) != 1 for h in hs):
             continue
-        moved = {q for i in hs + fs for t in (trans[i],) for q, _ in t.pre + t.post + t.read}
-        if moved & touched:
-            continue
         if goal == SAFE and p not in safe:
             proof = (None if p in gave_up or time.monotonic() > work.proofs_until
-                     else _one_token(work, cons, prod, p))
+                     else _one_token(trans, work.fill, work.proofs_until, prod, p))
             if proof is None:
                 gave_up.add(p)
                 continue
             safe |= proof
-        for h in hs:
-            th = trans.pop(h)
-            for f in fs:
-                tf = trans[f]
-                trans[next_id] = _T(th.pre, _merge(th.post, tf.post, minus=p), th.read,
-                                    th.steps + tf.steps, f"{th.name};{tf.name}", th.info)
+        removed_h = [live.remove(h) for h in hs]
+        removed_f = [live.remove(f) for f in fs]
+        for th in removed_h:
+            for tf in removed_f:
+                live.add(next_id, _T(th.pre, _merge(th.post, tf.post, minus=p), th.read,
+                                     th.steps + tf.steps, f"{th.name};{tf.name}", th.info))
                 next_id += 1
-        for f in fs:
-            del trans[f]
+        live.drop_place(p)
         places.discard(p)
-        touched |= moved
         fused += 1
     if not fused:
         return replace(work, one_token=frozenset(safe), no_proof=frozenset(gave_up))
@@ -536,15 +572,14 @@ def pre_agglomerate(work: _Work, goal: str) -> _Work:
     """
     if goal != DEADLOCK:
         return work
-    trans = dict(work.trans)
+    live = _Live(work)
+    trans, cons, prod, read = live.trans, live.cons, live.prod, live.read
     places = set(work.places)
     next_id = work.next_id
-    cons, prod, read = work.users()
-    touched: set[int] = set()
     delayed = list(work.delayed)
     fused = 0
-    for p in sorted(work.places):
-        if (p in touched or p in work.protected or work.fill[p] or read[p] or not cons[p]
+    while (p := live.next()) is not None:
+        if (p in work.protected or work.fill[p] or read[p] or not cons[p]
                 or len(prod[p]) != 1):
             continue
         (h,) = prod[p]
@@ -558,18 +593,15 @@ def pre_agglomerate(work: _Work, goal: str) -> _Work:
             continue
         if any(dict(trans[f].pre).get(p) != 1 for f in fs):
             continue
-        moved = {q for i in [h, *fs] for q, _ in trans[i].pre + trans[i].post + trans[i].read}
-        if moved & touched:
-            continue
-        del trans[h]
+        live.remove(h)
         for f in fs:
-            tf = trans.pop(f)
-            trans[next_id] = _T(_merge(th.pre, tf.pre, minus=p), tf.post,
-                                tf.read, th.steps + tf.steps, f"{th.name};{tf.name}", tf.info)
+            tf = live.remove(f)
+            live.add(next_id, _T(_merge(th.pre, tf.pre, minus=p), tf.post, tf.read,
+                                 th.steps + tf.steps, f"{th.name};{tf.name}", tf.info))
             next_id += 1
         delayed.append((th.pre, th.steps))
+        live.drop_place(p)
         places.discard(p)
-        touched |= moved
         fused += 1
     if not fused:
         return work
