@@ -673,7 +673,7 @@ def _lifted(
     or as long as the check took, whichever is longer)."""
     summary = red.summary()
     places, transitions = summary["places"], summary["transitions"]
-    ran = Run("reduce", red.seconds, f"{places[0]}->{places[1]} places, "  # type: ignore[index]
+    ran = Run("reduce", red.seconds, f"{places[0]}->{places[1]} places "  # type: ignore[index]
               f"{transitions[0]}->{transitions[1]} transitions")  # type: ignore[index]
     details = dict(inner.details, reduction=summary,
                    states_of="the reduced net (its reachable markings are fewer than the "

@@ -131,11 +131,14 @@ _RESERVE_MOST = 2.0
 
 
 def _timeout(args: argparse.Namespace) -> float | None:
-    """What is left of ``--timeout``, which bounds the whole command."""
+    """This check's share of what is left of ``--timeout``, which bounds the whole
+    command: an equal share with the checks still to come (``args.checks_left``, this
+    one included), so the first cannot starve the others."""
     deadline: float | None = getattr(args, "deadline", None)
     if deadline is None:
         return None
-    return max(deadline - time.monotonic(), 1e-3)
+    checks: int = max(1, getattr(args, "checks_left", 1))
+    return max((deadline - time.monotonic()) / checks, 1e-3)
 
 
 def _expired(args: argparse.Namespace, prop: str) -> Result | None:
@@ -338,10 +341,12 @@ def run(args: argparse.Namespace) -> int:
     outputs = ([None] * len(nets) if args.render_trace is None else
                output_paths(args.render_trace, [name for name, _ in nets], "--render-trace"))
     verdicts: set[Verdict] = set()
+    args.checks_left = len(nets) * len(properties)
     for (name, net), out in zip(nets, outputs, strict=True):
         drawn = False
         for prop in properties:
             result = _expired(args, prop) or _CHECKS[prop](net, args)
+            args.checks_left -= 1
             verdicts.add(result.verdict)
             if args.json:
                 print(_json(name, args.file, prop, result))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -351,3 +352,29 @@ def test_an_unbounded_net_is_answered_without_a_budget(
         assert code == 3 and "unbounded" in lines[0]
     else:
         assert code == 0 and lines[0].startswith("grow: no-dead-transitions holds")
+
+
+def test_timeout_bounds_the_whole_command_and_shares_it_between_the_checks(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # person following: loading, compiling, reducing and both checks, in one budget
+    example = Path(__file__).resolve().parents[2] / "examples" / "person_following.py"
+    started = time.monotonic()
+    code, lines, _ = run(capsys, str(example), "--timeout", "4", "--json")
+    took = time.monotonic() - started
+    assert code in (0, 3)
+    assert took < 4 + 2.5, took  # a search stops after the chunk in which time ran out
+    records = [json.loads(line) for line in lines]
+    assert [r["property"] for r in records] == ["deadlock", "safe"]
+    for r in records:  # reduced (568 places and transitions), or skipped once time ran out
+        assert r["reduction"] is not None or "ran out before this check" in r["reason"]
+
+
+def test_no_reduce_checks_the_net_as_it_is(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "chain.py"
+    path.write_text(CHAIN)
+    code, lines, _ = run(capsys, str(path), "--json", "--no-reduce", "--property", "deadlock")
+    record = json.loads(lines[0])
+    assert code == 0 and record["reduction"] is None
+    assert not any(m["method"] == "reduce" for m in record["methods"])
