@@ -75,7 +75,9 @@ class Run:
     ``outcome`` is ``"holds"`` or ``"violated"`` (it decided), ``"shortened"`` (a
     breadth-first search replaced a violation's trace by a shortest one), ``"no proof"``
     (a structural test that does not apply or found no proof), ``"stopped"`` (another
-    method decided first, or the budget ran out) or ``"inconclusive"``.
+    method decided first, or the budget ran out) or ``"inconclusive"``.  A check run on
+    a reduced net (:mod:`petriflow.check.reductions`) starts with method ``"reduce"``,
+    whose outcome says how much it removed (``"320->146 places 248->100 transitions"``).
 
     >>> Run("dfs", 0.25, "violated", states=1200)
     Run(method='dfs', seconds=0.25, outcome='violated', states=1200)
@@ -98,7 +100,10 @@ class Result:
     ``runs`` lists the methods a check ran under its one budget, in the order they
     started, with their times (empty when one method alone was asked for); ``stats.method``
     names the one that decided.  ``shortest`` says whether a violation's trace is a
-    shortest one (``None`` where there is no trace).
+    shortest one (``None`` where there is no trace).  A check decided on a reduced net
+    says so in ``details["reduction"]`` (places and transitions before and after, what
+    each rule removed); its ``stats`` then count the reduced net's states, and its trace
+    is one of the original net.
     """
 
     property: str

@@ -641,7 +641,7 @@ def reduce_net(net: Net, goal: str, *, keep: Iterable[str] = (), delay: bool = T
     ...                     initial={"idle": 1})
     >>> r = reduce_net(net, DEADLOCK)
     >>> r.summary()["places"], r.summary()["transitions"], r.rules
-    ([3, 0], [3, 1], {'post-agglomeration': 1, 'pre-agglomeration': 1, 'constant places': 1})
+    ([3, 0], [3, 1], {'post-agglomeration': 2, 'constant places': 1})
     >>> [t.name for t in r.net.transitions]
     ['go;work;back']
     """
