@@ -306,15 +306,8 @@ def test_a_60_node_chain_is_answered_by_a_search_not_a_slow_proof(
     # Its siphon-trap and invariant queries took z3 15 s each; 475 markings settle both.
     path = tmp_path / "chain.py"
     path.write_text(CHAIN)
-    code, lines, _ = run(capsys, str(path), "--json", "--no-reduce")
-    assert code == 0
-    deadlock, safe = (json.loads(line) for line in lines)
-    assert deadlock["verdict"] == safe["verdict"] == "holds"
-    assert deadlock["method"] in ("dfs+por", "explicit") and deadlock["stats"]["states"] == 475
-    assert safe["method"] in ("dfs", "explicit") and safe["stats"]["states"] == 475
-    assert not any(m["method"].startswith("structural:") for m in deadlock["methods"])
-    # reduced by default (it is large): the same answers from fewer states of the
-    # reduced nets, which the output says it counted
+    # reduced by default (it is large): fewer states of the reduced nets, which the
+    # output says it counted; unreduced, the same answers from its 475 markings
     code, lines, _ = run(capsys, str(path), "--json")
     assert code == 0
     for line in lines:
@@ -322,6 +315,13 @@ def test_a_60_node_chain_is_answered_by_a_search_not_a_slow_proof(
         assert record["verdict"] == "holds" and record["reduction"] is not None
         assert record["stats"]["states"] < 475
         assert not any(m["method"].startswith("structural:") for m in record["methods"])
+    code, lines, _ = run(capsys, str(path), "--json", "--no-reduce")
+    assert code == 0
+    deadlock, safe = (json.loads(line) for line in lines)
+    assert deadlock["verdict"] == safe["verdict"] == "holds"
+    assert deadlock["method"] in ("dfs+por", "explicit") and deadlock["stats"]["states"] == 475
+    assert safe["method"] in ("dfs", "explicit") and safe["stats"]["states"] == 475
+    assert not any(m["method"].startswith("structural:") for m in deadlock["methods"])
 
 
 def test_a_small_timeout_still_finds_the_philosophers_deadlock(
