@@ -12,25 +12,30 @@ where the asked property class allows it (:data:`DEADLOCK` or :data:`SAFE`):
 - :func:`neutral_transitions`: transitions that give back exactly what they take;
 - :func:`duplicate_transitions`: transitions with the same arcs as another;
 - :func:`post_agglomerate`: a place whose only consumer takes nothing else is emptied
-  at once, so that consumer is fused onto each producer.
+  at once, so that consumer is fused onto each producer;
+- :func:`pre_agglomerate` (deadlocks only): a transition nothing can disable is put off
+  until its output is taken, and fused into each consumer of it.
 
-Each rule is a function over a :class:`Reduction` value that returns a new one (or the
-same value when it does not apply); :func:`reduce_net` applies them to a fixpoint.  A
+Each rule is a function from the net being reduced (a frozen value) to a new one (the
+same value when it does not apply); :func:`reduce_net` applies them to a fixpoint and
+returns a :class:`Reduction`.  A
 :class:`Reduction` records, per transition of the reduced net, the firing sequence of the
 original net it stands for, so a trace found on the reduced net is lifted back
 (:meth:`Reduction.lift`) and checked with :func:`~petriflow.nets.fire` on the original.
 
-What is preserved.  Every rule keeps, for the places it keeps, the *stable* reachable
-markings: a marking of the reduced net is reachable exactly when the original reaches a
-marking that agrees with it on the kept places and holds the removed places' fill values
-(0 for an agglomerated or never-marked place, the initial count of a constant place).  A
-deadlock of the original is always at such a stable marking (the rules that remove a
-place only remove one whose tokens some transition could still move on), so deadlock
-freedom is preserved, with terminal markings judged on the expanded marking.  For
-1-safety, a place is only removed when it is proved to hold at most one token; a token
-waiting on an agglomerated place only ever adds tokens to kept places once it moves on,
-so the maximum count of every kept place is reached at a stable marking and 1-safety of
-the reduced net answers for every place of the original.
+What is preserved.  For 1-safety, every rule keeps the *stable* reachable markings on the
+places it keeps: a marking of the reduced net is reachable exactly when the original
+reaches a marking that agrees with it on the kept places and holds the removed places'
+fill values (0 for an agglomerated or never-marked place, the initial count of a
+constant place).  A token waiting on a post-agglomerated place only ever adds tokens to
+kept places once it moves on, so the maximum count of every kept place is reached at a
+stable marking; and a place is only removed once it is proved to hold at most one token.
+So 1-safety of the reduced net answers for every place of the original.  For deadlocks,
+a dead marking of the original is a stable one (a token on a post-agglomerated place
+enables its consumer), except that pre-agglomeration also puts off a transition that
+nothing can disable: a dead marking of the reduced net stands for the original's once
+those delayed transitions have fired (:meth:`Reduction.lift` fires them), and terminal
+places are kept out of the way of that rule (``keep``).
 
 Reachable-state *counts* are not preserved: the reduced net has fewer markings (the
 intermediate ones of each fused sequence are gone), and the checkers report the reduced
