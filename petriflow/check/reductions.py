@@ -265,7 +265,7 @@ def _finish(work: _Work, seconds: float) -> Reduction:
 
 #: How many supports the search for a one-token sub-invariant tries per place, and the
 #: most places one may have.
-_PROOF_STEPS = 400
+_PROOF_STEPS = 2000
 #: Seconds all those searches may take in one reduction (the rest keep their places).
 _PROOF_SECONDS = 2.0
 _PROOF_PLACES = 24
