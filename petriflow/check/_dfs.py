@@ -194,12 +194,15 @@ class DepthFirst:
         final = engine.marking(m)
         self.trace = Trace(self.net, tuple(self._via), final)
 
-    def run(self, deadline: float | None = None) -> bool:
+    def run(self, deadline: float | None = None, settle: tuple[int, float] | None = None,
+            ) -> bool:
         """Search until it decides, a budget runs out or ``deadline`` (``time.monotonic``)
-        passes; whether it is :attr:`done`."""
+        passes; whether it is :attr:`done`.  ``settle = (states, latest)`` holds the
+        deadline back until ``states`` states are visited (or ``latest`` passes): a space
+        that small is settled whatever the load of the machine."""
         started = time.monotonic()
         try:
-            self._run(deadline)
+            self._run(deadline, settle)
         except _Unsafe:
             if self.goal == "bound" and self.k == 1:
                 # The firing just tried would put a second token on a place.
@@ -210,7 +213,7 @@ class DepthFirst:
                 spent = self.seconds + time.monotonic() - started
                 self._reset_counts()
                 self.seconds = spent
-                return self.run(deadline)
+                return self.run(deadline, settle)
         self.seconds += time.monotonic() - started
         self.peak_bytes = max(self.peak_bytes, self._bytes)
         return self.done
@@ -219,7 +222,7 @@ class DepthFirst:
         self.states = self.edges = self.enabled_sum = self.followed_sum = self.max_depth = 0
         self._start()
 
-    def _run(self, deadline: float | None) -> None:
+    def _run(self, deadline: float | None, settle: tuple[int, float] | None) -> None:
         if self.done:
             return
         walker = self._walker
@@ -268,7 +271,8 @@ class DepthFirst:
                 if max_memory is not None and self._bytes > max_memory:
                     self.reason = f"max_memory={max_memory} bytes reached"
                     return
-                if deadline is not None and time.monotonic() > deadline:
+                if deadline is not None and (now := time.monotonic()) > deadline and (
+                        settle is None or self.states >= settle[0] or now > settle[1]):
                     return
         self.complete = True
         del self._visited

@@ -180,6 +180,11 @@ class Budget:
     timeout: float | None = None
     max_memory: int | None = None
     max_depth: int | None = None
+    #: a probe's second timeout: once past ``settle_states`` states the search stops after
+    #: ``settle_timeout`` seconds, so that a space that small is settled whatever the load
+    #: of the machine (``timeout`` still bounds the whole search)
+    settle_states: int = 0
+    settle_timeout: float | None = None
 
     @classmethod
     def of(
@@ -963,8 +968,12 @@ class Search:
         if b.max_memory is not None and held > b.max_memory:
             return (f"max_memory={b.max_memory} bytes reached (about {held} bytes of memory "
                     f"held)")
-        if b.timeout is not None and time.monotonic() - self.start > b.timeout:
+        took = time.monotonic() - self.start
+        if b.timeout is not None and took > b.timeout:
             return f"timeout={b.timeout:g} s reached"
+        if (b.settle_timeout is not None and self.states > b.settle_states
+                and took > b.settle_timeout):
+            return f"timeout={b.settle_timeout:g} s reached past {b.settle_states} states"
         return None
 
     def _stop(self, reason: str) -> None:

@@ -65,6 +65,12 @@ _SMALL = 200
 #: Seconds of the depth-first probe (and at most this share of a timeout).
 _PROBE = 0.01
 _PROBE_SHARE = 0.02
+#: The full-search probe runs to this many states whatever the clock says (a space this
+#: small is settled in milliseconds, so the answer and the method that gave it do not
+#: depend on how loaded the machine is), and to ``_PROBE`` seconds beyond (at most
+#: ``_PROBE_LONGEST`` in all: a net whose states are that slow gets no more).
+_PROBE_STATES = 4096
+_PROBE_LONGEST = 0.5
 #: Shares of the main search's elapsed time that the other methods get.
 _DFS_SHARE = 0.08
 _DFS_MOST = 0.5
@@ -200,8 +206,10 @@ class _Portfolio:
 
     # -- the depth-first search --------------------------------------------------------
 
-    def run_dfs(self, seconds: float | None) -> Result | None:
-        """Give the depth-first search ``seconds`` (``None``: until it stops); its answer."""
+    def run_dfs(self, seconds: float | None, probe: bool = False) -> Result | None:
+        """Give the depth-first search ``seconds`` (``None``: until it stops); its answer.
+        A ``probe`` runs to ``_PROBE_STATES`` states whatever the clock says (at most
+        ``_PROBE_LONGEST`` seconds)."""
         dfs = self.dfs
         if dfs is None or dfs.done:
             return None
@@ -209,7 +217,12 @@ class _Portfolio:
         if self.clock.end is not None:
             deadline = self.clock.end if deadline is None else min(deadline, self.clock.end)
         before = dfs.seconds
-        dfs.run(deadline)
+        settle = None
+        if probe:
+            latest = time.monotonic() + _PROBE_LONGEST
+            settle = (_PROBE_STATES, latest if self.clock.end is None
+                      else min(latest, self.clock.end))
+        dfs.run(deadline, settle)
         self.dfs_seconds += dfs.seconds - before
         return self.dfs_answer()
 
@@ -461,8 +474,9 @@ def check_deadlock_portfolio(
                                   shortest=True if trace is not None else None), p.runs)
     # A full search of a few milliseconds settles small spaces, with a shortest trace.
     started = time.monotonic()
-    first = full(Budget(budget.max_states, clock.slice(_PROBE, _PROBE_SHARE),
-                        budget.max_memory), None)
+    first = full(Budget(budget.max_states, clock.slice(_PROBE_LONGEST, _PROBE_SHARE),
+                        budget.max_memory, settle_states=_PROBE_STATES,
+                        settle_timeout=clock.slice(_PROBE, _PROBE_SHARE)), None)
     trace = dead(first)
     took = time.monotonic() - started
     if trace is not None or first.complete:
@@ -474,7 +488,7 @@ def check_deadlock_portfolio(
     p.runs.append(Run("explicit", took, "stopped", first.states))
     reduces = False
     if p.dfs is not None:
-        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE))
+        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE), probe=True)
         if answer is not None:
             p.runs.append(p.dfs_run(answer.verdict.value))
             return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
@@ -597,7 +611,7 @@ def check_safe_portfolio(
             return _merge_runs(proof, p.runs)
     found: Result | None = None
     if p.dfs is not None:
-        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE))
+        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE), probe=True)
         if answer is not None:
             p.runs.append(p.dfs_run(answer.verdict.value))
             if answer.holds:
