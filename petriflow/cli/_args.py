@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 import threading
+import time
 from typing import NoReturn
 
 __all__ = ["FILE_HELP", "Parser", "count", "positive_count", "positive_seconds", "seconds"]
@@ -110,3 +111,14 @@ def seconds(text: str) -> float:
 and <= 9223372036
     """
     return _float(text, 0.0, False, "a number of seconds")
+
+
+def timeout_share(args: argparse.Namespace) -> float | None:
+    """This check's share of what is left of ``--timeout``, which bounds the whole command
+    (``args.deadline``): an equal share with the checks still to come (``args.checks_left``,
+    this one included), so the first cannot starve the others."""
+    deadline: float | None = getattr(args, "deadline", None)
+    if deadline is None:
+        return None
+    checks: int = max(1, getattr(args, "checks_left", 1))
+    return max((deadline - time.monotonic()) / checks, 1e-3)

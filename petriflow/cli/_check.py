@@ -38,7 +38,7 @@ from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
 from petriflow.check.structural import prove_live
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
-from petriflow.cli._args import FILE_HELP, positive_count, positive_seconds
+from petriflow.cli._args import FILE_HELP, positive_count, positive_seconds, timeout_share
 from petriflow.cli._equiv import detail_lines, fsm_equivalence
 from petriflow.cli._load import load_nets
 from petriflow.cli._output import output_paths
@@ -131,17 +131,6 @@ _RESERVE_SHARE = 0.1
 _RESERVE_MOST = 2.0
 
 
-def _timeout(args: argparse.Namespace) -> float | None:
-    """This check's share of what is left of ``--timeout``, which bounds the whole
-    command: an equal share with the checks still to come (``args.checks_left``, this
-    one included), so the first cannot starve the others."""
-    deadline: float | None = getattr(args, "deadline", None)
-    if deadline is None:
-        return None
-    checks: int = max(1, getattr(args, "checks_left", 1))
-    return max((deadline - time.monotonic()) / checks, 1e-3)
-
-
 def _expired(args: argparse.Namespace, prop: str) -> Result | None:
     """An inconclusive answer when ``--timeout`` ran out before ``prop`` was checked."""
     deadline: float | None = getattr(args, "deadline", None)
@@ -167,14 +156,14 @@ def _deadlock(net: Net, args: argparse.Namespace) -> Result:
     # large net's z3 query cannot starve the searches (see petriflow.check._portfolio).
     return check_deadlock(net, por=not args.no_por, structural=not args.no_structural,
                           reduce=False if args.no_reduce else None, progress=False,
-                          max_states=args.max_states, timeout=_timeout(args),
+                          max_states=args.max_states, timeout=timeout_share(args),
                           on_found=_found(net.name))
 
 
 def _safe(net: Net, args: argparse.Namespace) -> Result:
     return check_safe(net, structural=not args.no_structural,
                       reduce=False if args.no_reduce else None, progress=False,
-                      max_states=args.max_states, timeout=_timeout(args))
+                      max_states=args.max_states, timeout=timeout_share(args))
 
 
 def _live(net: Net, args: argparse.Namespace) -> Result:
@@ -183,7 +172,7 @@ def _live(net: Net, args: argparse.Namespace) -> Result:
         if proof is not None:
             return proof
     return check_live(net, progress=False, max_states=args.max_states,
-                      timeout=_timeout(args))
+                      timeout=timeout_share(args))
 
 
 def _no_dead_transitions(net: Net, args: argparse.Namespace) -> Result:
@@ -191,7 +180,7 @@ def _no_dead_transitions(net: Net, args: argparse.Namespace) -> Result:
         proof = prove_live(net)  # a live transition is not dead
         if proof is not None:
             return proof
-    timeout = _timeout(args)
+    timeout = timeout_share(args)
     if not args.no_por:
         started = time.monotonic()
         # With the cycle proviso, the reduced graph sees every transition the full one sees
@@ -212,7 +201,7 @@ def _no_dead_transitions(net: Net, args: argparse.Namespace) -> Result:
 
 def _reversible(net: Net, args: argparse.Namespace) -> Result:
     return check_reversible(net, progress=False, max_states=args.max_states,
-                            timeout=_timeout(args))
+                            timeout=timeout_share(args))
 
 
 _CHECKS: dict[str, Callable[[Net, argparse.Namespace], Result]] = {

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 from petriflow.check import Result, Verdict
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
-from petriflow.cli._args import positive_count, positive_seconds
+from petriflow.cli._args import positive_count, positive_seconds, timeout_share
 from petriflow.errors import CheckError
 
 if TYPE_CHECKING:
@@ -183,12 +183,14 @@ def fsm_equivalence(net: Net, args: argparse.Namespace) -> Result:
         raise CheckError(f"fsm-equivalence applies to graph files; {args.file!r} is a net")
     file = load_graph_file(args.file)
     graph = file.graph(net.name)
-    budget = {"max_states": args.max_states, "timeout": args.timeout,
+    # this check's share of the whole command's --timeout (the file's loading included)
+    share = timeout_share(args)
+    budget = {"max_states": args.max_states, "timeout": share,
               "equivalence": args.equivalence,
               "reduce": not (args.no_por or getattr(args, "no_reduce", False))}
     if graph.fsms:
         # one deadline for all the graph's machines
-        deadline = None if args.timeout is None else time.monotonic() + args.timeout
+        deadline = None if share is None else time.monotonic() + share
         results = []
         for f in graph.fsms.values():
             if deadline is not None:

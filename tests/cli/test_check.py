@@ -370,6 +370,24 @@ def test_timeout_bounds_the_whole_command_and_shares_it_between_the_checks(
         assert r["reduction"] is not None or "ran out before this check" in r["reason"]
 
 
+def test_timeout_is_shared_with_the_fsm_equivalence_check(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # the mission graph unreduced: the equivalence alone would run on for minutes; it gets
+    # what the deadlock check left of the one budget, not a whole --timeout of its own
+    example = Path(__file__).resolve().parents[2] / "examples" / "fetch_delivery_sdf.py"
+    started = time.monotonic()
+    code, lines, _ = run(capsys, str(example), "--timeout", "6", "--json", "--no-reduce",
+                         "--property", "deadlock,fsm-equivalence")
+    took = time.monotonic() - started
+    assert code in (0, 1, 3)
+    assert took < 6 + 4, took
+    records = [json.loads(line) for line in lines if '"fsm-equivalence"' in line]
+    assert records and all(r["verdict"] == "inconclusive" for r in records)
+    # the equivalence ran on what was left: less than the whole budget less its reserve
+    assert all(r["stats"]["seconds"] < 6 - 0.6 for r in records), records
+
+
 def test_no_reduce_checks_the_net_as_it_is(tmp_path: Path,
                                            capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "chain.py"
