@@ -58,6 +58,7 @@ if TYPE_CHECKING:
         weakly_bisimilar,
     )
     from petriflow.check.lts import LTS, TAU, lts_from_net, tau_reduce
+    from petriflow.check.reductions import Reduction, reduce_net
 
 #: Where each lazily imported public name lives.
 _LAZY = {
@@ -65,6 +66,7 @@ _LAZY = {
     **dict.fromkeys(("Diamond", "Formula", "Negation", "branching_bisimilar",
                      "trace_equivalent", "weakly_bisimilar"), "petriflow.check.equivalence"),
     **dict.fromkeys(("LTS", "TAU", "lts_from_net", "tau_reduce"), "petriflow.check.lts"),
+    **dict.fromkeys(("Reduction", "reduce_net"), "petriflow.check.reductions"),
 }
 
 
@@ -90,6 +92,7 @@ __all__ = [
     "Negation",
     "PlaceInvariant",
     "ReachabilityGraph",
+    "Reduction",
     "Result",
     "Run",
     "StateSpace",
@@ -125,6 +128,7 @@ __all__ = [
     "prove_live",
     "prove_safe",
     "reachability_graph",
+    "reduce_net",
     "reduced_graph",
     "tau_reduce",
     "trace_equivalent",
