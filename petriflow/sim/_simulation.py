@@ -117,7 +117,7 @@ class Simulation:
         self._robots: dict[str, Robot] = {}
         self._commands: dict[str, tuple[float, ...]] = {}
         self._sensors: dict[str, dict[str, _Mounted]] = {}
-        self._trajectories: dict[str, list[tuple[float, float, float, float]]] = {}
+        self._trajectories: dict[str, _Track] = {}
         self._collisions: list[tuple[float, str]] = []
 
     def __repr__(self) -> str:
@@ -166,7 +166,8 @@ class Simulation:
         self._robots[name] = robot
         self._commands[name] = tuple(0.0 for _ in robot.velocity)
         self._sensors[name] = {}
-        self._trajectories[name] = [(self._time, robot.pose.x, robot.pose.y, robot.pose.theta)]
+        self._trajectories[name] = _Track()
+        self._trajectories[name].add((self._time, robot.pose.x, robot.pose.y, robot.pose.theta))
 
     def add_sensor(
         self,
@@ -253,7 +254,7 @@ class Simulation:
             self._robots[name] = new
         self._time += dt
         for name, robot in self._robots.items():
-            self._trajectories[name].append(
+            self._trajectories[name].add(
                 (self._time, robot.pose.x, robot.pose.y, robot.pose.theta)
             )
         readings: list[Reading] = []
@@ -268,9 +269,10 @@ class Simulation:
         return tuple(readings)
 
     def trajectory(self, robot: str) -> FloatArray:
-        """``robot``'s recorded trajectory ``(K, 4)``: rows ``(time, x, y, theta)``."""
+        """``robot``'s recorded trajectory ``(K, 4)``: rows ``(time, x, y, theta)``, one a
+        step (a long run's at a coarser step: see :class:`_Track`), the last one now."""
         self._robot(robot)
-        return np.array(self._trajectories[robot], dtype=np.float64)
+        return np.array(self._trajectories[robot].points(), dtype=np.float64)
 
     def _with_others(self, name: str, world: World) -> World:
         """``world`` with every robot but ``name`` in it, as a cylinder where it is now."""
@@ -311,3 +313,43 @@ class Simulation:
                 element=sensor,
             )
         return sensors[sensor]
+
+
+#: The most points a robot's trajectory keeps (a point a step of a long run would grow
+#: without bound: an hour at 100 steps a second is 360,000 points).
+TRACK_POINTS = 20_000
+
+
+class _Track:
+    """A trajectory in bounded memory: every step's pose until :data:`TRACK_POINTS` are
+    held, then every second one of them and of the steps to come, and so on, so a run of
+    any length keeps its whole track at the finest step that fits; the latest pose is
+    always kept.
+
+    >>> track = _Track(limit=4)
+    >>> for i in range(9):
+    ...     track.add((float(i), 0.0, 0.0, 0.0))
+    >>> [p[0] for p in track.points()]
+    [0.0, 4.0, 8.0]
+    """
+
+    def __init__(self, limit: int = TRACK_POINTS) -> None:
+        self.limit = limit
+        self.kept: list[tuple[float, float, float, float]] = []
+        self.stride = 1
+        self.seen = 0
+        self.last: tuple[float, float, float, float] | None = None
+
+    def add(self, point: tuple[float, float, float, float]) -> None:
+        if self.seen % self.stride == 0:
+            self.kept.append(point)
+            if len(self.kept) > self.limit:
+                self.kept = self.kept[::2]
+                self.stride *= 2
+        self.seen += 1
+        self.last = point
+
+    def points(self) -> list[tuple[float, float, float, float]]:
+        if self.last is not None and (not self.kept or self.kept[-1] is not self.last):
+            return [*self.kept, self.last]
+        return list(self.kept)

@@ -188,3 +188,20 @@ def test_robots_cannot_start_inside_obstacles_or_drive_into_each_other():
     gap = sim.robot("a").pose.distance(sim.robot("b").pose)
     assert 0.6 <= gap < 0.9
     assert {name for _, name in sim.collisions} == {"a", "b"}
+
+
+def test_a_long_run_keeps_its_whole_trajectory_in_bounded_memory():
+    from petriflow.sim._simulation import TRACK_POINTS
+
+    sim = Simulation(World())
+    sim.add_robot("r", OmniRobot())
+    sim.command("r", (0.5, 0.0, 0.0))
+    steps = TRACK_POINTS + TRACK_POINTS // 2
+    for _ in range(steps):
+        sim.step(0.01)
+    track = sim.trajectory("r")
+    assert len(track) <= TRACK_POINTS + 1
+    # from the start to now, in time order, at one coarser step
+    assert track[0, 0] == 0.0 and track[-1, 0] == pytest.approx(steps * 0.01)
+    assert np.all(np.diff(track[:, 0]) > 0)
+    assert track[-1, 1] == pytest.approx(sim.robot("r").pose.x)
