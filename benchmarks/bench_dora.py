@@ -12,9 +12,13 @@ between its first and last message, so start-up is not in them.
   source sends as fast as it can; a full queue drops the oldest message) against
   petriflow's ten-node chain deployed one node per part.  Reported: messages/s at the sink
   and messages lost (sequence numbers the sink never saw, up to the last it saw).
+* **pipelined chain**: the same ten-node chain with every connection pipelined
+  (SEMANTICS.md section 11, ``Graph(..., pipelined=True)``), deployed the same way and run
+  in the same rounds (plain, petriflow, petriflow pipelined): in the default semantics a
+  chain carries one message at a time, pipelined every stage works on its own message.
 
-    python benchmarks/bench_dora.py            # 3 rounds (about 6 minutes on 2 cores)
-    python benchmarks/bench_dora.py --rounds 1 # about 2 minutes
+    python benchmarks/bench_dora.py            # 3 rounds (about 8 minutes on 2 cores)
+    python benchmarks/bench_dora.py --rounds 1 # about 3 minutes
 
 Ratios are petriflow over plain dora; best, median and spread (max - min) over the rounds.
 """
@@ -122,7 +126,7 @@ GRAPH = textwrap.dedent('''
                                "lost": top + 1 - len(set(self.seen))}, f)
 
     STAGES = int(os.environ.get("BENCH_STAGES", "0"))
-    graph = Graph("bench")
+    graph = Graph("bench", pipelined=os.environ.get("BENCH_PIPELINED") == "1")
     prev = graph.add(Source, "source").out
     for i in range(STAGES):
         s = graph.add(stage, f"s{i}")
@@ -182,18 +186,21 @@ def plain_chain(folder: Path, seconds: float, stages: int) -> dict[str, float]:
     return json.loads((folder / "res.json").read_text())
 
 
-def petriflow_run(folder: Path, seconds: float, stages: int) -> dict[str, float]:
+def petriflow_run(folder: Path, seconds: float, stages: int,
+                  pipelined: bool = False) -> dict[str, float]:
     graph = folder / "graph.py"
     graph.write_text(GRAPH)
     names = ["source", *(f"s{i}" for i in range(stages)), "sink"]
     (folder / "parts.toml").write_text("".join(f'{n} = ["{n}"]\n' for n in names))
     out = folder / "res.json"
+    piped = "1" if pipelined else "0"
     subprocess.run([sys.executable, "-m", "petriflow", "deploy", str(graph), "--parts",
                     str(folder / "parts.toml"), "-o", str(folder / "df.yml"), "--records",
                     str(folder / "records"), "--duration", str(seconds),
                     "--env", f"PYTHONPATH={ROOT}", "--env", f"BENCH_OUT={out}",
-                    "--env", f"BENCH_STAGES={stages}"], cwd=ROOT, check=True,
-                   capture_output=True, env={**os.environ, "BENCH_STAGES": str(stages)})
+                    "--env", f"BENCH_STAGES={stages}", "--env", f"BENCH_PIPELINED={piped}"],
+                   cwd=ROOT, check=True, capture_output=True,
+                   env={**os.environ, "BENCH_STAGES": str(stages), "BENCH_PIPELINED": piped})
     with (folder / "dora.log").open("w") as log:
         proc = subprocess.Popen(["dora", "run", "df.yml"], cwd=folder, stdout=log,
                                 stderr=subprocess.STDOUT, start_new_session=True)
@@ -215,6 +222,11 @@ def _stats(values: list[float], low: bool = False) -> str:
             f"spread {max(values) - min(values):7.1f}")
 
 
+def _ratio(values: list[float]) -> str:
+    return (f"best {max(values):.2f}  median {statistics.median(values):.2f}  "
+            f"spread {max(values) - min(values):.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--rounds", type=int, default=3)
@@ -228,8 +240,9 @@ def main() -> None:
                         help="measure one of the two")
     args = parser.parse_args()
     ping: dict[str, list[float]] = {"plain": [], "petriflow": [], "ratio": []}
-    chain: dict[str, list[float]] = {"plain": [], "petriflow": [], "ratio": []}
-    lost: dict[str, list[int]] = {"plain": [], "petriflow": []}
+    chain: dict[str, list[float]] = {"plain": [], "petriflow": [], "ratio": [], "piped": [],
+                                     "piped/plain": [], "piped/unpiped": []}
+    lost: dict[str, list[int]] = {"plain": [], "petriflow": [], "piped": []}
     for r in range(args.rounds):
         line = [f"round {r + 1}:"]
         if args.only != "chain":
@@ -243,19 +256,27 @@ def main() -> None:
             ping["ratio"].append(us_ours / us_plain)
             line.append(f"ping-pong {us_plain:.0f} µs plain, {us_ours:.0f} µs petriflow;")
         if args.only != "pingpong":
-            with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
+            with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b, \
+                    tempfile.TemporaryDirectory() as c:
                 plain = plain_chain(Path(a), args.chain_seconds, args.stages)
                 ours = petriflow_run(Path(b), args.chain_seconds, args.stages)
+                piped = petriflow_run(Path(c), args.chain_seconds, args.stages, pipelined=True)
             rate_plain = (plain["n"] - 1) / plain["t"]
             rate_ours = (ours["n"] - 1) / ours["t"]
+            rate_piped = (piped["n"] - 1) / piped["t"]
             chain["plain"].append(rate_plain)
             chain["petriflow"].append(rate_ours)
             chain["ratio"].append(rate_ours / rate_plain)
+            chain["piped"].append(rate_piped)
+            chain["piped/plain"].append(rate_piped / rate_plain)
+            chain["piped/unpiped"].append(rate_piped / rate_ours)
             lost["plain"].append(int(plain["lost"]))
             lost["petriflow"].append(int(ours["lost"]))
+            lost["piped"].append(int(piped["lost"]))
             line.append(f"chain {rate_plain:.0f}/s plain (lost {plain['lost']} of "
                         f"{plain['n'] + plain['lost']}), {rate_ours:.0f}/s petriflow (lost "
-                        f"{ours['lost']})")
+                        f"{ours['lost']}), {rate_piped:.0f}/s pipelined (lost "
+                        f"{piped['lost']})")
         print(" ".join(line), flush=True)
     if ping["ratio"]:
         print(f"\nping-pong, µs per crossing message (lower is better), {args.rounds} rounds:")
@@ -268,9 +289,11 @@ def main() -> None:
         print(f"\n{args.stages + 2}-node chain, messages/s at the sink (higher is better):")
         print(f"  plain dora  : {_stats(chain['plain'])}  lost {lost['plain']}")
         print(f"  petriflow   : {_stats(chain['petriflow'])}  lost {lost['petriflow']}")
-        print(f"  ratio p/d   : best {max(chain['ratio']):.2f}  median "
-              f"{statistics.median(chain['ratio']):.2f}  spread "
-              f"{max(chain['ratio']) - min(chain['ratio']):.2f}  (target: at least 0.8)")
+        print(f"  pipelined   : {_stats(chain['piped'])}  lost {lost['piped']}")
+        print(f"  ratio p/d   : {_ratio(chain['ratio'])}  (target: at least 0.8)")
+        print(f"  pipelined/d : {_ratio(chain['piped/plain'])}  (target: at least 0.8)")
+        print(f"  pipelined/p : {_ratio(chain['piped/unpiped'])}  (pipelined over the "
+              f"default semantics, both deployed)")
 
 
 if __name__ == "__main__":

@@ -70,6 +70,8 @@ _PROBE_SHARE = 0.02
 #: depend on how loaded the machine is), and to ``_PROBE`` seconds beyond (at most
 #: ``_PROBE_LONGEST`` in all: a net whose states are that slow gets no more).
 _PROBE_STATES = 4096
+#: The markings the reduced search's probe stores (it is slower by the marking).
+_REDUCED_PROBE_STATES = 1024
 _PROBE_LONGEST = 0.5
 #: Shares of the main search's elapsed time that the other methods get.
 _DFS_SHARE = 0.08
@@ -391,13 +393,17 @@ def _probe_reduction(
     """Whether stubborn sets thin the space enough to pay for their cost per marking.
 
     ``full`` is the full search's probe; the reduced search runs on as many markings (at
-    most ``_PROBE`` seconds), and is chosen when it got at least ``_THINNER`` times as deep
+    most ``_REDUCED_PROBE_STATES``), and is chosen when it got at least ``_THINNER`` times as deep
     on as many markings: its levels are then that much narrower.  A probe that decides
     (a small reduced space) answers instead.
     """
     started = time.monotonic()
-    reduced = reduced_search(net, terminal=terminal, max_states=max(1, full.states),
-                             timeout=clock.slice(_PROBE, _PROBE_SHARE),
+    # on as many markings as the full probe stored, at most _REDUCED_PROBE_STATES: the
+    # pure-Python reduced search needs longer for them, but a count, not a time, keeps
+    # the choice the same on a loaded machine (at most _PROBE_LONGEST seconds)
+    reduced = reduced_search(net, terminal=terminal,
+                             max_states=max(1, min(full.states, _REDUCED_PROBE_STATES)),
+                             timeout=clock.slice(_PROBE_LONGEST, _PROBE_SHARE),
                              max_memory=budget.max_memory)
     runs.append(Run("explicit+por", time.monotonic() - started,
                     "stopped" if reduced.inconclusive else reduced.verdict.value,
