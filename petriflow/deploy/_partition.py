@@ -10,6 +10,12 @@ a firing sequence of the one net, and the only places a part fills for another a
 connection's buffer ``c/buf[...]`` (the message or ``⊥`` and its activity modifier, going
 forward) and ``c/nback`` (the notification, coming back).  Those are the *links*, one per
 connection and direction, that a deployment carries between processes.
+
+A pipelined connection (SEMANTICS.md section 11) is cut the same way: its ``c/nin`` is made
+by the target's ``ti`` instead of its ``ni``, a transition of the target's part as well, so
+it crosses nothing more.  A place that another part would fill and that is no buffer or
+notification is refused (:class:`~petriflow.errors.DeployError` naming it) rather than
+carried.
 """
 
 from __future__ import annotations
@@ -174,7 +180,8 @@ def partition(graph: Graph, parts: Mapping[str, Any], net: Net | None = None) ->
     """Split ``graph``'s colour-level net by ``parts`` (``{part: [node ids]}``).
 
     Raises :class:`~petriflow.errors.DeployError` for a node in no part or in two, a node
-    the graph lacks, or a place two parts would consume (it names the place).
+    the graph lacks, a place two parts would consume, or a place one part would fill for
+    another that is no connection's buffer or notification (it names the place).
 
     >>> from petriflow.graph import Graph, node
     >>> @node
@@ -219,8 +226,11 @@ def partition(graph: Graph, parts: Mapping[str, Any], net: Net | None = None) ->
                 element = place.element or place.name
                 direction = "back" if place.role == "nback" else "forward"
                 if place.role not in ("buf", "nback"):
-                    raise AssertionError(f"place {place.name!r} ({place.role}) crosses "
-                                         f"from part {t_part[t]!r} to {p_part[p]!r}")
+                    raise DeployError(f"place {place.name!r} ({place.role}) would be filled "
+                                      f"by part {t_part[t]!r} for part {p_part[p]!r}: a "
+                                      f"deployment carries only a connection's buffer "
+                                      f"forward and its notification back; move "
+                                      f"{element!r} into one part", place=place.name)
                 key = (element, direction, t_part[t], p_part[p])
                 names = grouped.setdefault(key, [])
                 if place.name not in names:

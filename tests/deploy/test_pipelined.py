@@ -4,6 +4,7 @@ message delivered in order, and the parts' joined record a run of the pipelined 
 
 from __future__ import annotations
 
+import dataclasses
 import queue
 import subprocess
 import sys
@@ -15,8 +16,9 @@ import pytest
 from petriflow.compile import compile_graph, pipelined_connections
 from petriflow.deploy import join_records, partition
 from petriflow.deploy._part import run_part
-from petriflow.errors import ReplayError
+from petriflow.errors import DeployError, ReplayError
 from petriflow.graph import Graph, Input, Node, Output, load_graph_file, node
+from petriflow.nets import Net
 from petriflow.runtime import load_record, replay
 from tests.conftest import REPO_ROOT
 from tests.deploy.conftest import HERE, deploy, requires_dora
@@ -177,3 +179,17 @@ def test_a_pipelined_chain_under_dora_run_delivers_in_order_and_replays(tmp_path
                           text=True, check=False)
     assert done.returncode == 0, done.stderr
     assert "3 parts' records joined" in done.stdout
+
+
+def test_a_crossing_place_that_is_no_buffer_or_notification_is_refused_naming_it():
+    graph = _chain(1)
+    net = compile_graph(graph, colours=True)
+    # a net whose source-to-stage buffer were a node's own place: the cut would carry it
+    buf = net.place_index["src.out->s0.x/buf[B]"]
+    places = [dataclasses.replace(p, role="lock") if i == buf else p
+              for i, p in enumerate(net.places)]
+    odd = Net(net.name, places, net.transitions, net.pre, net.post, net.read, net.initial)
+    with pytest.raises(DeployError, match=r"place 'src\.out->s0\.x/buf\[B\]' \(lock\) would "
+                       r"be filled by part 'src' for part 's0'") as caught:
+        partition(graph, {n: [n] for n in graph.nodes}, net=odd)
+    assert caught.value.place == "src.out->s0.x/buf[B]"
