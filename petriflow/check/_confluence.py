@@ -58,7 +58,8 @@ from typing import Any
 import numpy as np
 
 from petriflow.check._bisim import tau_sccs
-from petriflow.check._explore import ReachabilityGraph, StateSpace
+from petriflow.check._building import GraphBuilder
+from petriflow.check._explore import ReachabilityGraph
 from petriflow.check._stubborn import _Bits, _bits_of, _check_budget, _Counts, _Engine, _Unsafe
 from petriflow.errors import CheckError
 from petriflow.nets import Net
@@ -75,8 +76,6 @@ __all__ = [
 #: The ``space.method`` of a graph reduced by confluence.
 CONFLUENT = "explicit+confluence"
 
-#: Estimated bytes one visited marking costs in the search besides the marking.
-_ENTRY_BYTES = 150
 #: The most markings explored to find the representative on a cycle of confluent steps.
 _CYCLE_STATES = 200_000
 
@@ -317,17 +316,6 @@ def expand_path(confluence: Confluence, edges: Sequence[int]) -> tuple[list[int]
     return fired, cut
 
 
-def _matrix(engine: _Engine[Any], states: list[Any]) -> np.ndarray:
-    """The markings as a ``(states, places)`` array of token counts."""
-    n = len(engine.net.places)
-    if isinstance(engine, _Bits):
-        width = max(1, (n + 7) // 8)
-        raw = np.frombuffer(b"".join(s.to_bytes(width, "little") for s in states),
-                            dtype=np.uint8).reshape(len(states), width)
-        return np.unpackbits(raw, axis=1, bitorder="little")[:, :n].astype(np.int64)
-    return np.array(states, dtype=np.int64).reshape(len(states), n)
-
-
 def _search(engine: _Engine[Any], conf: int, max_states: int | None,
             timeout: float | None, max_memory: int | None, started: float,
             ) -> tuple[ReachabilityGraph, Confluence]:
@@ -342,13 +330,8 @@ def _search(engine: _Engine[Any], conf: int, max_states: int | None,
         confluence = Confluence(engine, 0)
         conf, others = 0, (1 << len(net.transitions)) - 1
         start = engine.initial()
-    index: dict[Any, int] = {start: 0}
-    states: list[Any] = [start]
-    depth: list[int] = [0]
-    sources: list[int] = []
-    fired: list[int] = []
-    targets: list[int] = []
-    peak = _ENTRY_BYTES
+    built = GraphBuilder(engine, start, max_states, max_memory)
+    states = built.states
     reason = None
     deadlocks = 0
     head = 0
@@ -367,38 +350,11 @@ def _search(engine: _Engine[Any], conf: int, max_states: int | None,
             except _TooMany as error:
                 reason = str(error)
                 break
-            target = index.get(successor)
-            if target is None:
-                if max_states is not None and len(states) >= max_states:
-                    reason = f"max_states={max_states} reached"
-                    break
-                target = index[successor] = len(states)
-                states.append(successor)
-                depth.append(depth[head] + 1)
-                peak += engine.size(successor) + _ENTRY_BYTES
-                if max_memory is not None and peak > max_memory:
-                    reason = f"max_memory={max_memory} bytes reached"
-                    break
-            sources.append(head)
-            fired.append(t)
-            targets.append(target)
+            reason = built.edge(head, t, successor)
+            if reason is not None:
+                break
         head += 1
-    if reason is not None:
-        stored = len(states)
-        keep = [i for i, d in enumerate(targets) if d < stored and sources[i] < head]
-        sources, fired, targets = ([xs[i] for i in keep] for xs in (sources, fired, targets))
-    markings = _matrix(engine, states)
-    top = int(markings.max()) if markings.size else 0
-    space = StateSpace(
-        states=len(states), edges=len(sources), complete=reason is None, reason=reason,
-        safe=False if top > 1 else None, bounded=None, max_tokens=top, deadlocks=deadlocks,
-        seconds=time.monotonic() - started, peak_bytes=peak + markings.nbytes,
-        levels=max(depth) + 1, method=CONFLUENT if conf else "explicit")
-    graph = ReachabilityGraph(net, markings.astype(np.uint8 if top < 256 else np.int64),
-                              np.asarray(sources, dtype=np.int64),
-                              np.asarray(fired, dtype=np.int64),
-                              np.asarray(targets, dtype=np.int64),
-                              np.asarray(depth, dtype=np.int64), space)
+    graph = built.graph(reason, head, deadlocks, started, CONFLUENT if conf else "explicit")
     return graph, confluence
 
 

@@ -46,7 +46,8 @@ from typing import Any
 
 import numpy as np
 
-from petriflow.check._explore import ReachabilityGraph, StateSpace
+from petriflow.check._building import GraphBuilder
+from petriflow.check._explore import ReachabilityGraph
 from petriflow.check._stubborn import _Bits, _bits_of, _check_budget, _Counts, _Engine, _Unsafe
 from petriflow.errors import CheckError
 from petriflow.nets import Net
@@ -59,7 +60,6 @@ REDUCED = "explicit+por(branching)"
 #: The longest idle loop recognised (a node's cycle is a handful of steps).
 _LOOP = 16
 #: Estimated bytes one visited marking costs in the search besides the marking.
-_ENTRY_BYTES = 150
 
 
 def _alone(engine: _Engine[Any], m: Any, enabled: int, seed: int) -> bool:
@@ -133,30 +133,12 @@ def _idle(engine: _Engine[Any], m: Any, enabled: int, invisible: int) -> int:
     return 0
 
 
-def _matrix(engine: _Engine[Any], states: list[Any]) -> np.ndarray:
-    """The markings as a ``(states, places)`` array of token counts."""
-    n = len(engine.net.places)
-    if isinstance(engine, _Bits):
-        width = max(1, (n + 7) // 8)
-        raw = np.frombuffer(b"".join(s.to_bytes(width, "little") for s in states),
-                            dtype=np.uint8).reshape(len(states), width)
-        return np.unpackbits(raw, axis=1, bitorder="little")[:, :n].astype(np.int64)
-    return np.array(states, dtype=np.int64).reshape(len(states), n)
-
-
 def _search(engine: _Engine[Any], invisible: int, max_states: int | None,
             timeout: float | None, max_memory: int | None, started: float,
             ) -> ReachabilityGraph:
-    net = engine.net
     deadline = None if timeout is None else started + timeout
-    start = engine.initial()
-    index: dict[Any, int] = {start: 0}
-    states: list[Any] = [start]
-    depth: list[int] = [0]
-    sources: list[int] = []
-    fired: list[int] = []
-    targets: list[int] = []
-    peak = _ENTRY_BYTES
+    built = GraphBuilder(engine, engine.initial(), max_states, max_memory)
+    index, states, depth = built.index, built.states, built.depth
     reason = None
     deadlocks = 0
     head = 0
@@ -176,41 +158,11 @@ def _search(engine: _Engine[Any], invisible: int, max_states: int | None,
                 chosen = 1 << t
                 break
         for t in _bits_of(chosen):
-            successor = engine.fire(m, t)
-            target = index.get(successor)
-            if target is None:
-                if max_states is not None and len(states) >= max_states:
-                    reason = f"max_states={max_states} reached"
-                    break
-                target = index[successor] = len(states)
-                states.append(successor)
-                depth.append(depth[head] + 1)
-                peak += engine.size(successor) + _ENTRY_BYTES
-                if max_memory is not None and peak > max_memory:
-                    reason = f"max_memory={max_memory} bytes reached"
-                    break
-            sources.append(head)
-            fired.append(t)
-            targets.append(target)
+            reason = built.edge(head, t, engine.fire(m, t))
+            if reason is not None:
+                break
         head += 1
-    if reason is not None:
-        # as the explorer does: the states stored, and only the edges between them
-        stored = len(states)
-        keep = [i for i, d in enumerate(targets) if d < stored and sources[i] < head]
-        sources, fired, targets = ([xs[i] for i in keep] for xs in (sources, fired, targets))
-    markings = _matrix(engine, states)
-    top = int(markings.max()) if markings.size else 0
-    space = StateSpace(
-        states=len(states), edges=len(sources), complete=reason is None, reason=reason,
-        # a reduced graph decides neither safety nor boundedness, except by a counterexample
-        safe=False if top > 1 else None, bounded=None, max_tokens=top, deadlocks=deadlocks,
-        seconds=time.monotonic() - started, peak_bytes=peak + markings.nbytes,
-        levels=max(depth) + 1, method=REDUCED)
-    return ReachabilityGraph(net, markings.astype(np.uint8 if top < 256 else np.int64),
-                             np.asarray(sources, dtype=np.int64),
-                             np.asarray(fired, dtype=np.int64),
-                             np.asarray(targets, dtype=np.int64),
-                             np.asarray(depth, dtype=np.int64), space)
+    return built.graph(reason, head, deadlocks, started, REDUCED)
 
 
 def reduced_graph(net: Net, invisible: Collection[int], *, max_states: int | None = None,
