@@ -196,9 +196,10 @@ def test_the_timeout_bounds_the_whole_comparison() -> None:
     sdf_graph, afg_graph, mapping = _missions()
     for reduce in (False, True):
         started = time.monotonic()
+        # (reduced, the comparison itself takes about 2 s on an idle machine)
         result = check_equivalent(sdf_graph, afg_graph, mapping, equivalence="trace",
-                                  timeout=2.0, reduce=reduce)
+                                  timeout=0.5, reduce=reduce)
         took = time.monotonic() - started
         assert result.inconclusive and "timeout" in (result.reason or "")
         # compiling both nets and the invariant proofs run outside the searches' clocks
-        assert took < 2.0 + 8.0, took
+        assert took < 0.5 + 8.0, took

@@ -62,25 +62,6 @@ _LOOP = 16
 #: Estimated bytes one visited marking costs in the search besides the marking.
 
 
-def _alone(engine: _Engine[Any], m: Any, enabled: int, seed: int) -> bool:
-    """Whether the stubborn set grown from ``seed`` has no enabled member but ``seed``."""
-    dependent, producers = engine.dependent, engine.producers
-    add = dependent[seed]  # (D1) for the one enabled member
-    members = 1 << seed
-    while True:
-        if add & enabled:
-            return False
-        members |= add
-        stack = list(_bits_of(add))
-        add = 0
-        for t in stack:  # disabled: (D2), a scapegoat's producers
-            add |= min((producers[p] & ~members for p in engine.short(m, t)),
-                       key=lambda a: ((a & enabled).bit_count(), a.bit_count()))
-            add &= ~members
-        if not add:
-            return True
-
-
 def _loop(engine: _Engine[Any], m: Any, enabled: int, invisible: int,
           seed: int) -> int | None:
     """The steps (a bitmask) of the idle loop ``seed`` starts at ``m``, or ``None``."""
@@ -151,7 +132,7 @@ def _search(engine: _Engine[Any], invisible: int, max_states: int | None,
         deadlocks += not enabled
         chosen = enabled & ~_idle(engine, m, enabled, invisible)
         for t in _bits_of(chosen & invisible):
-            if not _alone(engine, m, enabled, t):
+            if engine.closure(m, enabled, t, 2) is None:  # not alone in its stubborn set
                 continue
             known = index.get(engine.fire(m, t))
             if known is None or depth[known] > depth[head]:

@@ -152,26 +152,30 @@ class _Engine(abc.ABC, Generic[S]):
     def closure(self, m: S, enabled: int, seed: int, limit: float) -> int | None:
         """The enabled members of the stubborn set grown from ``seed``.
 
-        ``None`` as soon as it has ``limit`` enabled members or more (no better than a set
-        already found).
+        Grown a layer at a time: each enabled member adds its dependents (D1), each
+        disabled one the producers of a scapegoat place (D2), the scapegoat whose producers
+        add the fewest enabled members, then the fewest in all (the set is judged by its
+        enabled members).  ``None`` as soon as it has ``limit`` enabled members or more (no
+        better than a set already found); with ``limit=2``, whether ``seed`` is alone in
+        its set (what :mod:`~petriflow.check._reduce` asks).
         """
         dependent, producers = self.dependent, self.producers
-        members, count = 1 << seed, 1
-        stack = [seed]
-        while stack:
+        members, count, layer = 1 << seed, 1, 1 << seed
+        while layer:
+            add = 0
+            for t in _bits_of(layer):
+                if enabled >> t & 1:
+                    add |= dependent[t]
+                else:
+                    add |= min((producers[p] & ~members for p in self.short(m, t)),
+                               key=lambda a: ((a & enabled).bit_count(), a.bit_count()))
+            add &= ~members
+            count += (add & enabled).bit_count()
             if count >= limit:
                 return None
-            t = stack.pop()
-            if enabled >> t & 1:
-                add = dependent[t] & ~members
-            else:
-                add = min((producers[p] & ~members for p in self.short(m, t)),
-                          key=int.bit_count)
-            if add:
-                members |= add
-                count += (add & enabled).bit_count()
-                stack.extend(_bits_of(add))
-        return None if count >= limit else members & enabled
+            members |= add
+            layer = add
+        return members & enabled
 
     def stubborn(self, m: S, enabled: int, tries: int | None = None) -> int:
         """The enabled members of a small stubborn set of ``m`` (``enabled`` is not 0).
