@@ -5,7 +5,6 @@ message delivered in order, and the parts' joined record a run of the pipelined 
 from __future__ import annotations
 
 import dataclasses
-import queue
 import subprocess
 import sys
 import threading
@@ -22,7 +21,7 @@ from petriflow.nets import Net
 from petriflow.runtime import load_record, replay
 from tests.conftest import REPO_ROOT
 from tests.deploy.conftest import HERE, deploy, requires_dora
-from tests.deploy.test_run_part import _Value
+from tests.deploy.fake_dora import Bus
 
 PIPELINED = HERE / "pipelined_chain.py"
 
@@ -67,44 +66,6 @@ def _chain(stages: int, pipelined: bool = True) -> Graph:
     return graph
 
 
-class _Bus:
-    """In-memory dora for any number of parts: a link's output goes to the part the
-    partition says takes it, ``ctl`` to every other part (as ``ctl_<part>``)."""
-
-    def __init__(self, split) -> None:
-        self.queues = {p: queue.Queue() for p in split.parts}
-        self.target = {k.id: k.target for k in split.links}
-
-    def node(self, part: str) -> _BusNode:
-        return _BusNode(self, part)
-
-
-class _BusNode:
-    def __init__(self, bus: _Bus, part: str) -> None:
-        self.bus, self.part, self.events = bus, part, bus.queues[part]
-
-    def next(self, timeout=None):
-        try:
-            return self.events.get(timeout=timeout)
-        except queue.Empty:
-            return None
-
-    def drain(self):
-        out = []
-        while not self.events.empty():
-            out.append(self.events.get_nowait())
-        return out
-
-    def send_output(self, output, data, metadata=None):
-        event = {"type": "INPUT", "value": _Value(bytes(data)), "metadata": metadata or {}}
-        if output == "ctl":
-            for p, q in self.bus.queues.items():
-                if p != self.part:
-                    q.put({**event, "id": f"ctl_{self.part}"})
-        else:
-            self.bus.queues[self.bus.target[output]].put({**event, "id": output})
-
-
 def test_a_pipelined_net_is_cut_as_an_unpipelined_one():
     piped = _chain(3)
     plain = _chain(3, pipelined=False)
@@ -126,7 +87,7 @@ def test_a_pipelined_chain_in_parts_delivers_in_order_and_its_record_replays(tmp
     graph = _chain(3)
     parts = {n: [n] for n in graph.nodes}
     split = partition(graph, parts)
-    bus = _Bus(split)
+    bus = Bus(split)
     Keep.got = []
     outcomes, errors = {}, []
 

@@ -3,18 +3,16 @@ that behave as dora's event stream (``next``, ``drain``, ``send_output``)."""
 
 from __future__ import annotations
 
-import queue
 import threading
 import time
 from typing import ClassVar
-
-import numpy as np
 
 from petriflow.compile import compile_graph
 from petriflow.deploy import join_records, partition
 from petriflow.deploy._part import run_part
 from petriflow.graph import Graph, Input, Node, Output
 from petriflow.runtime import load_record, replay
+from tests.deploy.fake_dora import Bus
 
 
 class Rated(Node):
@@ -42,49 +40,12 @@ class Take(Node):
         Take.got.append(x)
 
 
-class _Value:
-    def __init__(self, data: bytes) -> None:
-        self.array = np.frombuffer(data, np.uint8) if data else np.zeros(0, np.uint8)
-
-    def __len__(self) -> int:
-        return len(self.array)
-
-    def to_numpy(self, zero_copy_only: bool = True) -> np.ndarray:
-        return self.array
-
-
-class FakeNode:
-    """One part's end of the in-memory dataflow."""
-
-    def __init__(self, name: str) -> None:
-        self.name = name
-        self.events: queue.Queue = queue.Queue()
-        self.peer: FakeNode | None = None
-
-    def next(self, timeout=None):
-        try:
-            return self.events.get(timeout=timeout)
-        except queue.Empty:
-            return None
-
-    def drain(self):
-        out = []
-        while not self.events.empty():
-            out.append(self.events.get_nowait())
-        return out
-
-    def send_output(self, output, data, metadata=None):
-        ident = f"ctl_{self.name}" if output == "ctl" else output
-        self.peer.events.put({"type": "INPUT", "id": ident, "value": _Value(bytes(data)),
-                              "metadata": metadata or {}})
-
-
 def test_a_rated_source_and_a_sink_end_together_and_their_records_replay(tmp_path):
     graph = Graph("rated")
     graph.connect(graph.add(Rated, "src").out, graph.add(Take, "sink").x)
     split = partition(graph, {"a": ["src"], "b": ["sink"]})
-    a, b = FakeNode("a"), FakeNode("b")
-    a.peer, b.peer = b, a
+    bus = Bus(split)
+    a, b = bus.node("a"), bus.node("b")
     Take.got = []
     outcomes = {}
 
