@@ -31,32 +31,13 @@ from petriflow.nodes.generic import (
     Throttle,
 )
 from petriflow.runtime import Runtime, SimClock
+from tests.common_nodes import Collect, Counter
 
 
-class Count(Node):
-    out = Output(int)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.n = 0
-
-    def process(self) -> int:
-        self.n += 1
-        return self.n
-
-
-class Sink(Node):
+class Sink(Collect):
     """Records every message, ``⊥`` included (it is essential: it must see ``⊥``)."""
 
     essential = True
-    x = Input(object)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.seen: list[Any] = []
-
-    def process(self, x: Any) -> None:
-        self.seen.append(x)
 
 
 class Ear(Node):
@@ -98,7 +79,7 @@ def test_static_value_publishes_its_value_and_refuses_none() -> None:
 
 def _buffer_graph(latch: bool) -> Graph:
     g = Graph("buffer", level="hfg")
-    c, b, k = g.add(Count, "c"), g.add(Buffer, "b", latch=latch), g.add(Sink, "k")
+    c, b, k = g.add(Counter, "c"), g.add(Buffer, "b", latch=latch), g.add(Sink, "k")
     g.connect(c.out, b.set)
     g.connect(b.out, k.x)
     return g
@@ -119,7 +100,7 @@ def test_buffer_turns_a_slot_into_synchronous_flow(latch: bool) -> None:
 
 def test_emitter_triggers_only_when_its_condition_holds() -> None:
     g = Graph("emit")
-    c = g.add(Count, "c")
+    c = g.add(Counter, "c")
     e = g.add(Emitter, "e", condition=lambda v: v % 3 == 0)
     ear = g.add(Ear, "ear")
     g.connect(c.out, e.value)
@@ -131,7 +112,7 @@ def test_emitter_triggers_only_when_its_condition_holds() -> None:
 
 def test_switch_routes_each_message_to_one_branch() -> None:
     g = Graph("switch")
-    c, cond = g.add(Count, "c"), g.add(Count, "cond")
+    c, cond = g.add(Counter, "c"), g.add(Counter, "cond")
     parity = g.add(Filter, "parity", predicate=lambda v: True)
     even = g.add(_IsEven, "even")
     sw = g.add(Switch, "sw")
@@ -159,7 +140,7 @@ class _IsEven(Node):
 
 def test_filter_and_throttle_drop_messages_as_bottom() -> None:
     g = Graph("filters")
-    c = g.add(Count, "c")
+    c = g.add(Counter, "c")
     f = g.add(Filter, "f", predicate=lambda v: v > 2)
     th = g.add(Throttle, "th", n=3)
     k = g.add(Sink, "k")
@@ -253,7 +234,7 @@ class _Words(Node):
 
 def test_map_lookup_signals_a_missing_key() -> None:
     g = Graph("lookup")
-    key = g.add(Count, "key")
+    key = g.add(Counter, "key")
     m = g.add(StaticValue, "m", value={2: "two", 4: "four"})
     look = g.add(MapLookup, "look")
     k, ear = g.add(Sink, "k"), g.add(Ear, "ear")
@@ -269,7 +250,7 @@ def test_map_lookup_signals_a_missing_key() -> None:
 
 def test_delay_fires_after_its_time_on_the_runtime_clock() -> None:
     g = Graph("delay", level="hfg")
-    c = g.add(Count, "c")
+    c = g.add(Counter, "c")
     th = g.add(Throttle, "th", n=1000)
     d = g.add(Delay, "d", seconds=0.5)
     ear = g.add(Ear, "ear")
@@ -289,7 +270,7 @@ def test_delay_fires_after_its_time_on_the_runtime_clock() -> None:
 
 def test_join_and_converge() -> None:
     g = Graph("merge", level="hfg")
-    a, b = g.add(Count, "a"), g.add(Count, "b")
+    a, b = g.add(Counter, "a"), g.add(Counter, "b")
     j = g.add(Join, "j")
     k = g.add(Sink, "k")
     conv, ear = g.add(Converge, "conv"), g.add(Ear, "ear")

@@ -286,18 +286,6 @@ def test_a_graph_that_cannot_go_on_ends_dead() -> None:
     assert rt.node("ear").heard == [None]
 
 
-class Frames(Node):
-    out = Output(int)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.n = 0
-
-    def process(self) -> int:
-        self.n += 1
-        return self.n
-
-
 class OddSplit(Node):
     """Figure 3.17's split, the second stream an event: ``⊥`` on ``a`` for odd frames."""
 
@@ -331,7 +319,7 @@ def forward(x: int) -> int:
 def test_the_runtime_never_drops_a_bottom_that_a_join_waits_for(seed: int) -> None:
     # pruning relay here used to reach the dead marking of figure 3.17 within 30 steps
     g = Graph("fig_hybrid", level="hfg")
-    cam, split = g.add(Frames, "camera"), g.add(OddSplit, "split")
+    cam, split = g.add(Counter, "camera"), g.add(OddSplit, "split")
     relay, join = g.add(forward, "relay"), g.add(Joined, "join")
     g.connect(cam.out, split.x)
     g.connect(split.a, relay.x)
