@@ -107,21 +107,25 @@ def _properties(spec: str) -> list[str]:
 
 
 def _load(args: argparse.Namespace) -> list[tuple[str, Net]]:
-    if args.prune is None:
-        return load_nets(args.file)
-    nodes = [k.strip() for k in args.prune.split(",") if k.strip()]
-    if not nodes:
-        raise CheckError(f"--prune {args.prune!r}: give the ids of the nodes to prune")
+    nodes = None
+    if args.prune is not None:
+        nodes = [k.strip() for k in args.prune.split(",") if k.strip()]
+        if not nodes:
+            raise CheckError(f"--prune {args.prune!r}: give the ids of the nodes to prune")
     if Path(args.file).suffix.lower() != ".py":
-        raise CheckError(f"--prune applies to graph files (.py); {args.file!r} is not one")
-    # The same colour-level compilation load_nets gives a graph file, with the analysis
-    # overridden on the named nodes (an unknown id is refused by compile_graph, naming it).
+        if nodes is not None:
+            raise CheckError(f"--prune applies to graph files (.py); {args.file!r} is not one")
+        return load_nets(args.file)
+    # The colour-level compilation load_nets gives a graph file, with the analysis
+    # overridden on the --prune nodes (an unknown id is refused by compile_graph, naming
+    # it).  The file is imported once: the fsm-equivalence check reads its FSMs from it.
     from petriflow.compile import compile_graph
-    from petriflow.graph import load_graphs
+    from petriflow.graph import load_graph_file
 
-    forced = dict.fromkeys(nodes, True)
+    args.graph_file = load_graph_file(args.file)
+    forced: bool | dict[str, bool] = True if nodes is None else dict.fromkeys(nodes, True)
     return [(name, compile_graph(graph, colours=True, pruning=forced))
-            for name, graph in load_graphs(args.file)]
+            for name, graph in args.graph_file.graphs]
 
 
 #: Seconds of ``--timeout`` kept back from the checks for what follows the last one (the

@@ -181,7 +181,8 @@ def fsm_equivalence(net: Net, args: argparse.Namespace) -> Result:
 
     if not args.file.endswith(".py"):
         raise CheckError(f"fsm-equivalence applies to graph files; {args.file!r} is a net")
-    file = load_graph_file(args.file)
+    # the file ``check`` imported already (a mission builds once), or imported now
+    file = getattr(args, "graph_file", None) or load_graph_file(args.file)
     graph = file.graph(net.name)
     # this check's share of the whole command's --timeout (the file's loading included)
     share = timeout_share(args)

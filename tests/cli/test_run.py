@@ -334,3 +334,13 @@ def test_a_mission_that_is_not_one_is_refused(tmp_path: Path,
         capsys.readouterr().err
     with pytest.raises(GraphFileError, match=r"the mission's time is -1"):
         Mission(print, -1)
+
+
+def test_checking_a_mission_file_imports_and_builds_it_once(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # the fsm-equivalence check reads the FSMs from the file check imported already
+    path = write(tmp_path, DECLARED_FILE.format(time=5.0, finish=1.0))
+    assert main(["check", path, "--property", "deadlock,fsm-equivalence"]) == 2
+    captured = capsys.readouterr()
+    assert "names no FSM" in captured.err  # the mission graph has none
+    assert captured.out.count("built ") == 1, captured.out
