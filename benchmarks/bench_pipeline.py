@@ -25,6 +25,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bench_runtime import interleave, spread
+
 from petriflow.graph import Graph, node
 from petriflow.runtime import Runtime
 
@@ -76,28 +78,6 @@ class Contender:
         self.rt.close()
 
 
-def interleave(contenders: dict[str, Callable[[], float]], rounds: int,
-               ) -> dict[str, list[float]]:
-    """Run every contender once a round, the order rotating from round to round."""
-    names = list(contenders)
-    results: dict[str, list[float]] = {n: [] for n in names}
-    for r in range(rounds):
-        shift = r % len(names)
-        for name in names[shift:] + names[:shift]:
-            results[name].append(contenders[name]())
-    return results
-
-
-def spread(values: Sequence[float]) -> str:
-    """``best B, median M, range [LO, HI]``.
-
-    >>> spread([3.0, 1.0, 2.0])
-    'best 3.0, median 2.0, range [1.0, 3.0]'
-    """
-    return (f"best {max(values):.1f}, median {statistics.median(values):.1f}, "
-            f"range [{min(values):.1f}, {max(values):.1f}]")
-
-
 def verdict(values: Sequence[float], meets: Callable[[float], bool]) -> str:
     """``met`` when every round meets the target, ``MISSED`` when none does, else ``not
     supported by the spread``.
@@ -136,7 +116,7 @@ def main(argv: Sequence[str] | None = None) -> None:
           f"of {seconds:g} s (messages/s; ideal plain {1 / (3 * STAGE):.1f}, pipelined "
           f"{IDEAL:.1f})")
     for name, values in results.items():
-        print(f"  {name:24s} {spread(values)}")
+        print(f"  {name:24s} {spread(values, '{:.1f}')}")
     # a window counts whole messages, one that began before it included
     print(f"  (each figure counts whole messages in a {seconds:g} s window: "
           f"+-{1 / seconds:.1f} messages/s)")
