@@ -209,8 +209,8 @@ class _Work:
     #: its search gave up on (not tried again: a search costs).
     one_token: frozenset[int] = frozenset()
     no_proof: frozenset[int] = frozenset()
-    #: When the searches for those proofs stop (``time.monotonic()``).
-    proofs_until: float = 0.0
+    #: The search steps those proofs may still take in this reduction.
+    proof_steps: _Steps = field(default_factory=lambda: _Steps(_PROOF_BUDGET))
 
     def users(self) -> tuple[dict[int, set[int]], dict[int, set[int]], dict[int, set[int]]]:
         """Per kept place: consumers, producers, readers (transition ids)."""
@@ -266,12 +266,21 @@ def _finish(work: _Work, seconds: float) -> Reduction:
 #: How many supports the search for a one-token sub-invariant tries per place, and the
 #: most places one may have.
 _PROOF_STEPS = 2000
-#: Seconds all those searches may take in one reduction (the rest keep their places).
-_PROOF_SECONDS = 2.0
 _PROOF_PLACES = 24
+#: The steps all those searches may take in one reduction (the rest keep their places).
+#: Counted in work, not seconds, so that a net reduces the same on a loaded machine.
+_PROOF_BUDGET = 25_000
 
 
-def _one_token(trans: dict[int, _T], fill: Sequence[int], until: float,
+@dataclass(slots=True)
+class _Steps:
+    """The proof-search steps one reduction has left; shared by every copy of its
+    :class:`_Work`."""
+
+    left: int
+
+
+def _one_token(trans: dict[int, _T], fill: Sequence[int], budget: _Steps,
                prod: dict[int, set[int]], p: int) -> frozenset[int] | None:
     """Places that provably never hold two tokens, ``p`` among them, or ``None``.
 
@@ -299,7 +308,8 @@ def _one_token(trans: dict[int, _T], fill: Sequence[int], until: float,
     def grow(support: frozenset[int], tokens: int) -> frozenset[int] | None:
         nonlocal steps
         steps += 1
-        if steps > _PROOF_STEPS or time.monotonic() > until:
+        budget.left -= 1
+        if steps > _PROOF_STEPS or budget.left < 0:
             steps = _PROOF_STEPS + 1
             return None
         i = next((i for i in sorted({i for q in support for i in prod[q]})
@@ -533,8 +543,8 @@ def post_agglomerate(work: _Work, goal: str) -> _Work:
         if any(dict(trans[h].post).get(p) != 1 for h in hs):
             continue
         if goal == SAFE and p not in safe:
-            proof = (None if p in gave_up or time.monotonic() > work.proofs_until
-                     else _one_token(trans, work.fill, work.proofs_until, prod, p))
+            proof = (None if p in gave_up or work.proof_steps.left <= 0
+                     else _one_token(trans, work.fill, work.proof_steps, prod, p))
             if proof is None:
                 gave_up.add(p)
                 continue
@@ -654,8 +664,7 @@ def reduce_net(net: Net, goal: str, *, keep: Iterable[str] = (), delay: bool = T
         raise CheckError(f"reduce_net: goal {goal!r} is not a property class; choose from: "
                          f"{', '.join(_CLASSES)}")
     started = time.monotonic()
-    work = replace(_start(net), protected=frozenset(net.place_id(p) for p in keep),
-                   proofs_until=started + _PROOF_SECONDS)
+    work = replace(_start(net), protected=frozenset(net.place_id(p) for p in keep))
     chosen = [rule for rule in rules if delay or rule is not pre_agglomerate]
     while True:
         before = (len(work.trans), len(work.places), work.rules)
