@@ -59,6 +59,7 @@ if TYPE_CHECKING:
     )
     from petriflow.check.lts import LTS, TAU, lts_from_net, tau_reduce
     from petriflow.check.reductions import Reduction, reduce_net
+    from petriflow.check.symbolic import SymbolicSpace, symbolic_explore
 
 #: Where each lazily imported public name lives.
 _LAZY = {
@@ -67,6 +68,7 @@ _LAZY = {
                      "trace_equivalent", "weakly_bisimilar"), "petriflow.check.equivalence"),
     **dict.fromkeys(("LTS", "TAU", "lts_from_net", "tau_reduce"), "petriflow.check.lts"),
     **dict.fromkeys(("Reduction", "reduce_net"), "petriflow.check.reductions"),
+    **dict.fromkeys(("SymbolicSpace", "symbolic_explore"), "petriflow.check.symbolic"),
 }
 
 
@@ -97,6 +99,7 @@ __all__ = [
     "Run",
     "StateSpace",
     "Stats",
+    "SymbolicSpace",
     "Trace",
     "Verdict",
     "at_most_one",
@@ -130,6 +133,7 @@ __all__ = [
     "reachability_graph",
     "reduce_net",
     "reduced_graph",
+    "symbolic_explore",
     "tau_reduce",
     "trace_equivalent",
     "transition_invariants",

@@ -1,4 +1,4 @@
-"""A portfolio of methods under one budget: structural proofs, reduced, full and depth-first search.
+"""A portfolio under one budget: structural proofs; reduced, full, depth-first, symbolic search.
 
 No method is best on every net.  A structural proof answers instantly or never; a
 breadth-first search (reduced by stubborn sets, or full) proves absence of a violation
@@ -33,7 +33,13 @@ may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
    until then, whichever is longer); the result says whether the trace is the shortest
    (:attr:`Result.shortest`).
 5. Where the main search stops on a budget other than time (states, memory, an unbounded
-   net) the depth-first search goes on with the time left.
+   net) the symbolic and then the depth-first search go on with the time left.
+6. The symbolic search (:mod:`petriflow.check.symbolic`, on nets whose initial marking
+   is 1-safe, where CUDD is installed) gets ``_SYMBOLIC_FIRST`` seconds after the probes
+   and ``_SYMBOLIC_SHARE`` of the main search's time after that, resumed where it
+   paused.  It decides 1-safety either way, deadlock freedom once it has every marking
+   (a net that proves not 1-safe leaves it to the others); its traces are shortened like
+   the depth-first search's.
 
 Answers stay exact: ``holds`` only from a proof or a complete (reduced) exploration,
 ``violated`` only with a trace that fires on the net, otherwise ``inconclusive``.
@@ -54,6 +60,7 @@ from petriflow.check._result import Result, Run, Stats, Trace, Verdict
 from petriflow.check._stubborn_bfs import reduced_search
 from petriflow.check.properties import _stats
 from petriflow.check.reductions import Reduction
+from petriflow.check.symbolic import LEAST_MEMORY, SymbolicSearch
 from petriflow.nets import Marking, Net, enabled, fire_sequence
 
 __all__ = ["check_deadlock_portfolio", "check_safe_portfolio", "reduced_deadlock",
@@ -99,6 +106,10 @@ _NOTIFY_AFTER = 1.0
 _GO_ON = 0.2
 #: The share of the memory budget the depth-first search may hold.
 _DFS_MEMORY = 4
+#: Seconds of the symbolic search's first slice (after the probes, before the main
+#: search), and its share of the main search's elapsed time after that.
+_SYMBOLIC_FIRST = 0.5
+_SYMBOLIC_SHARE = 0.25
 #: The share of a timeout the fullest deadlock reduction gets before the agglomeration
 #: of sequences alone is tried (see reduced_deadlock).
 _FIRST_REDUCTION = 0.5
@@ -185,8 +196,10 @@ class _Portfolio:
         dfs: DepthFirst | None,
         structural: _Structural | None,
         on_found: Callable[[Result], None] | None,
+        symbolic: SymbolicSearch | None = None,
     ) -> None:
         self.net = net
+        self.symbolic = symbolic
         self.name = name
         self.budget = budget
         self.clock = clock
@@ -246,6 +259,65 @@ class _Portfolio:
             raise AssertionError("no depth-first search ran")
         return Run(dfs.method, self.dfs_seconds, outcome, dfs.states)
 
+    def finder_ran(self) -> None:
+        """Record the run of the search that found :attr:`found` (the symbolic search's
+        run is recorded when it ends), and the depth-first search's if it did not."""
+        if self.found is not None and self.found.stats.method == "symbolic":
+            if self.dfs is not None:
+                self.runs.append(self.dfs_run("stopped"))
+        else:
+            self.runs.append(self.dfs_run("violated"))
+        self.symbolic_stopped()
+
+    # -- the symbolic search -----------------------------------------------------------
+
+    def run_symbolic(self, seconds: float | None) -> Result | None:
+        """Give the symbolic search ``seconds`` (``None``: until it ends); its answer,
+        recorded in :attr:`runs` once it has ended."""
+        sym = self.symbolic
+        if sym is None or sym.done:
+            return None
+        deadline = None if seconds is None else time.monotonic() + seconds
+        if self.clock.end is not None:
+            deadline = self.clock.end if deadline is None else min(deadline, self.clock.end)
+        if not sym.run(deadline):
+            return None
+        if sym.missing:
+            self.runs.append(Run("symbolic", 0.0, "not installed"))
+            return None
+        answer = self.symbolic_answer()
+        self.runs.append(Run("symbolic", sym.seconds, "stopped" if answer is None
+                             else answer.verdict.value, sym.space().states))
+        return answer
+
+    def symbolic_answer(self) -> Result | None:
+        """The ended symbolic search's answer to this check, if it has one: deadlock
+        freedom needs the whole space (it covers only 1-safe firings), 1-safety is
+        decided either way."""
+        sym = self.symbolic
+        if sym is None or not sym.done:
+            return None
+        space = sym.space()
+        stats = Stats(space.states, 0, space.seconds, 0, "symbolic")
+        if self.name == "deadlock":
+            if space.deadlock is not None:
+                return Result("deadlock", Verdict.VIOLATED, stats, trace=space.deadlock,
+                              details={"shortest": False}, shortest=False)
+            return Result("deadlock", Verdict.HOLDS, stats) if space.complete else None
+        if space.unsafe is not None:
+            place = self.net.places[int(np.argmax(space.unsafe.final))].name
+            return Result("safe", Verdict.VIOLATED, stats, trace=space.unsafe,
+                          details={"k": 1, "place": place, "shortest": False},
+                          shortest=False)
+        return Result("safe", Verdict.HOLDS, stats) if space.complete else None
+
+    def symbolic_stopped(self) -> None:
+        """Record a symbolic search that did not end (once the check is over)."""
+        sym = self.symbolic
+        if sym is not None and not sym.done:
+            self.runs.append(Run("symbolic", sym.seconds, "stopped", sym.space().states))
+            sym.close()
+
     def large_net_proof(self, seconds: float) -> Result | None:
         """On a net too large for the structural proofs to go first, once the probes have
         not decided (its state space is not small): the proofs, with up to ``seconds`` of
@@ -266,7 +338,8 @@ class _Portfolio:
             return _DFS_SHARE
         own = dfs.states / dfs.seconds
         # The wall time since the main search started holds the others' slices too.
-        others = self.dfs_seconds + (self.structural.spent if self.structural else 0.0)
+        others = (self.dfs_seconds + (self.structural.spent if self.structural else 0.0)
+                  + (self.symbolic.seconds if self.symbolic else 0.0))
         main = main_states / max(spent - others, 1e-6)
         return min(_DFS_MOST, max(_DFS_SHARE, own / (own + main) if own + main else 0.0))
 
@@ -287,6 +360,12 @@ class _Portfolio:
             owed = share * spent + min(spent, _DFS_GRACE) - self.dfs_seconds
             if owed > 2e-3:
                 answer = self.run_dfs(owed)
+                if answer is not None:
+                    self.decided(answer)
+        if self.symbolic is not None and not self.symbolic.done:
+            owed = _SYMBOLIC_SHARE * spent - self.symbolic.seconds
+            if owed > 2e-3:
+                answer = self.run_symbolic(owed)
                 if answer is not None:
                     self.decided(answer)
         if self.structural is not None and not self.structural.done:
@@ -378,6 +457,21 @@ def _more(clock: _Clock) -> float | None:
     return clock.left() if clock.end is not None else max(clock.elapsed(), _GO_ON)
 
 
+def _symbolic(net: Net, budget: Budget, wanted: bool,
+              allowed: Callable[[IntArray], IntArray] | None,
+              deadlock: bool) -> SymbolicSearch | None:
+    """The symbolic search of a check, when it is wanted, the net can be 1-safe at all
+    (its initial marking is) and the memory budget leaves CUDD its least (it gets the
+    depth-first search's share).  Whether CUDD is installed is asked when it first
+    runs."""
+    memory = None if budget.max_memory is None else budget.max_memory // _DFS_MEMORY
+    if not wanted or not net.initial.is_safe() \
+            or (memory is not None and memory < LEAST_MEMORY):
+        return None
+    return SymbolicSearch(net, max_memory=memory, max_states=budget.max_states,
+                          allowed=allowed, stop_at_deadlock=deadlock)
+
+
 def _check_trace(net: Net, trace: Trace) -> None:
     if fire_sequence(net, trace.transitions) != trace.final:
         raise AssertionError(f"the witness of net {net.name!r} does not fire to its marking")
@@ -427,6 +521,7 @@ def check_deadlock_portfolio(
     structural: bool,
     progress: bool | None,
     on_found: Callable[[Result], None] | None = None,
+    symbolic: bool = True,
 ) -> Result:
     """Decide deadlock freedom with every method allowed, under ``budget``."""
     from petriflow.check._linear import prove_deadlock_free_by_state_equation
@@ -443,7 +538,9 @@ def check_deadlock_portfolio(
                             ) if dfs else None
     budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "deadlock", budget, clock, search_dfs,
-                   _Structural(proofs) if structural else None, on_found)
+                   _Structural(proofs) if structural else None, on_found,
+                   _symbolic(net, budget, symbolic, mask if terminal is not None else None,
+                             True))
 
     def full(b: Budget, tick: Callable[[int], None] | None) -> Search:
         return search(net, b, progress=progress, deadlock=mask, cover=True, tick=tick)
@@ -465,7 +562,7 @@ def check_deadlock_portfolio(
         proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
         if proof is not None:
             return _merge_runs(proof, p.runs)
-    if not por and p.dfs is None and p.structural is None:
+    if not por and p.dfs is None and p.structural is None and p.symbolic is None:
         # One method alone: no probes.
         s = full(budget, None)
         trace = dead(s)
@@ -508,6 +605,11 @@ def check_deadlock_portfolio(
     proof = p.large_net_proof(_LARGE_DEADLOCK_PROOF)
     if proof is not None:
         return _merge_runs(proof, p.runs)
+    answer = p.run_symbolic(clock.slice(_SYMBOLIC_FIRST, _PROBE_SHARE))
+    if answer is not None:
+        if p.dfs is not None:
+            p.runs.append(p.dfs_run("stopped"))
+        return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
     p.main_start = time.monotonic()
     left = clock.left()
     main_budget = Budget(budget.max_states, left if left is None else max(left, 1e-3),
@@ -517,6 +619,8 @@ def check_deadlock_portfolio(
             main = reduced_search(
                 net, terminal=terminal, max_states=budget.max_states, timeout=main_budget.timeout,
                 max_memory=budget.max_memory, tick=p.tick)
+            if not main.inconclusive:
+                p.symbolic_stopped()
             outcome = main.verdict.value if not main.inconclusive else "stopped"
             p.runs.append(Run("explicit+por", time.monotonic() - p.main_start, outcome,
                               main.stats.states))
@@ -535,9 +639,11 @@ def check_deadlock_portfolio(
             s = full(main_budget, p.tick)
             trace = dead(s)
             took = time.monotonic() - p.main_start
+            if p.found is not None or trace is not None or s.complete:
+                p.symbolic_stopped()
             if p.found is not None:
-                # The depth-first search found a deadlock; this search went on to shorten it.
-                p.runs.append(p.dfs_run("violated"))
+                # Another search found a deadlock; this one went on to shorten it.
+                p.finder_ran()
                 if trace is not None:
                     p.runs.append(Run("explicit", took, "shortened", s.states))
                     return _merge_runs(Result("deadlock", Verdict.VIOLATED, _stats(s),
@@ -563,19 +669,32 @@ def check_deadlock_portfolio(
         answer = stop.result
         if answer is p.found:
             # The shortening ran out of the time it gets without a timeout.
-            p.runs.append(p.dfs_run("violated"))
+            p.finder_ran()
             p.runs.append(Run("explicit", took, "stopped", p.main_states))
             return _merge_runs(replace(answer, reason=f"the breadth-first search for a "
                                        f"shorter trace stopped after {took:.1f} s"), p.runs)
         p.runs.append(Run("explicit+por" if reduces else "explicit", took, "stopped",
                           p.main_states))
-        if answer.stats.method.startswith("structural:"):
+        if answer.stats.method.startswith("structural:") or answer.stats.method == "symbolic":
             if p.dfs is not None:
                 p.runs.append(p.dfs_run("stopped"))
-            return _merge_runs(answer, p.runs)
+            p.symbolic_stopped()
+            if answer.stats.method.startswith("structural:") or answer.holds:
+                return _merge_runs(answer, p.runs)
+            return violated(answer)
+        p.symbolic_stopped()
         p.runs.append(p.dfs_run(answer.verdict.value))
         return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
-    # The main search stopped on a budget: the depth-first search may still decide.
+    # The main search stopped on a budget: the symbolic and the depth-first search may
+    # still decide.
+    if p.symbolic is not None and not p.symbolic.done and (clock.left() is None
+                                                         or clock.left()):
+        answer = p.run_symbolic(_more(clock))
+        if answer is not None:
+            if p.dfs is not None:
+                p.runs.append(p.dfs_run("stopped"))
+            return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
+    p.symbolic_stopped()
     if p.dfs is not None and not p.dfs.done and (clock.left() is None or clock.left()):
         answer = p.run_dfs(_more(clock))
         if answer is not None:
@@ -598,9 +717,11 @@ def check_safe_portfolio(
     budget: Budget,
     dfs: bool,
     structural: bool,
+    symbolic: bool = True,
 ) -> Result:
-    """Decide 1-safety: the invariant proof, a depth-first search and ``full_check`` (the
-    breadth-first search, which also shortens) under ``budget``."""
+    """Decide 1-safety: the invariant proof, a depth-first search, the symbolic search
+    and ``full_check`` (the breadth-first search, which also shortens) under
+    ``budget``."""
     from petriflow.check.structural import prove_safe
 
     clock = _Clock(budget.timeout)
@@ -610,7 +731,8 @@ def check_safe_portfolio(
                             ) if dfs else None
     budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "safe", budget, clock, search_dfs,
-                   _Structural(proofs) if structural else None, None)
+                   _Structural(proofs) if structural else None, None,
+                   _symbolic(net, budget, symbolic, None, False))
     if p.structural is not None and p.small:
         proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
         if proof is not None:
@@ -629,6 +751,14 @@ def check_safe_portfolio(
         proof = p.large_net_proof(_LARGE_SAFE_PROOF)
         if proof is not None:
             return _merge_runs(proof, p.runs)
+        answer = p.run_symbolic(clock.slice(_SYMBOLIC_FIRST, _PROBE_SHARE))
+        if answer is not None and answer.holds:
+            if p.dfs is not None:
+                p.runs.append(p.dfs_run("stopped"))
+            return _merge_runs(answer, p.runs)
+        if answer is not None and answer.trace is not None:
+            _check_trace(net, answer.trace)
+            found = answer
     p.main_start = time.monotonic()
     p.main_is_full = True
     if found is not None:
@@ -640,12 +770,25 @@ def check_safe_portfolio(
         result = full_check(main_budget, p.tick)
     except _Decided as stop:
         p.runs.append(Run("explicit", time.monotonic() - p.main_start, "stopped"))
+        method = stop.result.stats.method
         if p.dfs is not None:
-            p.runs.append(p.dfs_run(stop.result.verdict.value if not
-                                    stop.result.stats.method.startswith("structural:")
-                                    else "stopped"))
+            p.runs.append(p.dfs_run("stopped" if method.startswith("structural:")
+                                    or method == "symbolic" else stop.result.verdict.value))
+        p.symbolic_stopped()
         return _merge_runs(replace(stop.result, property="safe"), p.runs)
     took = time.monotonic() - p.main_start
+    if result.inconclusive and p.found is None and p.symbolic is not None \
+            and not p.symbolic.done and (clock.left() is None or clock.left()):
+        answer = p.run_symbolic(_more(clock))
+        if answer is not None and answer.holds:
+            p.runs.append(Run("explicit", took, "stopped", result.stats.states))
+            if p.dfs is not None:
+                p.runs.append(p.dfs_run("stopped"))
+            return _merge_runs(answer, p.runs)
+        if answer is not None and answer.trace is not None:
+            _check_trace(net, answer.trace)
+            p.found = answer
+    p.symbolic_stopped()
     found = found or p.found
     if result.inconclusive and found is not None and found.trace is not None:
         p.runs.append(Run("explicit", took, "stopped", result.stats.states))
@@ -741,6 +884,7 @@ def reduced_deadlock(
     on_found: Callable[[Result], None] | None = None,
     keep: tuple[str, ...] = (),
     delay: bool = True,
+    symbolic: bool = True,
 ) -> Result | None:
     """Deadlock freedom decided on ``net`` reduced by the deadlock-preserving rules, or
     ``None`` when they remove nothing.  Terminal markings are judged on the original
@@ -755,7 +899,8 @@ def reduced_deadlock(
         return None
     first = _on_reduced(net, red, mask=mask, terminal=terminal, clock=clock,
                         budget=budget, share=_FIRST_REDUCTION if delay else 1.0, por=por,
-                        dfs=dfs, structural=structural, progress=progress, on_found=on_found)
+                        dfs=dfs, structural=structural, progress=progress, on_found=on_found,
+                        symbolic=symbolic)
     if not first.inconclusive or not delay or (clock.left() is not None
                                                and clock.left() == 0):
         return first
@@ -767,7 +912,7 @@ def reduced_deadlock(
         return first
     second = _on_reduced(net, again, mask=mask, terminal=terminal, clock=clock,
                          budget=budget, share=1.0, por=por, dfs=dfs, structural=structural,
-                         progress=progress, on_found=on_found)
+                         progress=progress, on_found=on_found, symbolic=symbolic)
     return replace(second, runs=(*first.runs, *second.runs)) if not second.inconclusive \
         else replace(first, runs=(*first.runs, *second.runs))
 
@@ -786,6 +931,7 @@ def _on_reduced(
     structural: bool,
     progress: bool | None,
     on_found: Callable[[Result], None] | None,
+    symbolic: bool,
 ) -> Result:
     """Deadlock freedom of ``net`` decided on ``red.net`` with ``share`` of the time left."""
 
@@ -810,7 +956,7 @@ def _on_reduced(
     inner = check_deadlock_portfolio(
         red.net, mask=reduced_mask, terminal=reduced_terminal,
         budget=_time_left(budget, clock, share), por=por, dfs=dfs, structural=structural,
-        progress=progress, on_found=report)
+        progress=progress, on_found=report, symbolic=symbolic)
 
     def shorten(b: Budget) -> tuple[Result | None, Run]:
         started = time.monotonic()
@@ -839,6 +985,7 @@ def reduced_safe(
     dfs: bool,
     structural: bool,
     progress: bool | None,
+    symbolic: bool = True,
 ) -> Result | None:
     """1-safety decided on ``net`` reduced by the rules that keep it for every place, or
     ``None`` when they remove nothing."""
@@ -849,7 +996,7 @@ def reduced_safe(
     red = reduce_net(net, SAFE)
     if not red.removed_anything:
         return None
-    inner = _safe(red.net, _time_left(budget, clock), dfs, structural, progress)
+    inner = _safe(red.net, _time_left(budget, clock), dfs, structural, progress, symbolic)
 
     def shorten(b: Budget) -> tuple[Result | None, Run]:
         started = time.monotonic()

@@ -52,7 +52,8 @@ class Stats:
 
     ``method`` says how the answer was reached: ``"explicit"`` (full breadth-first
     exploration), ``"explicit+por"`` (stubborn-set reduced exploration), ``"dfs"`` or
-    ``"dfs+por"`` (depth-first search, in full or along stubborn sets), or
+    ``"dfs+por"`` (depth-first search, in full or along stubborn sets), ``"symbolic"``
+    (every marking at once as a BDD, :mod:`petriflow.check.symbolic`), or
     ``"structural:<proof>"`` (``siphon-trap``, ``state-equation``, ``invariant``) for
     proofs that explore nothing.
     ``stopped`` is true when the search ended before it had expanded every state it found

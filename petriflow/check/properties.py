@@ -204,6 +204,7 @@ def check_deadlock(
     max_memory: int | None = None,
     progress: bool | None = None,
     on_found: Callable[[Result], None] | None = None,
+    symbolic: bool = True,
 ) -> Result:
     """Whether no reachable marking is dead (enables nothing) without being terminal.
 
@@ -246,6 +247,11 @@ def check_deadlock(
     on_found : callable, optional
         Called with the first violation found when shortening it takes a while (the
         answer, reported at once).
+    symbolic : bool
+        Let the symbolic search (:mod:`petriflow.check.symbolic`: every marking at once
+        as a BDD, for 1-safe nets) take part, where CUDD (the ``dd`` package) is
+        installed.  It decides where markings multiply (parts that run side by side); a
+        deadlock it finds is shortened like the depth-first search's.
 
     Returns
     -------
@@ -284,12 +290,13 @@ def check_deadlock(
         answer = reduced_deadlock(net, mask=mask, terminal=is_terminal, budget=budget,
                                   por=por, dfs=dfs, structural=structural,
                                   progress=progress, on_found=on_found, keep=named,
-                                  delay=not callable(terminal))
+                                  delay=not callable(terminal), symbolic=symbolic)
         if answer is not None:
             return in_whole_budget(answer, budget)
     return in_whole_budget(check_deadlock_portfolio(
         net, mask=mask, terminal=is_terminal, budget=budget, por=por, dfs=dfs,
-        structural=structural, progress=progress, on_found=on_found), budget)
+        structural=structural, progress=progress, on_found=on_found, symbolic=symbolic),
+        budget)
 
 
 def check_bounded(
@@ -336,12 +343,14 @@ def check_safe(
     timeout: float | None = None,
     max_memory: int | None = None,
     progress: bool | None = None,
+    symbolic: bool = True,
 ) -> Result:
     """Whether the net is 1-safe: no reachable marking puts two tokens on one place.
 
     The methods allowed share the one budget, as for :func:`check_deadlock`: the place
-    invariant proof (``structural``), a depth-first search for an unsafe step (``dfs``)
-    and the breadth-first search, which also shortens what the depth-first one finds.
+    invariant proof (``structural``), a depth-first search for an unsafe step (``dfs``),
+    the symbolic search (``symbolic``, where CUDD is installed) and the breadth-first
+    search, which also shortens what the others find.
     With ``reduce`` (by default on nets of more than ``REDUCE_ABOVE`` places and
     transitions, as for :func:`check_deadlock`) they run on the net reduced by the rules
     of :mod:`petriflow.check.reductions` that keep 1-safety of every place (a place is
@@ -367,24 +376,24 @@ def check_safe(
         from petriflow.check._portfolio import reduced_safe
 
         answer = reduced_safe(net, budget=budget, dfs=dfs, structural=structural,
-                              progress=progress)
+                              progress=progress, symbolic=symbolic)
         if answer is not None:
             return in_whole_budget(answer, budget)
-    return in_whole_budget(_safe(net, budget, dfs, structural, progress), budget)
+    return in_whole_budget(_safe(net, budget, dfs, structural, progress, symbolic), budget)
 
 
 def _safe(net: Net, budget: Budget, dfs: bool, structural: bool,
-          progress: bool | None) -> Result:
+          progress: bool | None, symbolic: bool = True) -> Result:
     from petriflow.check._portfolio import check_safe_portfolio
 
-    if not dfs and not structural:
+    if not dfs and not structural and not symbolic:
         return _bounded(net, 1, "safe", budget, progress)
 
     def full_check(b: Budget, tick: Callable[[int], None] | None) -> Result:
         return _bounded(net, 1, "safe", b, progress, tick)
 
     return check_safe_portfolio(net, full_check=full_check, budget=budget, dfs=dfs,
-                                structural=structural)
+                                structural=structural, symbolic=symbolic)
 
 
 def _bounded(net: Net, k: int, name: str, budget: Budget, progress: bool | None,

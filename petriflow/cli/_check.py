@@ -81,6 +81,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                         help="fsm-equivalence: the equivalence to prove (default: branching)")
     parser.add_argument("--no-structural", action="store_true",
                         help="skip the structural proofs (siphons and traps, invariants)")
+    parser.add_argument("--no-symbolic", action="store_true",
+                        help="deadlock, safe: skip the symbolic (BDD) search of 1-safe nets")
     parser.add_argument("--no-reduce", action="store_true",
                         help="deadlock, safe: check the net as it is, not first reduced by "
                         "the structural rules that keep the answer (agglomeration of "
@@ -161,13 +163,14 @@ def _deadlock(net: Net, args: argparse.Namespace) -> Result:
     return check_deadlock(net, por=not args.no_por, structural=not args.no_structural,
                           reduce=False if args.no_reduce else None, progress=False,
                           max_states=args.max_states, timeout=timeout_share(args),
-                          on_found=_found(net.name))
+                          on_found=_found(net.name), symbolic=not args.no_symbolic)
 
 
 def _safe(net: Net, args: argparse.Namespace) -> Result:
     return check_safe(net, structural=not args.no_structural,
                       reduce=False if args.no_reduce else None, progress=False,
-                      max_states=args.max_states, timeout=timeout_share(args))
+                      max_states=args.max_states, timeout=timeout_share(args),
+                      symbolic=not args.no_symbolic)
 
 
 def _live(net: Net, args: argparse.Namespace) -> Result:
@@ -219,7 +222,8 @@ _CHECKS: dict[str, Callable[[Net, argparse.Namespace], Result]] = {
 
 
 _LABELS = {"explicit": "full search", "explicit+por": "reduced search",
-           "dfs": "depth-first search", "dfs+por": "reduced depth-first search"}
+           "dfs": "depth-first search", "dfs+por": "reduced depth-first search",
+           "symbolic": "symbolic search"}
 
 
 def _how(stats: Stats) -> str:
