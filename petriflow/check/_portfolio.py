@@ -138,6 +138,13 @@ class _Clock:
     def elapsed(self) -> float:
         return time.monotonic() - self.start
 
+    def deadline(self, seconds: float | None) -> float | None:
+        """``seconds`` from now (``None``: no end), at the latest the check's end."""
+        deadline = None if seconds is None else time.monotonic() + seconds
+        if self.end is not None:
+            deadline = self.end if deadline is None else min(deadline, self.end)
+        return deadline
+
     def slice(self, seconds: float, share: float) -> float:
         """``seconds``, or ``share`` of what is left if that is less."""
         left = self.left()
@@ -228,9 +235,7 @@ class _Portfolio:
         dfs = self.dfs
         if dfs is None or dfs.done:
             return None
-        deadline = None if seconds is None else time.monotonic() + seconds
-        if self.clock.end is not None:
-            deadline = self.clock.end if deadline is None else min(deadline, self.clock.end)
+        deadline = self.clock.deadline(seconds)
         before = dfs.seconds
         settle = None
         if probe:
@@ -277,9 +282,7 @@ class _Portfolio:
         sym = self.symbolic
         if sym is None or sym.done:
             return None
-        deadline = None if seconds is None else time.monotonic() + seconds
-        if self.clock.end is not None:
-            deadline = self.clock.end if deadline is None else min(deadline, self.clock.end)
+        deadline = self.clock.deadline(seconds)
         if not sym.run(deadline):
             return None
         if sym.missing:
