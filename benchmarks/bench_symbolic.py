@@ -8,7 +8,8 @@ where both finished, or the run fails) and the ratio of the medians:
 - fork-join dataflow graphs (``benchmarks/forkjoin.py``) of width 6, 7 and 8, then 10
   and 12, where the explicit search gets ``--timeout`` seconds and does not finish;
 - the person-following and the PATSY mission graphs, on the nets reduced for 1-safety
-  and for deadlocks (``petriflow.check.reductions``), as ``check`` searches them.
+  and for deadlocks (``petriflow.check.reductions``), as ``check`` searches them (the
+  PATSY mission once, its symbolic search with four times the timeout).
 """
 
 from __future__ import annotations
@@ -38,26 +39,24 @@ def _figures(times: list[float]) -> str:
             f"spread {max(times) - min(times):6.2f} s")
 
 
-def _case(label: str, net: Net, timeout: float, repeats: int, explicit: bool = True) -> None:
+def _case(label: str, net: Net, timeout: float, repeats: int,
+          symbolic_timeout: float | None = None) -> None:
     sym_times: list[float] = []
     exp_times: list[float] = []
     sym = exp = None
     for _ in range(repeats):  # interleaved: load on the machine hits both alike
         started = time.perf_counter()
-        sym = symbolic_explore(net, timeout=timeout)
+        sym = symbolic_explore(net, timeout=symbolic_timeout or timeout)
         sym_times.append(time.perf_counter() - started)
-        if explicit:
-            started = time.perf_counter()
-            exp = explore(net, timeout=timeout, progress=False)
-            exp_times.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        exp = explore(net, timeout=timeout, progress=False)
+        exp_times.append(time.perf_counter() - started)
     assert sym is not None
     print(f"{label} ({len(net.places)} places, {len(net.transitions)} transitions)")
     print(f"  symbolic {'complete' if sym.complete else 'stopped ':<9} {sym.states:>22,} "
           f"markings  {_figures(sym_times)}  ({sym.levels} rounds, {sym.nodes:,} BDD nodes"
           f"{'' if sym.safe is not False else ', NOT 1-safe'})")
-    if exp is None:
-        print("  explicit not run")
-        return
+    assert exp is not None
     print(f"  explicit {'complete' if exp.complete else 'stopped ':<9} {exp.states:>22,} "
           f"markings  {_figures(exp_times)}")
     if sym.complete and exp.complete:
@@ -88,8 +87,8 @@ def main(argv: list[str] | None = None) -> int:
         for goal in (SAFE, DEADLOCK):
             red = reduce_net(net, goal)
             big = name == "patsy_mission.py"
-            _case(f"{net.name} reduced for {goal}", red.net,
-                  4 * args.timeout if big else args.timeout, 1 if big else repeats)
+            _case(f"{net.name} reduced for {goal}", red.net, args.timeout,
+                  1 if big else repeats, 4 * args.timeout if big else None)
     print(f"total {time.perf_counter() - started:.0f} s")
     return 0
 
