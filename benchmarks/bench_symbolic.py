@@ -54,7 +54,7 @@ def _case(label: str, net: Net, timeout: float, repeats: int,
     assert sym is not None
     print(f"{label} ({len(net.places)} places, {len(net.transitions)} transitions)")
     print(f"  symbolic {'complete' if sym.complete else 'stopped ':<9} {sym.states:>22,} "
-          f"markings  {_figures(sym_times)}  ({sym.levels} rounds, {sym.nodes:,} BDD nodes"
+          f"markings  {_figures(sym_times)}  ({sym.rounds} rounds, {sym.nodes:,} BDD nodes"
           f"{'' if sym.safe is not False else ', NOT 1-safe'})")
     assert exp is not None
     print(f"  explicit {'complete' if exp.complete else 'stopped ':<9} {exp.states:>22,} "

@@ -16,14 +16,13 @@ by 1-safe firings, and any marking with two tokens on a place is one firing beyo
 A transition that needs two tokens on a place (an arc weight) is never enabled in a
 1-safe marking.
 
-**Search.**  Breadth first, one frontier BDD per level (the markings first reached at
-that depth), so the first level holding a violation or a dead marking gives a
-**shortest** witness, rebuilt backwards through the stored frontiers (a pre-image per
-step, intersected with the level before).  The variables are ordered by the FORCE
-heuristic (Aloul, Markov, Sakallah, GLSVLSI 2003), which puts the places of a
-transition close together; CUDD's dynamic reordering is off, since sifting costs more
-than it saves on the nets tried (compiled robot graphs, fork-join pipelines).  The
-transitions are applied in causal order (:func:`_causal_depths`).
+**Search.**  Chaining (see :class:`SymbolicSearch`), with the transitions in causal
+order (:func:`_causal_depths`) and each image one pass of CUDD (AndAbstract).  Its
+witnesses are rebuilt backwards through the sets each image added; they fire on the net
+but need not be shortest.  The variables are ordered by the FORCE heuristic (Aloul,
+Markov, Sakallah, GLSVLSI 2003), which puts the places of a transition close together;
+CUDD's dynamic reordering is off, since sifting cost more than it saved on the nets
+tried (compiled robot graphs, fork-join pipelines).
 
 **Counts.**  :attr:`SymbolicSpace.states` is exact (an integer traversal of the diagram,
 not CUDD's floating-point count), so it can be compared with an explicit search's.
@@ -75,11 +74,11 @@ def available() -> bool:
 class SymbolicSpace:
     """What a symbolic search of ``net`` found.
 
-    ``states`` is the exact number of distinct markings found, ``levels`` the depth
-    searched (the longest shortest path, once ``complete``) and ``nodes`` the size of the
-    diagram of all of them.  ``unsafe`` is a shortest firing sequence that puts a second
-    token on a place (its last firing does), ``deadlock`` a shortest one to a dead
-    marking (found at a depth the search reached: with ``stop_at_deadlock`` the first).
+    ``states`` is the exact number of distinct markings found, ``rounds`` the rounds of
+    chaining run and ``nodes`` the size of the diagram of all of them.  ``unsafe`` is a
+    firing sequence that puts a second token on a place (its last firing does),
+    ``deadlock`` one to a dead marking (found in the rounds run: with
+    ``stop_at_deadlock`` in the first round that met one); neither need be shortest.
     ``complete`` means every reachable marking was found (then the net is 1-safe); a
     search that met a violation stops there, since the encoding holds one token a place.
     """
@@ -87,7 +86,7 @@ class SymbolicSpace:
     net: Net
     complete: bool
     states: int
-    levels: int
+    rounds: int
     nodes: int
     seconds: float
     unsafe: Trace | None
@@ -309,7 +308,7 @@ class SymbolicSearch:
     markings new in the round before and those its earlier transitions added (Roig,
     Cortadella and Pastor, "Verification of asynchronous circuits by BDD-based model
     checking of Petri nets", 1995), until a round adds nothing.  Far fewer rounds than a
-    breadth-first search has levels (9 against 118 on a fork-join of width 8), so the
+    breadth-first search has levels (2 against 118 on a fork-join of width 8), so the
     witnesses it rebuilds need not be shortest.
 
     ``max_states`` is looked at after each round (the count is exact, and costs a walk
