@@ -58,7 +58,7 @@ from petriflow.check._dfs import DepthFirst
 from petriflow.check._explore import Budget, Search, search
 from petriflow.check._result import Result, Run, Stats, Trace, Verdict
 from petriflow.check._stubborn_bfs import reduced_search
-from petriflow.check.properties import _stats
+from petriflow.check.properties import _fullest_place, _stats
 from petriflow.check.reductions import Reduction
 from petriflow.check.symbolic import LEAST_MEMORY, SymbolicSearch
 from petriflow.nets import Marking, Net, enabled, fire_sequence
@@ -308,7 +308,7 @@ class _Portfolio:
                               details={"shortest": False}, shortest=False)
             return Result("deadlock", Verdict.HOLDS, stats) if space.complete else None
         if space.unsafe is not None:
-            place = self.net.places[int(np.argmax(space.unsafe.final))].name
+            place = _fullest_place(self.net, space.unsafe.final)
             return Result("safe", Verdict.VIOLATED, stats, trace=space.unsafe,
                           details={"k": 1, "place": place, "shortest": False},
                           shortest=False)
@@ -795,7 +795,7 @@ def check_safe_portfolio(
     found = found or p.found
     if result.inconclusive and found is not None and found.trace is not None:
         p.runs.append(Run("explicit", took, "stopped", result.stats.states))
-        place = net.places[int(np.argmax(found.trace.final))].name
+        place = _fullest_place(net, found.trace.final)
         return _merge_runs(replace(found, property="safe", reason=result.reason,
                                    details={"k": 1, "place": place, "shortest": False}),
                            p.runs)
@@ -812,7 +812,7 @@ def check_safe_portfolio(
                 return _merge_runs(replace(answer, property="safe"), p.runs)
             if answer.trace is not None:
                 _check_trace(net, answer.trace)
-                place = net.places[int(np.argmax(answer.trace.final))].name
+                place = _fullest_place(net, answer.trace.final)
                 return _merge_runs(replace(answer, property="safe",
                                            details={"k": 1, "place": place,
                                                     "shortest": False}), p.runs)
@@ -864,7 +864,7 @@ def _lifted(
                                                     if k != "shortest"}, shortest=True))
     details["shortest"] = False
     if inner.property == "safe":
-        details["place"] = net.places[int(np.argmax(lifted.final))].name
+        details["place"] = _fullest_place(net, lifted.final)
     return replace(inner, trace=lifted, shortest=False, details=details, runs=runs,
                    reason=inner.reason)
 

@@ -128,6 +128,11 @@ def never_both(a: str, b: str) -> PlaceInvariant:
 # -- shared plumbing -------------------------------------------------------------------
 
 
+def _fullest_place(net: Net, marking: Sequence[int]) -> str:
+    """The place ``marking`` puts most tokens on: the one a bound check's witness names."""
+    return net.places[int(np.argmax(marking))].name
+
+
 def _stats(s: Search) -> Stats:
     return Stats(states=s.states, edges=s.edges, seconds=s.seconds, peak_bytes=s.peak_bytes,
                  method="explicit", stopped=not s.complete)
@@ -403,7 +408,7 @@ def _bounded(net: Net, k: int, name: str, budget: Budget, progress: bool | None,
         return int(bad[0]) if len(bad) else None
 
     def violated(s: Search, trace: Trace, **details: object) -> Result:
-        place = net.places[int(np.argmax(trace.final))].name
+        place = _fullest_place(net, trace.final)
         return Result(name, Verdict.VIOLATED, _stats(s), trace=trace,
                       details={"k": k, "place": place, **details})
 
@@ -427,8 +432,8 @@ def _bounded(net: Net, k: int, name: str, budget: Budget, progress: bool | None,
         return Result(name, Verdict.VIOLATED, _stats(again), trace=pumped,
                       reason=again.reason, details={"k": k, "unbounded": True,
                                                     "shortest": False,
-                                                    "place": net.places[
-                                                        int(np.argmax(pumped.final))].name})
+                                                    "place": _fullest_place(
+                                                        net, pumped.final)})
     if s.complete:
         return Result(name, Verdict.HOLDS, _stats(s), details={"k": k})
     return _inconclusive(name, s, k=k)
