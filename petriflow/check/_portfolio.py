@@ -289,8 +289,11 @@ class _Portfolio:
             self.runs.append(Run("symbolic", 0.0, "not installed"))
             return None
         answer = self.symbolic_answer()
-        self.runs.append(Run("symbolic", sym.seconds, "stopped" if answer is None
-                             else answer.verdict.value, sym.space().states))
+        if answer is None:
+            self.runs.append(Run("symbolic", sym.seconds, "stopped", sym.space().states))
+        else:  # its stats hold the count already (the space fires its witnesses to make)
+            self.runs.append(Run("symbolic", sym.seconds, answer.verdict.value,
+                                 answer.stats.states))
         return answer
 
     def symbolic_answer(self) -> Result | None:
