@@ -13,8 +13,8 @@ where the asked property class allows it (:data:`DEADLOCK` or :data:`SAFE`):
 - :func:`duplicate_transitions`: transitions with the same arcs as another;
 - :func:`post_agglomerate`: a place whose only consumer takes nothing else is emptied
   at once, so that consumer is fused onto each producer;
-- :func:`pre_agglomerate` (deadlocks only): a transition nothing can disable is put off
-  until its output is taken, and fused into each consumer of it.
+- :func:`pre_agglomerate`: a transition nothing can disable is put off until its output
+  is taken, and fused into each consumer of it.
 
 Each rule is a function from the net being reduced (a frozen value) to a new one (the
 same value when it does not apply); :func:`reduce_net` applies them to a fixpoint and
@@ -23,19 +23,25 @@ returns a :class:`Reduction`.  A
 original net it stands for, so a trace found on the reduced net is lifted back
 (:meth:`Reduction.lift`) and checked with :func:`~petriflow.nets.fire` on the original.
 
-What is preserved.  For 1-safety, every rule keeps the *stable* reachable markings on the
-places it keeps: a marking of the reduced net is reachable exactly when the original
-reaches a marking that agrees with it on the kept places and holds the removed places'
-fill values (0 for an agglomerated or never-marked place, the initial count of a
-constant place).  A token waiting on a post-agglomerated place only ever adds tokens to
-kept places once it moves on, so the maximum count of every kept place is reached at a
-stable marking; and a place is only removed once it is proved to hold at most one token.
-So 1-safety of the reduced net answers for every place of the original.  For deadlocks,
-a dead marking of the original is a stable one (a token on a post-agglomerated place
-enables its consumer), except that pre-agglomeration also puts off a transition that
-nothing can disable: a dead marking of the reduced net stands for the original's once
-those delayed transitions have fired (:meth:`Reduction.lift` fires them), and terminal
-places are kept out of the way of that rule (``keep``).
+What is preserved.  For 1-safety, the maximum count of every kept place.  The rules but
+pre-agglomeration keep the *stable* reachable markings on the places they keep: a marking
+of the reduced net is reachable exactly when the original reaches a marking that agrees
+with it on the kept places and holds the removed places' fill values (0 for an
+agglomerated or never-marked place, the initial count of a constant place).  A token
+waiting on a post-agglomerated place only ever adds tokens to kept places once it moves
+on, so the maximum count of every kept place is reached at a stable marking.
+Pre-agglomeration puts a transition off, leaving its token on its input places longer:
+every marking of the reduced net is still one of the original's (the delayed transition
+has not fired yet), and each of the original's is matched by one where the delayed
+transitions have not fired, with at least as many tokens on their input places and the
+same on every other kept place.  A place is only removed once it is proved to hold at
+most one token.  So 1-safety of the reduced net answers for every place of the original.
+
+For deadlocks, a dead marking of the original is a stable one (a token on a
+post-agglomerated place enables its consumer), except that pre-agglomeration also puts
+off a transition that nothing can disable: a dead marking of the reduced net stands for
+the original's once those delayed transitions have fired (:meth:`Reduction.lift` fires
+them), and terminal places are kept out of the way of that rule (``keep``).
 
 Reachable-state *counts* are not preserved: the reduced net has fewer markings (the
 intermediate ones of each fused sequence are gone), and the checkers report the reduced
@@ -269,7 +275,7 @@ _PROOF_STEPS = 2000
 _PROOF_PLACES = 24
 #: The steps all those searches may take in one reduction (the rest keep their places).
 #: Counted in work, not seconds, so that a net reduces the same on a loaded machine.
-_PROOF_BUDGET = 25_000
+_PROOF_BUDGET = 150_000
 
 
 @dataclass(slots=True)
@@ -281,7 +287,8 @@ class _Steps:
 
 
 def _one_token(trans: dict[int, _T], fill: Sequence[int], budget: _Steps,
-               prod: dict[int, set[int]], p: int) -> frozenset[int] | None:
+               prod: dict[int, set[int]], cons: dict[int, set[int]], p: int,
+               ) -> frozenset[int] | None:
     """Places that provably never hold two tokens, ``p`` among them, or ``None``.
 
     A depth-first search for a support ``S`` holding ``p`` whose indicator ``y`` is a
@@ -295,15 +302,36 @@ def _one_token(trans: dict[int, _T], fill: Sequence[int], budget: _Steps,
     steps = 0
     delta: dict[int, dict[int, int]] = {}  # per writer met: its effect on each place
 
-    def gain(i: int, support: frozenset[int]) -> int:
-        effect = delta.get(i)
-        if effect is None:
+    def effect(i: int) -> dict[int, int]:
+        found = delta.get(i)
+        if found is None:
             t = trans[i]
-            effect = dict(t.post)
+            found = dict(t.post)
             for q, w in t.pre:
-                effect[q] = effect.get(q, 0) - w
-            delta[i] = effect
-        return sum(effect.get(q, 0) for q in support)
+                found[q] = found.get(q, 0) - w
+            delta[i] = found
+        return found
+
+    gains: dict[int, int] = {}  # per producer of a place of the support: what it adds
+
+    def widen(support: frozenset[int], q: int) -> list[tuple[int, int | None]]:
+        # ``support`` now holds ``q``: update ``gains``, returning how to undo that
+        undo: list[tuple[int, int | None]] = []
+        for i in sorted(prod[q] | cons[q]):
+            if i in gains:
+                undo.append((i, gains[i]))
+                gains[i] += effect(i).get(q, 0)
+            elif i in prod[q]:
+                undo.append((i, None))
+                gains[i] = sum(w for r, w in effect(i).items() if r in support)
+        return undo
+
+    def narrow(undo: list[tuple[int, int | None]]) -> None:
+        for i, g in reversed(undo):
+            if g is None:
+                del gains[i]
+            else:
+                gains[i] = g
 
     def grow(support: frozenset[int], tokens: int) -> frozenset[int] | None:
         nonlocal steps
@@ -312,25 +340,29 @@ def _one_token(trans: dict[int, _T], fill: Sequence[int], budget: _Steps,
         if steps > _PROOF_STEPS or budget.left < 0:
             steps = _PROOF_STEPS + 1
             return None
-        i = next((i for i in sorted({i for q in support for i in prod[q]})
-                  if gain(i, support) > 0), None)
+        i = min((i for i, g in gains.items() if g > 0), default=None)
         if i is None:
             return support
-        if gain(i, support) > 1 or len(support) >= _PROOF_PLACES:
+        if gains[i] > 1 or len(support) >= _PROOF_PLACES:
             return None
         writer = trans[i]
         options = sorted((q for q, w in writer.pre if q not in support and w == 1
                           and tokens + fill[q] <= 1),
                          key=lambda q: (len(prod[q]), fill[q], q))
         for q in options:
-            found = grow(support | {q}, tokens + fill[q])
+            wider = support | {q}
+            undo = widen(wider, q)
+            found = grow(wider, tokens + fill[q])
+            narrow(undo)
             if found is not None or steps > _PROOF_STEPS:
                 return found
         return None
 
     if fill[p] > 1:
         return None
-    return grow(frozenset((p,)), fill[p])
+    start = frozenset((p,))
+    widen(start, p)
+    return grow(start, fill[p])
 
 
 class _Live:
@@ -544,7 +576,7 @@ def post_agglomerate(work: _Work, goal: str) -> _Work:
             continue
         if goal == SAFE and p not in safe:
             proof = (None if p in gave_up or work.proof_steps.left <= 0
-                     else _one_token(trans, work.fill, work.proof_steps, prod, p))
+                     else _one_token(trans, work.fill, work.proof_steps, prod, cons, p))
             if proof is None:
                 gave_up.add(p)
                 continue
@@ -581,18 +613,22 @@ def pre_agglomerate(work: _Work, goal: str) -> _Work:
     marking of the reduced net is one of the original's once every enabled delayed
     ``h`` has fired (they consume only their own inputs, so that ends), and every dead
     marking of the original is one of the reduced net's with those ``h`` not yet fired;
-    a lifted trace is completed by those firings (:meth:`Reduction.lift`).  Not for
-    1-safety: the reduced net keeps the tokens of a delayed ``h`` on its input places.
-    Places a property names (``protected``) are neither ``p`` nor an input of ``h``.
+    a lifted trace is completed by those firings (:meth:`Reduction.lift`).  For 1-safety
+    of the kept places: every marking of the reduced net is the original's before the
+    delayed ``h`` fire, and the original's with ``p`` empty are matched by such a marking
+    with the tokens of ``h``'s unfired firings still on its input places, so the maximum
+    count of every kept place is the same; ``p`` itself must first be proved to hold at
+    most one token (:func:`_one_token`), and a lifted trace is not completed (the
+    marking it ends at is the one found).  Places a property names (``protected``) are
+    neither ``p`` nor an input of ``h``.
     """
-    if goal != DEADLOCK:
-        return work
     live = _Live(work)
     trans, cons, prod, read = live.trans, live.cons, live.prod, live.read
     places = set(work.places)
     next_id = work.next_id
     delayed = list(work.delayed)
     fused = 0
+    safe, gave_up = set(work.one_token), set(work.no_proof)
     while (p := live.next()) is not None:
         if (p in work.protected or work.fill[p] or read[p] or not cons[p]
                 or len(prod[p]) != 1):
@@ -608,20 +644,29 @@ def pre_agglomerate(work: _Work, goal: str) -> _Work:
             continue
         if any(dict(trans[f].pre).get(p) != 1 for f in fs):
             continue
+        if goal == SAFE and p not in safe:
+            proof = (None if p in gave_up or work.proof_steps.left <= 0
+                     else _one_token(trans, work.fill, work.proof_steps, prod, cons, p))
+            if proof is None:
+                gave_up.add(p)
+                continue
+            safe |= proof
         live.remove(h)
         for f in fs:
             tf = live.remove(f)
             live.add(next_id, _T(_merge(th.pre, tf.pre, minus=p), tf.post, tf.read,
                                  th.steps + tf.steps, f"{th.name};{tf.name}", tf.info))
             next_id += 1
-        delayed.append((th.pre, th.steps))
+        if goal == DEADLOCK:
+            delayed.append((th.pre, th.steps))
         live.drop_place(p)
         places.discard(p)
         fused += 1
     if not fused:
-        return work
+        return replace(work, one_token=frozenset(safe), no_proof=frozenset(gave_up))
     return replace(work, trans=trans, places=frozenset(places), next_id=next_id,
-                   delayed=tuple(delayed), rules=work.counted("pre-agglomeration", fused))
+                   delayed=tuple(delayed), one_token=frozenset(safe),
+                   no_proof=frozenset(gave_up), rules=work.counted("pre-agglomeration", fused))
 
 
 Rule = Callable[[_Work, str], _Work]

@@ -105,6 +105,24 @@ def test_pre_agglomeration_completes_a_lifted_deadlock() -> None:
     assert not enabled(net, r.trace.final)
 
 
+def test_pre_agglomeration_keeps_safety() -> None:
+    # h is put off until f fires; then a2, which g fills without end, still shows its
+    # second token (h's input), and the trace lifted for it is not completed by h
+    net = Net.from_arcs(pre={"g": ["s"], "h": ["a1", "a2"], "f": ["p", "b"]},
+                        post={"g": ["s", "a2"], "h": ["p"], "f": ["c"]},
+                        initial={"s": 1, "a1": 1, "b": 1})
+    red = reduce_net(net, SAFE)
+    assert red.rules.get("pre-agglomeration") == 1 and "p" not in red.net.place_index
+    r = check_safe(net, reduce=True)
+    assert r.violated and r.details["place"] == "a2"
+    assert r.trace is not None and "h" not in r.trace.names
+    assert fire_sequence(net, r.trace.transitions) == r.trace.final
+    calm = Net.from_arcs(pre={"h": ["a"], "f": ["p", "b"]}, post={"h": ["p"], "f": ["c"]},
+                         initial={"a": 1, "b": 1})
+    assert reduce_net(calm, SAFE).rules.get("pre-agglomeration") == 1
+    assert check_safe(calm, reduce=True).holds
+
+
 def test_terminal_places_are_kept() -> None:
     net = Net.from_arcs(pre={"go": ["s"], "end": ["m"]}, post={"go": ["m"], "end": ["fin"]},
                         initial={"s": 1})
@@ -173,6 +191,9 @@ def test_reduction_keeps_deadlocks_and_safety_of_random_nets(net: Net) -> None:
                 assert not enabled(net, lifted.final)
         else:
             assert all(m.is_safe() for m in space) == all(m.is_safe() for m in small)
+            # stronger: every kept place reaches the same most tokens in both nets
+            for i, p in enumerate(red.kept):
+                assert max(m[p] for m in space) == max(m[i] for m in small), p
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
