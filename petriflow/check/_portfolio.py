@@ -21,7 +21,7 @@ may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
    pay for their cost per marking, full otherwise (:func:`_probe_reduction`).  After each
    of its chunks the other methods get their share of the time spent so far.  The
    depth-first search gets ``_DFS_SHARE``, more (up to ``_DFS_MOST``) while it stores
-   markings faster than the main search does (both then explore alike, and the faster is
+   markings faster than the other searches do (both then explore alike, and the faster is
    the likelier to finish), and its first ``_DFS_GRACE`` seconds on top (a violation a
    few hundred steps deep is then found in well under a second).  The structural proofs
    get ``_STRUCTURAL_SHARE`` (retried with a doubled z3 timeout each time, on nets where
@@ -36,10 +36,11 @@ may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
    net) the symbolic and then the depth-first search go on with the time left.
 6. The symbolic search (:mod:`petriflow.check.symbolic`, on nets whose initial marking
    is 1-safe, where CUDD is installed) gets ``_SYMBOLIC_FIRST`` seconds after the probes
-   and ``_SYMBOLIC_SHARE`` of the main search's time after that, resumed where it
-   paused.  It decides 1-safety either way, deadlock freedom once it has every marking
-   (a net that proves not 1-safe leaves it to the others); its traces are shortened like
-   the depth-first search's.
+   and ``_SYMBOLIC_SHARE`` of the time after that, more (up to ``_SYMBOLIC_MOST``) while
+   it finds markings faster than the other searches, resumed where it paused.  It
+   decides 1-safety either way, deadlock freedom once it has every marking (a net that
+   proves not 1-safe leaves it to the others); its traces are shortened like the
+   depth-first search's.
 
 Answers stay exact: ``holds`` only from a proof or a complete (reduced) exploration,
 ``violated`` only with a trace that fires on the net, otherwise ``inconclusive``.
@@ -110,6 +111,9 @@ _DFS_MEMORY = 4
 #: search), and its share of the main search's elapsed time after that.
 _SYMBOLIC_FIRST = 0.5
 _SYMBOLIC_SHARE = 0.25
+#: The most of the time the symbolic search takes, while it finds markings faster than
+#: the main search stores them (then it is the likelier to finish first).
+_SYMBOLIC_MOST = 0.9
 #: The share of a timeout the fullest deadlock reduction gets before the agglomeration
 #: of sequences alone is tried (see reduced_deadlock).
 _FIRST_REDUCTION = 0.5
@@ -221,6 +225,7 @@ class _Portfolio:
         self.found_at = 0.0
         self.notified = False
         self.main_start = 0.0
+        self.others_before_main = 0.0
         self.main_is_full = False
         self.main_states = 0
         #: Without a timeout, how long a violation found is shortened (see _shorten_limit).
@@ -335,19 +340,47 @@ class _Portfolio:
 
     # -- the tick between chunks of the main search ------------------------------------
 
+    def _others(self) -> float:
+        """The seconds the methods beside the main search have run."""
+        return (self.dfs_seconds + (self.structural.spent if self.structural else 0.0)
+                + (self.symbolic.seconds if self.symbolic else 0.0))
+
+    def start_main(self) -> None:
+        """The main search starts now."""
+        self.main_start = time.monotonic()
+        self.others_before_main = self._others()
+
+    def _rates(self, main_states: int, spent: float) -> tuple[float, float, float]:
+        """Markings per second the main, the depth-first and the symbolic search find
+        (0 for one that has not run).  The wall time since the main search started holds
+        the other methods' slices too (not those before it started)."""
+        others = self._others() - self.others_before_main
+        main = main_states / max(spent - others, 1e-6)
+        dfs, sym = self.dfs, self.symbolic
+        own = dfs.states / dfs.seconds if dfs is not None and dfs.seconds > 0 else 0.0
+        symbolic = (sym.found_estimate() / sym.seconds
+                    if sym is not None and sym.seconds > 0 else 0.0)
+        return main, own, symbolic
+
     def share(self, main_states: int, spent: float) -> float:
         """The depth-first search's share of the time: ``_DFS_SHARE``, or more (up to
-        ``_DFS_MOST``) while it stores markings faster than the main search, as on a
+        ``_DFS_MOST``) while it stores markings faster than the other searches, as on a
         reduced space that is one long narrow path, where levels hold a marking or two."""
-        dfs = self.dfs
-        if dfs is None or dfs.seconds <= 0 or spent <= 0:
+        if self.dfs is None or self.dfs.seconds <= 0 or spent <= 0:
             return _DFS_SHARE
-        own = dfs.states / dfs.seconds
-        # The wall time since the main search started holds the others' slices too.
-        others = (self.dfs_seconds + (self.structural.spent if self.structural else 0.0)
-                  + (self.symbolic.seconds if self.symbolic else 0.0))
-        main = main_states / max(spent - others, 1e-6)
-        return min(_DFS_MOST, max(_DFS_SHARE, own / (own + main) if own + main else 0.0))
+        main, own, sym = self._rates(main_states, spent)
+        total = main + own + sym
+        return min(_DFS_MOST, max(_DFS_SHARE, own / total if total else 0.0))
+
+    def symbolic_share(self, main_states: int, spent: float) -> float:
+        """The symbolic search's share: ``_SYMBOLIC_SHARE``, or more (up to
+        ``_SYMBOLIC_MOST``) while it finds markings faster than the other searches, as
+        where parts of the net run side by side and their markings multiply."""
+        if self.symbolic is None or self.symbolic.seconds <= 0 or spent <= 0:
+            return _SYMBOLIC_SHARE
+        main, dfs, own = self._rates(main_states, spent)
+        total = main + dfs + own
+        return min(_SYMBOLIC_MOST, max(_SYMBOLIC_SHARE, own / total if total else 0.0))
 
     def tick(self, main_states: int) -> None:
         self.main_states = main_states
@@ -369,7 +402,7 @@ class _Portfolio:
                 if answer is not None:
                     self.decided(answer)
         if self.symbolic is not None and not self.symbolic.done:
-            owed = _SYMBOLIC_SHARE * spent - self.symbolic.seconds
+            owed = self.symbolic_share(main_states, spent) * spent - self.symbolic.seconds
             if owed > 2e-3:
                 answer = self.run_symbolic(owed)
                 if answer is not None:
@@ -468,14 +501,14 @@ def _symbolic(net: Net, budget: Budget, wanted: bool,
               deadlock: bool) -> SymbolicSearch | None:
     """The symbolic search of a check, when it is wanted, the net can be 1-safe at all
     (its initial marking is) and the memory budget leaves CUDD its least (it gets the
-    depth-first search's share).  Whether CUDD is installed is asked when it first
-    runs."""
+    depth-first search's share).  ``deadlock``: the check is for deadlocks (else the
+    search looks for none).  Whether CUDD is installed is asked when it first runs."""
     memory = None if budget.max_memory is None else budget.max_memory // _DFS_MEMORY
     if not wanted or not net.initial.is_safe() \
             or (memory is not None and memory < LEAST_MEMORY):
         return None
     return SymbolicSearch(net, max_memory=memory, max_states=budget.max_states,
-                          allowed=allowed, stop_at_deadlock=deadlock)
+                          allowed=allowed, stop_at_deadlock=deadlock, deadlocks=deadlock)
 
 
 def _check_trace(net: Net, trace: Trace) -> None:
@@ -616,7 +649,7 @@ def check_deadlock_portfolio(
         if p.dfs is not None:
             p.runs.append(p.dfs_run("stopped"))
         return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
-    p.main_start = time.monotonic()
+    p.start_main()
     left = clock.left()
     main_budget = Budget(budget.max_states, left if left is None else max(left, 1e-3),
                          budget.max_memory, budget.max_depth)
@@ -765,7 +798,7 @@ def check_safe_portfolio(
         if answer is not None and answer.trace is not None:
             _check_trace(net, answer.trace)
             found = answer
-    p.main_start = time.monotonic()
+    p.start_main()
     p.main_is_full = True
     if found is not None:
         p.found, p.found_at = found, time.monotonic()

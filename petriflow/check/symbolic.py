@@ -279,11 +279,11 @@ _MOST_DEAD = 4096
 
 
 def _back(enc: _Encoding, added: Sequence[tuple[int, Function]], end: Function,
-          last: int) -> tuple[int, ...]:
-    """A firing sequence from the initial marking to a marking of ``end``, a subset of
-    ``added[last]``.  ``added`` lists the markings each image added, in order, with the
-    step that added them (the initial marking first): each marking of an entry has a
-    predecessor in an earlier one, so going back always ends at the initial marking."""
+          last: int) -> tuple[list[int], Function]:
+    """A firing sequence from a marking of ``added[0]`` to a marking of ``end``, a subset
+    of ``added[last]``, and that first marking.  ``added`` lists the markings each image
+    added, in order, with the step that added them: each marking of an entry after the
+    first has a predecessor in an earlier one, so going back always ends in the first."""
     here = enc.marking(end)
     path: list[int] = []
     j = last
@@ -293,7 +293,40 @@ def _back(enc: _Encoding, added: Sequence[tuple[int, Function]], end: Function,
         j = next(k for k in range(j) if before & added[k][1] != enc.bdd.false)
         path.append(enc.steps[step].index)
         here = enc.marking(before & added[j][1])
-    return tuple(reversed(path))
+    path.reverse()
+    return path, here
+
+
+def _trace(enc: _Encoding, rings: Sequence[Function], end: Function) -> tuple[int, ...]:
+    """A firing sequence from the initial marking to a marking of ``end``.
+
+    ``rings[0]`` is the initial marking and ``rings[r]`` the markings round ``r`` added
+    (the last may be a round still under way); ``end`` meets one of them.  Going back
+    round by round, each round is run again from the one before, this time keeping the
+    markings each image adds (a search keeps only its rounds: keeping every image cost
+    a quarter of the search's time), and :func:`_back` walks back through them."""
+    b = enc.bdd
+    r = next(r for r, ring in enumerate(rings) if end & ring != b.false)
+    here = enc.marking(end & rings[r])
+    path: list[int] = []
+    while r > 0:
+        reached = b.false
+        for ring in rings[:r]:
+            reached |= ring
+        source = rings[r - 1]
+        added = [(-1, source)]
+        for i, s in enumerate(enc.steps):  # the round again, as far as ``here``
+            image = enc.image(s, source) & ~reached
+            if image != b.false:
+                reached |= image
+                source |= image
+                added.append((i, image))
+                if image & here != b.false:
+                    break
+        part, here = _back(enc, added, here, len(added) - 1)
+        path[:0] = part
+        r -= 1
+    return tuple(path)
 
 
 def _witness(net: Net, transitions: tuple[int, ...]) -> Trace:
@@ -316,16 +349,18 @@ class SymbolicSearch:
     (rows of counts) into allowed (``True``: terminal) and not; a dead marking counts as a
     deadlock only when not allowed.  Then at most ``_MOST_DEAD`` dead markings are
     sorted; beyond that the deadlock question is left open (:attr:`SymbolicSpace.reason`
-    says so).
+    says so).  Without ``deadlocks`` dead markings are not looked for (a 1-safety check
+    needs none).
     """
 
     def __init__(self, net: Net, *, max_memory: int | None = None,
                  max_states: int | None = None,
                  allowed: Callable[[npt.NDArray[np.int64]], npt.NDArray[np.bool_]] | None
-                 = None, stop_at_deadlock: bool = False) -> None:
+                 = None, stop_at_deadlock: bool = False, deadlocks: bool = True) -> None:
         self.net = net
         self.allowed = allowed
         self.stop_at_deadlock = stop_at_deadlock
+        self.deadlocks = deadlocks
         self.seconds = 0.0
         self.rounds = 0
         self.unsafe: tuple[int, ...] | None = None
@@ -385,6 +420,13 @@ class SymbolicSearch:
             self._enc.close()
             self._enc = None
 
+    def found_estimate(self) -> float:
+        """About how many markings the search has found (CUDD's floating-point count,
+        cheap: for sharing time, not for reporting)."""
+        if self._enc is None or self._reached is None:
+            return float(self._states)
+        return float(self._enc.bdd.count(self._reached, nvars=len(self._enc.names)))
+
     def _refresh(self) -> None:
         if self._enc is not None and self._reached is not None:
             self._states = self._enc.count(self._reached)
@@ -423,45 +465,43 @@ class SymbolicSearch:
     def _search(self, enc: _Encoding) -> Iterator[None]:
         b = enc.bdd
         frontier = reached = self._reached = _initial(enc)
-        added = [(-1, reached)]
+        rings = [reached]  # the initial marking, then what each round added
         dead_open = False
         while frontier != b.false:
-            start = len(added) if self.rounds else 0
             self.rounds += 1
             new = b.false
-            for i, s in enumerate(enc.steps):
-                source = frontier | new
+            source = frontier  # and what this round added so far
+            for s in enc.steps:
                 wrong = source & s.bad
                 if wrong != b.false:
-                    k = next(k for k in range(len(added)) if wrong & added[k][1] != b.false)
-                    self.unsafe = (*_back(enc, added, wrong & added[k][1], k), s.index)
+                    self.unsafe = (*_trace(enc, [*rings, new], wrong), s.index)
                     return
                 image = enc.image(s, source) & ~reached
                 if image != b.false:
                     reached |= image
                     new |= image
-                    added.append((i, image))
+                    source |= image
                     self._reached = reached
                 yield
             frontier = new
+            rings.append(new)
             if self._max_states is not None and frontier != b.false:
                 self._refresh()
                 if self._states > self._max_states:
                     self.reason = f"max_states={self._max_states}"
                     return
-            for k in range(start, len(added)):
-                if self.deadlock is not None or dead_open:
-                    break
-                stuck = added[k][1] & ~enc.enabled
-                if stuck == b.false:
-                    continue
-                dead = self._dead(enc, stuck)
-                if dead is None:
-                    dead_open = True
-                    self.reason = (f"more than {_MOST_DEAD} dead markings to sort into "
-                                   f"terminal and not: the deadlock question is left open")
-                elif dead != b.false:
-                    self.deadlock = _back(enc, added, dead, k)
+            fresh = frontier if self.rounds > 1 else frontier | rings[0]
+            stuck = fresh & ~enc.enabled
+            if (not self.deadlocks or self.deadlock is not None or dead_open
+                    or stuck == b.false):
+                continue  # none of this round's markings is dead, or none is looked for
+            dead = self._dead(enc, stuck)
+            if dead is None:
+                dead_open = True
+                self.reason = (f"more than {_MOST_DEAD} dead markings to sort into "
+                               f"terminal and not: the deadlock question is left open")
+            elif dead != b.false:
+                self.deadlock = _trace(enc, rings, dead)
             if self.deadlock is not None and self.stop_at_deadlock:
                 break
 

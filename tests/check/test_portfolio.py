@@ -103,3 +103,48 @@ def test_an_unbounded_net_without_a_budget_ends_inconclusive(net: Net) -> None:
     for reduced in (find_deadlock_por(net), reduced_search(net)):
         assert reduced.inconclusive and reduced.reason is not None
         assert reduced.reason.startswith(UNBOUNDED)
+
+
+class _Ran:
+    """What the portfolio reads of a search beside the main one, to share the time."""
+
+    def __init__(self, seconds: float, markings: float) -> None:
+        self.seconds, self.states, self.done = seconds, int(markings), False
+        self.markings = markings
+
+    def found_estimate(self) -> float:
+        return self.markings
+
+
+def test_a_search_that_finds_markings_faster_gets_more_of_the_time() -> None:
+    from petriflow.check._explore import Budget
+    from petriflow.check._portfolio import (
+        _DFS_SHARE,
+        _SYMBOLIC_MOST,
+        _SYMBOLIC_SHARE,
+        _Clock,
+        _Portfolio,
+    )
+
+    def portfolio(symbolic: _Ran, dfs: _Ran) -> _Portfolio:
+        p = _Portfolio(philosophers(3), "safe", Budget.of(None, None, None), _Clock(None),
+                       dfs, None, None, symbolic)  # type: ignore[arg-type]
+        p.start_main()  # their time so far came before the main search
+        p.dfs_seconds = dfs.seconds
+        return p
+
+    # the main search stores 10**5 markings a second (1 s of its own in 2 s of wall)
+    fast = portfolio(_Ran(1.0, 1e12), _Ran(0.0, 0))
+    fast.others_before_main = 0.0
+    assert fast.symbolic_share(100_000, 2.0) == _SYMBOLIC_MOST
+    assert fast.share(100_000, 2.0) == _DFS_SHARE
+    slow = portfolio(_Ran(1.0, 1e3), _Ran(0.0, 0))
+    slow.others_before_main = 0.0
+    assert slow.symbolic_share(100_000, 2.0) == _SYMBOLIC_SHARE
+    even = portfolio(_Ran(1.0, 2e5), _Ran(0.0, 0))
+    even.others_before_main = 0.0
+    assert _SYMBOLIC_SHARE < even.symbolic_share(100_000, 2.0) < _SYMBOLIC_MOST
+    # a slice run before the main search started is not taken off the main search's
+    # time (it was, and made its rate look endless: the symbolic share stayed least)
+    early = portfolio(_Ran(1.0, 2e5), _Ran(0.0, 0))
+    assert early.symbolic_share(100_000, 0.5) > _SYMBOLIC_SHARE

@@ -186,3 +186,12 @@ def test_a_deadlock_among_astronomically_many_markings() -> None:
     assert r.violated and r.stats.method == "symbolic" and r.trace is not None
     assert not enabled(net, r.trace.final)
     assert fire_sequence(net, r.trace.transitions) == r.trace.final
+
+
+def test_a_search_for_safety_alone_looks_for_no_deadlock() -> None:
+    net = _switches_and_a_stop(10)
+    search = SymbolicSearch(net, deadlocks=False)
+    assert search.run(None)
+    space = search.space()
+    assert space.complete and space.states == 2**10 + 1 and space.deadlock is None
+    assert symbolic_explore(net).deadlock is not None
