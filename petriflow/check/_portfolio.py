@@ -1036,13 +1036,51 @@ def reduced_safe(
     if not red.removed_anything:
         return None
     inner = _safe(red.net, _time_left(budget, clock), dfs, structural, progress, symbolic)
+    return _lifted(net, red, inner, clock, budget,
+                   _shorten_by(lambda b: _bounded(net, 1, "safe", b, progress)))
+
+
+def reduced_invariant(
+    net: Net,
+    places: tuple[str, ...],
+    label: str,
+    budget: Budget,
+    progress: bool | None,
+    check_on: Callable[[Reduction], Callable[[int, IntArray], int | None]],
+    check: Callable[[int, IntArray], int | None],
+) -> Result | None:
+    """A place invariant whose violations are closed upwards, decided on ``net`` reduced
+    by the rules that keep coverability of ``places``, or ``None`` when they remove
+    nothing.  ``check_on(red)`` picks out violating rows of ``red.net`` (judged on the
+    markings of ``net`` they stand for), ``check`` those of ``net``."""
+    from petriflow.check.properties import _invariant
+    from petriflow.check.reductions import COVER, reduce_net
+
+    clock = _Clock(budget.timeout)
+    red = reduce_net(net, COVER, keep=places)
+    if not red.removed_anything:
+        return None
+    inner = _invariant(red.net, check_on(red), label, _time_left(budget, clock), progress)
+    answer = _lifted(net, red, inner, clock, budget,
+                     _shorten_by(lambda b: _invariant(net, check, label, b, progress)))
+    if answer.trace is not None and \
+            check(0, np.asarray([list(answer.trace.final)], dtype=np.int64)) is None:
+        raise AssertionError(f"the lifted trace of net {net.name!r} ends in a marking that "
+                             f"satisfies {label}")
+    return answer
+
+
+def _shorten_by(find: Callable[[Budget], Result],
+                ) -> Callable[[Budget], tuple[Result | None, Run]]:
+    """The shortening of a lifted trace by ``find``, a breadth-first search of the
+    original net within a budget (bounded by the lifted trace's length)."""
 
     def shorten(b: Budget) -> tuple[Result | None, Run]:
         started = time.monotonic()
-        found = _bounded(net, 1, "safe", b, progress)
+        found = find(b)
         took = time.monotonic() - started
         if not found.violated or found.trace is None:
             return None, Run("explicit", took, "stopped", found.stats.states)
         return found, Run("explicit", took, "shortened", found.stats.states)
 
-    return _lifted(net, red, inner, clock, budget, shorten)
+    return shorten

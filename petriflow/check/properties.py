@@ -575,6 +575,7 @@ def check_invariant(
     timeout: float | None = None,
     max_memory: int | None = None,
     progress: bool | None = None,
+    reduce: bool | None = None,
 ) -> Result:
     """Whether every reachable marking satisfies ``predicate``.
 
@@ -586,6 +587,15 @@ def check_invariant(
     name : str, optional
         The property's name in the result (default: the invariant's repr, or
         ``"invariant"``).
+    reduce : bool, optional
+        Search the net reduced by the rules that keep coverability of the invariant's
+        places (:data:`~petriflow.check.reductions.COVER`), by default on nets of more
+        than ``REDUCE_ABOVE`` places and transitions.  Only for :func:`at_most_one` and
+        :func:`never_both`, whose violations are closed upwards (a marking with more
+        tokens on those places violates them too); :func:`exactly_one` and callables are
+        searched on the net as it is, whatever ``reduce`` says.  A violation found on the
+        reduced net is lifted to ``net`` and shortened there in the time left; the
+        result's ``details["reduction"]`` says what was removed.
 
     Examples
     --------
@@ -602,11 +612,14 @@ def check_invariant(
             net.place_id(p)
         invariant = predicate
 
-        def vector(level: int, counts: IntArray) -> int | None:
-            bad = np.flatnonzero(~invariant.evaluate(net, counts))
-            return int(bad[0]) if len(bad) else None
+        def on(expand: Callable[[IntArray], IntArray]) -> Callable[[int, IntArray], int | None]:
+            # the invariant on the markings of a net whose rows ``expand`` makes ``net``'s
+            def vector(level: int, counts: IntArray) -> int | None:
+                bad = np.flatnonzero(~invariant.evaluate(net, expand(counts)))
+                return int(bad[0]) if len(bad) else None
+            return vector
 
-        check = vector
+        check = on(lambda counts: counts)
         label = name or repr(predicate)
     elif callable(predicate):
         call = predicate
@@ -623,6 +636,25 @@ def check_invariant(
         raise CheckError(f"predicate must be a PlaceInvariant or a callable on markings, "
                          f"not {predicate!r}")
     budget = Budget.of(max_states, timeout, max_memory)
+    if (isinstance(predicate, PlaceInvariant) and predicate.kind in _UPWARD
+            and _reduces(net, reduce)):
+        from petriflow.check._portfolio import reduced_invariant
+
+        answer = reduced_invariant(net, predicate.places, label, budget, progress,
+                                   lambda red: on(red.expand_rows), check)
+        if answer is not None:
+            return answer
+    return _invariant(net, check, label, budget, progress)
+
+
+#: The place invariants whose violations are closed upwards: more tokens on their places
+#: violate them too, so the reductions that keep coverability keep their answer.
+_UPWARD = ("at_most_one", "never_both")
+
+
+def _invariant(net: Net, check: Callable[[int, IntArray], int | None], label: str,
+               budget: Budget, progress: bool | None) -> Result:
+    """A breadth-first search of ``net`` for a marking ``check`` picks out."""
     s = search(net, budget, progress=progress, check=check, cover=True)
     if s.hit is not None and s.hit.kind == "state":
         return Result(label, Verdict.VIOLATED, _stats(s),

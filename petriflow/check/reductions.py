@@ -4,7 +4,8 @@ A compiled graph is mostly bookkeeping: every node and every connection adds tra
 that fire in a fixed order (``n/ti`` then ``n/to``, ``c/i`` then ``c/o``, ``c/no`` then
 ``c/ni``), and the interleavings of those steps are what makes the state space explode.
 The rules here remove or fuse such places and transitions *before* any search, each only
-where the asked property class allows it (:data:`DEADLOCK` or :data:`SAFE`):
+where the asked property class allows it (:data:`DEADLOCK`, :data:`SAFE` or
+:data:`COVER`):
 
 - :func:`dead_parts`: transitions that can never fire and places that can never be marked,
   found by a least fixpoint over the structure;
@@ -23,19 +24,20 @@ returns a :class:`Reduction`.  A
 original net it stands for, so a trace found on the reduced net is lifted back
 (:meth:`Reduction.lift`) and checked with :func:`~petriflow.nets.fire` on the original.
 
-What is preserved.  For 1-safety, the maximum count of every kept place.  The rules but
-pre-agglomeration keep the *stable* reachable markings on the places they keep: a marking
-of the reduced net is reachable exactly when the original reaches a marking that agrees
-with it on the kept places and holds the removed places' fill values (0 for an
-agglomerated or never-marked place, the initial count of a constant place).  A token
-waiting on a post-agglomerated place only ever adds tokens to kept places once it moves
-on, so the maximum count of every kept place is reached at a stable marking.
-Pre-agglomeration puts a transition off, leaving its token on its input places longer:
-every marking of the reduced net is still one of the original's (the delayed transition
-has not fired yet), and each of the original's is matched by one where the delayed
-transitions have not fired, with at least as many tokens on their input places and the
-same on every other kept place.  A place is only removed once it is proved to hold at
-most one token.  So 1-safety of the reduced net answers for every place of the original.
+What is preserved.  For :data:`COVER` and :data:`SAFE`, *coverability* over the kept
+places: every marking of the reduced net is one of the original's (on the kept places,
+the removed ones holding their fill values: 0 for an agglomerated or never-marked
+place, the initial count of a constant place), and for every marking the original
+reaches, the reduced net reaches one with at least as many tokens on each kept place.
+A token waiting on a post-agglomerated place only ever adds tokens to kept places once
+it moves on, so firing the waiting consumer gives such a marking; pre-agglomeration
+puts a transition off, and the marking where it has not fired yet holds more on its
+input places and the same on every other kept place.  So a condition whose violations
+are closed upwards (two tokens on a place, or on a set of places: :data:`COVER` with
+those places kept) is violated in the original exactly when it is in the reduced net.
+For :data:`SAFE` every place is asked about, so a place is only removed once it is
+proved to hold at most one token; then 1-safety of the reduced net answers for every
+place of the original.
 
 For deadlocks, a dead marking of the original is a stable one (a token on a
 post-agglomerated place enables its consumer), except that pre-agglomeration also puts
@@ -62,6 +64,7 @@ from petriflow.errors import CheckError
 from petriflow.nets import Marking, Net, Place, Transition, fire
 
 __all__ = [
+    "COVER",
     "DEADLOCK",
     "SAFE",
     "Reduction",
@@ -77,7 +80,8 @@ __all__ = [
 #: Property classes a reduction may be asked to preserve.
 DEADLOCK = "deadlock"
 SAFE = "safe"
-_CLASSES = (DEADLOCK, SAFE)
+COVER = "cover"
+_CLASSES = (DEADLOCK, SAFE, COVER)
 #: Post-agglomeration fuses each producer with each consumer; it is applied only where
 #: that makes no more than this many transitions.
 _MOST_FUSED = 8
@@ -459,7 +463,7 @@ def constant_places(work: _Work, goal: str) -> _Work:
     constant = set()
     for p in work.places:
         if goal == SAFE and work.fill[p] > 1:
-            continue
+            continue  # unsafe from the start: kept for the search to report
         users = cons[p] | prod[p]
         if all(dict(work.trans[i].pre).get(p, 0) == dict(work.trans[i].post).get(p, 0)
                for i in users):
@@ -488,7 +492,7 @@ def constant_places(work: _Work, goal: str) -> _Work:
 
 
 def neutral_transitions(work: _Work, goal: str) -> _Work:
-    """Remove the transitions that give back exactly what they consume (for 1-safety).
+    """Remove the transitions that give back exactly what they consume (not for deadlocks).
 
     Source: TAPAAL's rule for transitions without effect (Bønneland et al. 2019, rule
     "B").  Firing such a transition leaves the marking as it was, so the reachable
@@ -496,7 +500,7 @@ def neutral_transitions(work: _Work, goal: str) -> _Work:
     included, is preserved.  Not for deadlocks: its enabledness alone keeps a marking
     from being dead, so it is never applied there.
     """
-    if goal != SAFE:
+    if goal == DEADLOCK:
         return work
     neutral = {i for i, t in work.trans.items() if t.pre == t.post}
     if not neutral:
@@ -685,7 +689,9 @@ def reduce_net(net: Net, goal: str, *, keep: Iterable[str] = (), delay: bool = T
         Any place/transition net.
     goal : str
         :data:`DEADLOCK` (deadlock freedom, terminal markings judged on the expanded
-        marking) or :data:`SAFE` (1-safety of every place of ``net``).
+        marking), :data:`SAFE` (1-safety of every place of ``net``) or :data:`COVER`
+        (coverability of markings of the ``keep`` places: a condition on them whose
+        violations are closed upwards, judged on the expanded marking).
     keep : place names
         Places that must stay (those a property names, so that it can be judged on the
         reduced net): no agglomeration removes them or delays tokens on them.

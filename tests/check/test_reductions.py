@@ -14,7 +14,15 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from petriflow.check import Trace, check_deadlock, check_safe
+from petriflow.check import (
+    Trace,
+    at_most_one,
+    check_deadlock,
+    check_invariant,
+    check_safe,
+    exactly_one,
+    never_both,
+)
 from petriflow.check.reductions import DEADLOCK, SAFE, reduce_net
 from petriflow.compile import compile_graph
 from petriflow.errors import CheckError
@@ -230,3 +238,60 @@ def test_compiled_graphs_answer_alike_with_and_without_reduction(drawn: object) 
         elif reduced.violated and reduced.trace is not None:
             assert fire_sequence(net, reduced.trace.transitions) == reduced.trace.final
             assert not reduced.trace.final.is_safe()
+
+
+# -- place invariants on the net reduced for coverability -----------------------------
+
+
+def test_an_invariant_is_checked_on_the_net_reduced_for_coverability() -> None:
+    # two workers share a lock; each passes its token through a long private sequence
+    steps = 6
+    pre: dict[str, list[str]] = {}
+    post: dict[str, list[str]] = {}
+    for w in ("x", "y"):
+        pre[f"{w}_take"] = [f"{w}_idle", "lock"]
+        post[f"{w}_take"] = [f"{w}_0"]
+        for i in range(steps):
+            pre[f"{w}_step{i}"] = [f"{w}_{i}"]
+            post[f"{w}_step{i}"] = [f"{w}_{i + 1}"]
+        pre[f"{w}_give"] = [f"{w}_{steps}"]
+        post[f"{w}_give"] = [f"{w}_idle", "lock"]
+    net = Net.from_arcs(pre=pre, post=post, initial={"x_idle": 1, "y_idle": 1, "lock": 1})
+    exclusive = never_both("x_3", "y_3")
+    r = check_invariant(net, exclusive, reduce=True)
+    assert r.holds and r.details["reduction"]["places"][1] < len(net.places)  # type: ignore[index]
+    assert check_invariant(net, exclusive, reduce=False).holds
+    # without the lock both reach their third step together: found on the reduced net,
+    # lifted, and shortened on the original
+    free = Net.from_arcs(pre={k: [p for p in v if p != "lock"] for k, v in pre.items()},
+                         post={k: [p for p in v if p != "lock"] for k, v in post.items()},
+                         initial={"x_idle": 1, "y_idle": 1})
+    r = check_invariant(free, exclusive, reduce=True)
+    plain = check_invariant(free, exclusive, reduce=False)
+    assert r.violated and plain.violated and "reduction" in r.details
+    assert r.trace is not None and plain.trace is not None
+    assert fire_sequence(free, r.trace.transitions) == r.trace.final
+    assert not exclusive.holds_in(free, r.trace.final)
+    assert r.shortest and len(r.trace) == len(plain.trace)
+    # exactly_one is violated where a token is on its way: never searched reduced
+    one = check_invariant(net, exactly_one(["x_idle", "x_3"]), reduce=True)
+    assert one.violated and "reduction" not in one.details
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(nets(max_places=6, max_transitions=6), safe_nets()), st.data())
+def test_upward_invariants_answer_alike_with_and_without_reduction(net: Net,
+                                                                   data: st.DataObject) -> None:
+    names = [p.name for p in net.places]
+    assume(len(names) >= 2)
+    chosen = data.draw(st.lists(st.sampled_from(names), min_size=2, max_size=3, unique=True))
+    for invariant in (at_most_one(chosen), never_both(chosen[0], chosen[1])):
+        plain = check_invariant(net, invariant, max_states=CAP, reduce=False)
+        reduced = check_invariant(net, invariant, max_states=CAP, reduce=True)
+        if plain.inconclusive or reduced.inconclusive:
+            continue
+        assert plain.verdict == reduced.verdict, invariant
+        if reduced.violated:
+            assert reduced.trace is not None and reduced.trace.net is net
+            assert fire_sequence(net, reduced.trace.transitions) == reduced.trace.final
+            assert not invariant.holds_in(net, reduced.trace.final)
