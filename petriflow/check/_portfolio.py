@@ -873,13 +873,7 @@ def _lifted(
     details and runs, a violation's trace lifted to ``net`` (fired there) and shortened
     on ``net`` by ``shorten`` in the time left (without a timeout, ``_SHORTEN`` seconds
     or as long as the check took, whichever is longer)."""
-    summary = red.summary()
-    places, transitions = summary["places"], summary["transitions"]
-    ran = Run("reduce", red.seconds, f"{places[0]}->{places[1]} places "  # type: ignore[index]
-              f"{transitions[0]}->{transitions[1]} transitions")  # type: ignore[index]
-    details = dict(inner.details, reduction=summary,
-                   states_of="the reduced net (its reachable markings are fewer than the "
-                             "original's: counts are not preserved)")
+    ran, details = _reduction_note(red, inner)
     if not inner.violated or inner.trace is None:
         return replace(inner, details=details, runs=(ran, *inner.runs))
     lifted = red.lift(inner.trace)
@@ -903,6 +897,18 @@ def _lifted(
         details["place"] = _fullest_place(net, lifted.final)
     return replace(inner, trace=lifted, shortest=False, details=details, runs=runs,
                    reason=inner.reason)
+
+
+def _reduction_note(red: Reduction, inner: Result) -> tuple[Run, dict[str, object]]:
+    """The run of the reduction, and ``inner``'s details with what it removed."""
+    summary = red.summary()
+    places, transitions = summary["places"], summary["transitions"]
+    ran = Run("reduce", red.seconds, f"{places[0]}->{places[1]} places "  # type: ignore[index]
+              f"{transitions[0]}->{transitions[1]} transitions")  # type: ignore[index]
+    details = dict(inner.details, reduction=summary,
+                   states_of="the reduced net (its reachable markings are fewer than the "
+                             "original's: counts are not preserved)")
+    return ran, details
 
 
 def _time_left(budget: Budget, clock: _Clock, share: float = 1.0) -> Budget:
@@ -1084,3 +1090,47 @@ def _shorten_by(find: Callable[[Budget], Result],
         return found, Run("explicit", took, "shortened", found.stats.states)
 
     return shorten
+
+
+def reduced_dead_transitions(net: Net, find: Callable[[Net, float | None], Result],
+                             timeout: float | None) -> Result | None:
+    """Which transitions of ``net`` never fire, decided by ``find`` (a search reporting
+    ``details["dead"]``, or ``["not_seen"]`` when inconclusive) on ``net`` reduced by
+    the rules that keep whether each transition can fire, or ``None`` when they remove
+    nothing.
+
+    Post-agglomeration keeps it: the consumer fused onto a producer is enabled as soon as
+    the producer has fired, so each original transition can fire exactly when a reduced
+    transition standing for a sequence through it can; a transition the other rules
+    remove (dead parts, a constant place it needs more of than it holds) never fires.
+    Pre-agglomeration does not (a delayed transition may fire where no consumer of its
+    output ever does), nor the removal of duplicates (the one dropped would be reported
+    dead), so neither is applied.
+    """
+    from petriflow.check.reductions import (
+        DEADLOCK,
+        RULES,
+        duplicate_transitions,
+        pre_agglomerate,
+        reduce_net,
+    )
+
+    rules = [r for r in RULES if r not in (duplicate_transitions, pre_agglomerate)]
+    red = reduce_net(net, DEADLOCK, delay=False, rules=rules)
+    if not red.removed_anything:
+        return None
+    inner = find(red.net, None if timeout is None else max(timeout - red.seconds, 1e-3))
+    key = "dead" if not inner.inconclusive else "not_seen"
+    unseen = set(inner.details.get(key, ()))  # type: ignore[call-overload]
+    fires = {u for t, steps in zip(red.net.transitions, red.steps, strict=True)
+             if t.name not in unseen for u in steps}
+    missing = [t.name for i, t in enumerate(net.transitions) if i not in fires]
+    ran, details = _reduction_note(red, inner)
+    details.pop(key, None)
+    if missing and inner.inconclusive:
+        return replace(inner, details=dict(details, not_seen=missing), runs=(ran, *inner.runs))
+    # complete: what no reduced transition stands for never fires (removed as dead, or
+    # only in sequences that never fire)
+    return replace(inner, verdict=Verdict.VIOLATED if missing else Verdict.HOLDS,
+                   details=dict(details, dead=missing), runs=(ran, *inner.runs),
+                   reason=None)

@@ -16,14 +16,15 @@ reversibility, and invariants over places such as
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
 
 from petriflow.check._explore import Budget, Search, graph_of, lookup, search, sorted_unique
-from petriflow.check._result import Result, Stats, Trace, Verdict
+from petriflow.check._result import Result, Run, Stats, Trace, Verdict
 from petriflow.errors import CheckError
 from petriflow.nets import Marking, Net, fire, fire_sequence
 
@@ -461,10 +462,20 @@ def find_dead_transitions(
     timeout: float | None = None,
     max_memory: int | None = None,
     progress: bool | None = None,
+    reduce: bool | None = None,
+    symbolic: bool = True,
 ) -> Result:
     """Which transitions no reachable marking enables.
 
-    The search stops as soon as every transition has been seen enabled.
+    The search stops as soon as every transition has been seen enabled.  With ``reduce``
+    (by default on nets of more than ``REDUCE_ABOVE`` places and transitions) it runs on
+    the net reduced by the rules that keep whether each transition can fire
+    (:func:`~petriflow.check._portfolio.reduced_dead_transitions`), and
+    ``details["reduction"]`` says what they removed.  With ``symbolic`` (and CUDD
+    installed) a 1-safe net is first searched symbolically
+    (:mod:`petriflow.check.symbolic`) for half the time: it holds every reachable marking
+    where the explicit search stores each, and a transition none of them enables never
+    fires.
 
     Returns
     -------
@@ -482,6 +493,65 @@ def find_dead_transitions(
     (Verdict.VIOLATED, ['b'])
     """
     budget = Budget.of(max_states, timeout, max_memory)
+    if _reduces(net, reduce):
+        from petriflow.check._portfolio import reduced_dead_transitions
+
+        def find(reduced: Net, left: float | None) -> Result:
+            return _dead_transitions(reduced, replace(budget, timeout=left), progress,
+                                     symbolic)
+
+        answer = reduced_dead_transitions(net, find, budget.timeout)
+        if answer is not None:
+            return answer
+    return _dead_transitions(net, budget, progress, symbolic)
+
+
+def dead_symbolically(net: Net, timeout: float | None,
+                      max_states: int | None) -> tuple[Result | None, float | None]:
+    """The dead transitions of a 1-safe ``net`` from a symbolic search given half of
+    ``timeout`` (``None``: to its end), or ``None`` when it does not end with every
+    marking (the net is not 1-safe, CUDD is missing, a budget ran out); and the time
+    left of ``timeout``.  An explicit search goes first for ``_DEAD_PROBE`` seconds (at
+    most a tenth of ``timeout``): it stops as soon as every transition has fired, which
+    on a net without dead transitions is often long before the symbolic search has
+    every marking."""
+    from petriflow.check.symbolic import SymbolicSearch, available
+
+    if not net.initial.is_safe() or not available():
+        return None, timeout
+    started = time.monotonic()
+    probe = _DEAD_PROBE if timeout is None else min(_DEAD_PROBE, timeout / 10)
+    found = _explicit_dead(net, Budget.of(max_states, probe, None), False)
+    if not found.inconclusive:
+        return found, None
+    left = None if timeout is None else max(timeout - (time.monotonic() - started), 1e-3)
+    search = SymbolicSearch(net, max_states=max_states, deadlocks=False, fireable=True)
+    search.run(None if left is None else time.monotonic() + left / 2)
+    space = search.space()
+    search.close()
+    left = None if timeout is None else max(timeout - (time.monotonic() - started), 1e-3)
+    if not space.complete or space.fireable is None:
+        return None, left
+    dead = [t.name for i, t in enumerate(net.transitions) if i not in space.fireable]
+    verdict = Verdict.VIOLATED if dead else Verdict.HOLDS
+    stats = Stats(space.states, 0, space.seconds, 0, "symbolic")
+    runs = (Run("explicit", found.stats.seconds, "stopped", found.stats.states),
+            Run("symbolic", space.seconds, verdict.value, space.states))
+    return Result("no-dead-transitions", verdict, stats, details={"dead": dead},
+                  runs=runs), left
+
+
+def _dead_transitions(net: Net, budget: Budget, progress: bool | None,
+                      symbolic: bool) -> Result:
+    if symbolic:
+        answer, left = dead_symbolically(net, budget.timeout, budget.max_states)
+        if answer is not None:
+            return answer
+        budget = replace(budget, timeout=left)
+    return _explicit_dead(net, budget, progress)
+
+
+def _explicit_dead(net: Net, budget: Budget, progress: bool | None) -> Result:
     s = search(net, budget, progress=progress, until_all_fired=True, cover=True)
     unseen = [net.transitions[t].name for t in np.flatnonzero(~s.fired)]
     if not unseen:
@@ -647,6 +717,8 @@ def check_invariant(
     return _invariant(net, check, label, budget, progress)
 
 
+#: Seconds of the explicit search before the symbolic one, for dead transitions.
+_DEAD_PROBE = 0.5
 #: The place invariants whose violations are closed upwards: more tokens on their places
 #: violate them too, so the reductions that keep coverability keep their answer.
 _UPWARD = ("at_most_one", "never_both")

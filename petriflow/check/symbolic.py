@@ -81,6 +81,7 @@ class SymbolicSpace:
     ``stop_at_deadlock`` in the first round that met one); neither need be shortest.
     ``complete`` means every reachable marking was found (then the net is 1-safe); a
     search that met a violation stops there, since the encoding holds one token a place.
+    ``fireable`` (when asked for) holds the transitions some marking found enables.
     """
 
     net: Net
@@ -92,6 +93,9 @@ class SymbolicSpace:
     unsafe: Trace | None
     deadlock: Trace | None
     reason: str | None = None
+    #: The transitions some found marking enables (indices), when asked for: on a
+    #: complete search, the others can never fire.
+    fireable: frozenset[int] | None = None
 
     @property
     def safe(self) -> bool | None:
@@ -350,14 +354,18 @@ class SymbolicSearch:
     deadlock only when not allowed.  Then at most ``_MOST_DEAD`` dead markings are
     sorted; beyond that the deadlock question is left open (:attr:`SymbolicSpace.reason`
     says so).  Without ``deadlocks`` dead markings are not looked for (a 1-safety check
-    needs none).
+    needs none).  With ``fireable`` a search that ends says which transitions some
+    marking it found enables (:attr:`SymbolicSpace.fireable`).
     """
 
     def __init__(self, net: Net, *, max_memory: int | None = None,
                  max_states: int | None = None,
                  allowed: Callable[[npt.NDArray[np.int64]], npt.NDArray[np.bool_]] | None
-                 = None, stop_at_deadlock: bool = False, deadlocks: bool = True) -> None:
+                 = None, stop_at_deadlock: bool = False, deadlocks: bool = True,
+                 fireable: bool = False) -> None:
         self.net = net
+        self.want_fireable = fireable
+        self.fireable: frozenset[int] | None = None
         self.allowed = allowed
         self.stop_at_deadlock = stop_at_deadlock
         self.deadlocks = deadlocks
@@ -442,7 +450,7 @@ class SymbolicSearch:
             self.net, complete, self._states, self.rounds, self._nodes, self.seconds,
             None if self.unsafe is None else _witness(self.net, self.unsafe),
             None if self.deadlock is None else _witness(self.net, self.deadlock),
-            self.reason if self.done or complete else reason)
+            self.reason if self.done or complete else reason, self.fireable)
 
     def _dead(self, enc: _Encoding, stuck: Function) -> Function | None:
         """The markings of ``stuck`` (dead) that are deadlocks: all of them, or without
@@ -504,6 +512,9 @@ class SymbolicSearch:
                 self.deadlock = _trace(enc, rings, dead)
             if self.deadlock is not None and self.stop_at_deadlock:
                 break
+        if self.want_fireable:
+            self.fireable = frozenset(s.index for s in enc.steps
+                                      if reached & (s.go | s.bad) != b.false)
 
 
 def symbolic_explore(

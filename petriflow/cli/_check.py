@@ -82,11 +82,13 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("--no-structural", action="store_true",
                         help="skip the structural proofs (siphons and traps, invariants)")
     parser.add_argument("--no-symbolic", action="store_true",
-                        help="deadlock, safe: skip the symbolic (BDD) search of 1-safe nets")
+                        help="deadlock, safe, no-dead-transitions: skip the symbolic (BDD) "
+                        "search of 1-safe nets")
     parser.add_argument("--no-reduce", action="store_true",
-                        help="deadlock, safe: check the net as it is, not first reduced by "
-                        "the structural rules that keep the answer (agglomeration of "
-                        "sequential steps, constant places, dead parts, duplicates)")
+                        help="deadlock, safe, no-dead-transitions: check the net as it is, "
+                        "not first reduced by the structural rules that keep the answer "
+                        "(agglomeration of sequential steps, constant places, dead parts, "
+                        "duplicates)")
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object per net and property instead of text")
     parser.add_argument("--prune", metavar="NODES", default=None,
@@ -183,27 +185,44 @@ def _live(net: Net, args: argparse.Namespace) -> Result:
 
 
 def _no_dead_transitions(net: Net, args: argparse.Namespace) -> Result:
+    from petriflow.check._portfolio import reduced_dead_transitions
+    from petriflow.check.properties import _reduces, dead_symbolically
+
     if not args.no_structural:
         proof = prove_live(net)  # a live transition is not dead
         if proof is not None:
             return proof
+
+    def find(net: Net, timeout: float | None) -> Result:
+        if not args.no_symbolic:
+            answer, timeout = dead_symbolically(net, timeout, args.max_states)
+            if answer is not None:
+                return answer
+        if not args.no_por:
+            started = time.monotonic()
+            # With the cycle proviso, the reduced graph sees every transition the full one
+            # sees enabled; accepting every dead marking makes the search cover the whole
+            # graph.
+            reduced = find_deadlock_por(net, terminal=lambda m: True, proviso=True,
+                                        max_states=args.max_states, timeout=timeout,
+                                        max_memory=default_max_memory())
+            if reduced.holds:
+                seen = set(reduced.details["enabled"])  # type: ignore[call-overload]
+                dead = [t.name for t in net.transitions if t.name not in seen]
+                verdict = Verdict.VIOLATED if dead else Verdict.HOLDS
+                return Result("no-dead-transitions", verdict, reduced.stats,
+                              details={"dead": dead})
+            if timeout is not None:
+                timeout = max(timeout - (time.monotonic() - started), 1e-3)
+        return find_dead_transitions(net, progress=False, max_states=args.max_states,
+                                     timeout=timeout, reduce=False, symbolic=False)
+
     timeout = timeout_share(args)
-    if not args.no_por:
-        started = time.monotonic()
-        # With the cycle proviso, the reduced graph sees every transition the full one sees
-        # enabled; accepting every dead marking makes the search cover the whole graph.
-        reduced = find_deadlock_por(net, terminal=lambda m: True, proviso=True,
-                                    max_states=args.max_states, timeout=timeout,
-                                    max_memory=default_max_memory())
-        if reduced.holds:
-            seen = set(reduced.details["enabled"])  # type: ignore[call-overload]
-            dead = [t.name for t in net.transitions if t.name not in seen]
-            verdict = Verdict.VIOLATED if dead else Verdict.HOLDS
-            return Result("no-dead-transitions", verdict, reduced.stats, details={"dead": dead})
-        if timeout is not None:
-            timeout = max(timeout - (time.monotonic() - started), 1e-3)
-    return find_dead_transitions(net, progress=False, max_states=args.max_states,
-                                 timeout=timeout)
+    if not args.no_reduce and _reduces(net, None):
+        answer = reduced_dead_transitions(net, find, timeout)
+        if answer is not None:
+            return answer
+    return find(net, timeout)
 
 
 def _reversible(net: Net, args: argparse.Namespace) -> Result:

@@ -21,6 +21,7 @@ from petriflow.check import (
     check_invariant,
     check_safe,
     exactly_one,
+    find_dead_transitions,
     never_both,
 )
 from petriflow.check.reductions import DEADLOCK, SAFE, reduce_net
@@ -295,3 +296,38 @@ def test_upward_invariants_answer_alike_with_and_without_reduction(net: Net,
             assert reduced.trace is not None and reduced.trace.net is net
             assert fire_sequence(net, reduced.trace.transitions) == reduced.trace.final
             assert not invariant.holds_in(net, reduced.trace.final)
+
+
+# -- dead transitions on the net reduced for firing -------------------------------------
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(nets(max_places=6, max_transitions=6), safe_nets()))
+def test_dead_transitions_are_the_same_with_and_without_reduction(net: Net) -> None:
+    plain = find_dead_transitions(net, max_states=CAP, reduce=False)
+    reduced = find_dead_transitions(net, max_states=CAP, reduce=True)
+    if not plain.inconclusive and not reduced.inconclusive:
+        assert plain.verdict == reduced.verdict
+        assert sorted(plain.details["dead"]) == sorted(reduced.details["dead"])  # type: ignore[call-overload]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(graphs(colours=True))
+def test_compiled_graphs_have_the_same_dead_transitions_reduced(drawn: object) -> None:
+    g, _ = drawn  # type: ignore[misc]
+    net = compile_graph(g, colours=True)
+    plain = find_dead_transitions(net, max_states=20_000, reduce=False)
+    reduced = find_dead_transitions(net, max_states=20_000, reduce=True)
+    if not plain.inconclusive and not reduced.inconclusive:
+        assert sorted(plain.details["dead"]) == sorted(reduced.details["dead"]), g.level  # type: ignore[call-overload]
+
+
+def test_a_fused_producer_fires_where_its_consumer_does_and_a_delayed_one_is_not_fused() -> None:
+    # h can fire, f never (b stays empty): pre-agglomeration would fuse h;f and call h
+    # dead; post-agglomeration of q fuses g;k, both alive
+    net = Net.from_arcs(pre={"h": ["a"], "f": ["p", "b"], "g": ["c"], "k": ["q"]},
+                        post={"h": ["p"], "f": ["d"], "g": ["q"], "k": ["e"]},
+                        initial={"a": 1, "c": 1}, places=["b"])
+    r = find_dead_transitions(net, reduce=True)
+    assert r.violated and r.details["dead"] == ["f"]
+    assert r.details["reduction"]["transitions"][1] < 4  # type: ignore[index]

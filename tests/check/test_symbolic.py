@@ -15,7 +15,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from benchmarks.forkjoin import forkjoin
-from petriflow.check import check_deadlock, check_safe, explore
+from petriflow.check import check_deadlock, check_safe, explore, find_dead_transitions
 from petriflow.check.symbolic import SymbolicSearch, available, symbolic_explore
 from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
 from tests.check.test_reductions import CAP
@@ -195,3 +195,22 @@ def test_a_search_for_safety_alone_looks_for_no_deadlock() -> None:
     space = search.space()
     assert space.complete and space.states == 2**10 + 1 and space.deadlock is None
     assert symbolic_explore(net).deadlock is not None
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(safe_nets())
+def test_dead_transitions_found_symbolically_are_those_found_explicitly(net: Net) -> None:
+    explicit = find_dead_transitions(net, max_states=CAP, reduce=False, symbolic=False)
+    symbolic = find_dead_transitions(net, max_states=CAP, reduce=False, symbolic=True)
+    if explicit.inconclusive or symbolic.inconclusive:
+        return
+    assert explicit.verdict == symbolic.verdict
+    assert sorted(explicit.details["dead"]) == sorted(symbolic.details["dead"])  # type: ignore[call-overload]
+    if symbolic.stats.method == "symbolic":
+        assert [r.method for r in symbolic.runs] == ["explicit", "symbolic"]
+
+
+def test_dead_transitions_of_astronomically_many_markings() -> None:
+    net = _switches_and_a_stop(40)
+    r = find_dead_transitions(net, reduce=False, timeout=60)
+    assert r.holds and r.stats.method == "symbolic" and r.stats.states == 2**40 + 1

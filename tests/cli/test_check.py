@@ -70,7 +70,7 @@ def test_without_structural_proofs_the_searches_decide(
     assert lines == ["cycle: deadlock   holds  (full search, 2 states)",
                      "cycle: safe       holds  (depth-first search, 2 states)",
                      "cycle: live       holds  (full search, 2 states)",
-                     "cycle: no-dead-transitions holds  (reduced search, 2 states)",
+                     "cycle: no-dead-transitions holds  (full search, 2 states)",
                      "cycle: reversible holds  (full search, 2 states)"]
     code, lines, _ = run(capsys, cycle, "--no-structural", "--no-por", "--property", "deadlock")
     assert lines == ["cycle: deadlock   holds  (full search, 2 states)"]
@@ -92,7 +92,7 @@ def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFi
         "    2. b fired",
         "  dead marking:",
         "    place s holds 1 token",
-        "stuck: no-dead-transitions violated: dead transitions c  (reduced search, 3 states)",
+        "stuck: no-dead-transitions violated: dead transitions c  (full search, 3 states)",
     ]
 
 
@@ -117,7 +117,7 @@ def test_live_means_every_transition_can_always_fire_again(
                          "deadlock,no-dead-transitions,live")
     assert code == 1 and lines[:3] == [
         "once: deadlock   holds  (full search, 3 states)",
-        "once: no-dead-transitions holds  (reduced search, 3 states)",
+        "once: no-dead-transitions holds  (full search, 3 states)",
         "once: live       violated after 1 step: then start can never fire again  "
         "(full search, 3 states)"]
 
@@ -237,8 +237,11 @@ def test_dead_transitions_with_and_without_reduction_agree(
     mcc_models: dict[str, MccModel], capsys: pytest.CaptureFixture[str]
 ) -> None:
     path = str(mcc_models["Angiogenesis-PT-01"].path)
-    _, reduced, _ = run(capsys, path, "--json", "--property", "no-dead-transitions")
-    _, full, _ = run(capsys, path, "--json", "--property", "no-dead-transitions", "--no-por")
+    # without the symbolic search (and the explicit probe before it) the stubborn sets decide
+    _, reduced, _ = run(capsys, path, "--json", "--property", "no-dead-transitions",
+                        "--no-symbolic")
+    _, full, _ = run(capsys, path, "--json", "--property", "no-dead-transitions", "--no-por",
+                     "--no-symbolic")
     a, b = json.loads(reduced[0]), json.loads(full[0])
     assert a["method"] == "explicit+por" and b["method"] == "explicit"
     assert a["verdict"] == b["verdict"] == "violated"
