@@ -581,13 +581,20 @@ def check_live(
     nothing, so a net that can deadlock, or end in a final marking, is not live.  The whole
     reachability graph is built, with its edges.
 
+    On a net of more than ``REDUCE_ABOVE`` places and transitions, where the whole graph
+    is seldom in reach, the dead transitions are looked for first, with half of
+    ``timeout`` (:func:`find_dead_transitions`: on the reduced net, symbolically where it
+    is 1-safe): a transition that never fires is not live.
+
     Returns
     -------
     Result
         Property ``"live"``; ``violated`` with a shortest trace into a terminal component
         that misses some transitions, named in ``details["not_live"]`` (from the trace's
-        final marking they can never fire again).  ``inconclusive`` when a budget runs
-        out: liveness needs the complete graph.
+        final marking they can never fire again); or, when a transition is dead, the
+        empty trace, with the dead transitions as ``details["not_live"]`` and
+        ``details["dead"]`` true.  ``inconclusive`` when a budget runs out: liveness
+        needs the complete graph.
 
     Examples
     --------
@@ -605,6 +612,19 @@ def check_live(
     from scipy.sparse.csgraph import connected_components
 
     budget = Budget.of(max_states, timeout, max_memory)
+    if _reduces(net, None):
+        started = time.monotonic()
+        dead = find_dead_transitions(net, max_states=max_states, max_memory=max_memory,
+                                     timeout=None if timeout is None else timeout / 2,
+                                     progress=False)
+        if dead.violated:
+            return Result("live", Verdict.VIOLATED, dead.stats,
+                          trace=Trace(net, (), net.initial), runs=dead.runs,
+                          details={"not_live": dead.details["dead"], "dead": True},
+                          reason="these transitions never fire, from the initial marking on")
+        if timeout is not None:
+            budget = replace(budget, timeout=max(timeout - (time.monotonic() - started),
+                                                 1e-3))
     s = search(net, budget, progress=progress, cover=True)
     if not s.complete:
         return _inconclusive("live", s)

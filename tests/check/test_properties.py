@@ -359,6 +359,22 @@ def test_every_terminal_component_must_fire_every_transition() -> None:
                                     initial={"a": 1})).holds
 
 
+def test_a_large_net_with_a_dead_transition_is_not_live_from_the_start() -> None:
+    # 60 switches side by side (2**60 markings: no graph of them is built) and a
+    # transition that needs a place nothing marks
+    n = 60
+    pre = {f"on{i}": [f"down{i}"] for i in range(n)} | {f"off{i}": [f"up{i}"]
+                                                         for i in range(n)}
+    post = {f"on{i}": [f"up{i}"] for i in range(n)} | {f"off{i}": [f"down{i}"]
+                                                       for i in range(n)}
+    net = Net.from_arcs(pre={**pre, "never": ["nothing"]}, post=post,
+                        initial={f"down{i}": 1 for i in range(n)})
+    assert len(net.places) + len(net.transitions) > 200
+    result = check_live(net, timeout=60)
+    assert result.violated and result.details["dead"] is True
+    assert result.details["not_live"] == ["never"] and result.trace.names == ()
+
+
 def test_liveness_is_inconclusive_when_a_budget_runs_out() -> None:
     counter = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["p", "q"]}, initial={"p": 1})
     result = check_live(counter, max_states=50)
