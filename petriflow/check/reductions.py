@@ -369,6 +369,21 @@ def _one_token(trans: dict[int, _T], fill: Sequence[int], budget: _Steps,
     return grow(start, fill[p])
 
 
+def _proved(work: _Work, live: _Live, p: int, safe: set[int], gave_up: set[int]) -> bool:
+    """Whether ``p`` is proved to hold at most one token: in ``safe`` already, or by a
+    new proof (whose places join ``safe``); a place no proof was found for joins
+    ``gave_up`` and is not tried again."""
+    if p in safe:
+        return True
+    proof = (None if p in gave_up or work.proof_steps.left <= 0
+             else _one_token(live.trans, work.fill, work.proof_steps, live.prod, live.cons, p))
+    if proof is None:
+        gave_up.add(p)
+        return False
+    safe |= proof
+    return True
+
+
 class _Live:
     """The users of each place, kept up to date while a rule fuses transitions, and the
     places still to look at (a place goes back on the list when its users change)."""
@@ -578,13 +593,8 @@ def post_agglomerate(work: _Work, goal: str) -> _Work:
             continue
         if any(dict(trans[h].post).get(p) != 1 for h in hs):
             continue
-        if goal == SAFE and p not in safe:
-            proof = (None if p in gave_up or work.proof_steps.left <= 0
-                     else _one_token(trans, work.fill, work.proof_steps, prod, cons, p))
-            if proof is None:
-                gave_up.add(p)
-                continue
-            safe |= proof
+        if goal == SAFE and not _proved(work, live, p, safe, gave_up):
+            continue
         removed_h = [live.remove(h) for h in hs]
         removed_f = [live.remove(f) for f in fs]
         for th in removed_h:
@@ -648,13 +658,8 @@ def pre_agglomerate(work: _Work, goal: str) -> _Work:
             continue
         if any(dict(trans[f].pre).get(p) != 1 for f in fs):
             continue
-        if goal == SAFE and p not in safe:
-            proof = (None if p in gave_up or work.proof_steps.left <= 0
-                     else _one_token(trans, work.fill, work.proof_steps, prod, cons, p))
-            if proof is None:
-                gave_up.add(p)
-                continue
-            safe |= proof
+        if goal == SAFE and not _proved(work, live, p, safe, gave_up):
+            continue
         live.remove(h)
         for f in fs:
             tf = live.remove(f)
