@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -127,6 +127,20 @@ class _Decided(Exception):
     def __init__(self, result: Result) -> None:
         super().__init__(result.verdict.value)
         self.result = result
+
+
+@dataclass(frozen=True, slots=True)
+class Methods:
+    """The methods a deadlock check may run (``por``: stubborn sets, ``dfs``: the
+    depth-first search, ``structural``: z3 proofs, ``symbolic``: BDDs), whether it shows
+    progress, and whom it tells of a violation as soon as one is found (``on_found``)."""
+
+    por: bool = True
+    dfs: bool = True
+    structural: bool = False
+    symbolic: bool = True
+    progress: bool | None = None
+    on_found: Callable[[Result], None] | None = None
 
 
 class _Clock:
@@ -555,14 +569,11 @@ def check_deadlock_portfolio(
     mask: Callable[[IntArray], IntArray],
     terminal: Callable[[Marking], bool] | None,
     budget: Budget,
-    por: bool,
-    dfs: bool,
-    structural: bool,
-    progress: bool | None,
-    on_found: Callable[[Result], None] | None = None,
-    symbolic: bool = True,
+    methods: Methods,
 ) -> Result:
-    """Decide deadlock freedom with every method allowed, under ``budget``."""
+    """Decide deadlock freedom with the ``methods`` allowed, under ``budget``."""
+    por, dfs, structural = methods.por, methods.dfs, methods.structural
+    progress, on_found = methods.progress, methods.on_found
     from petriflow.check._linear import prove_deadlock_free_by_state_equation
     from petriflow.check.structural import prove_deadlock_free
 
@@ -578,7 +589,8 @@ def check_deadlock_portfolio(
     budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "deadlock", budget, clock, search_dfs,
                    _Structural(proofs) if structural else None, on_found,
-                   _symbolic(net, budget, symbolic, mask if terminal is not None else None,
+                   _symbolic(net, budget, methods.symbolic,
+                             mask if terminal is not None else None,
                              True))
 
     def full(b: Budget, tick: Callable[[int], None] | None) -> Search:
@@ -922,14 +934,9 @@ def reduced_deadlock(
     mask: Callable[[IntArray], IntArray],
     terminal: Callable[[Marking], bool] | None,
     budget: Budget,
-    por: bool,
-    dfs: bool,
-    structural: bool,
-    progress: bool | None,
-    on_found: Callable[[Result], None] | None = None,
+    methods: Methods,
     keep: tuple[str, ...] = (),
     delay: bool = True,
-    symbolic: bool = True,
 ) -> Result | None:
     """Deadlock freedom decided on ``net`` reduced by the deadlock-preserving rules, or
     ``None`` when they remove nothing.  Terminal markings are judged on the original
@@ -943,9 +950,8 @@ def reduced_deadlock(
     if not red.removed_anything:
         return None
     first = _on_reduced(net, red, mask=mask, terminal=terminal, clock=clock,
-                        budget=budget, share=_FIRST_REDUCTION if delay else 1.0, por=por,
-                        dfs=dfs, structural=structural, progress=progress, on_found=on_found,
-                        symbolic=symbolic)
+                        budget=budget, share=_FIRST_REDUCTION if delay else 1.0,
+                        methods=methods)
     if not first.inconclusive or not delay or (clock.left() is not None
                                                and clock.left() == 0):
         return first
@@ -956,8 +962,7 @@ def reduced_deadlock(
     if again.net == red.net or not again.removed_anything:
         return first
     second = _on_reduced(net, again, mask=mask, terminal=terminal, clock=clock,
-                         budget=budget, share=1.0, por=por, dfs=dfs, structural=structural,
-                         progress=progress, on_found=on_found, symbolic=symbolic)
+                         budget=budget, share=1.0, methods=methods)
     return replace(second, runs=(*first.runs, *second.runs)) if not second.inconclusive \
         else replace(first, runs=(*first.runs, *second.runs))
 
@@ -971,12 +976,7 @@ def _on_reduced(
     clock: _Clock,
     budget: Budget,
     share: float,
-    por: bool,
-    dfs: bool,
-    structural: bool,
-    progress: bool | None,
-    on_found: Callable[[Result], None] | None,
-    symbolic: bool,
+    methods: Methods,
 ) -> Result:
     """Deadlock freedom of ``net`` decided on ``red.net`` with ``share`` of the time left."""
 
@@ -991,8 +991,8 @@ def _on_reduced(
             return is_terminal(red.expand(marking))
 
     report: Callable[[Result], None] | None = None
-    if on_found is not None:
-        tell = on_found
+    if methods.on_found is not None:
+        tell = methods.on_found
 
         def report(found: Result) -> None:
             lifted = red.lift(found.trace) if found.trace is not None else None
@@ -1000,12 +1000,11 @@ def _on_reduced(
 
     inner = check_deadlock_portfolio(
         red.net, mask=reduced_mask, terminal=reduced_terminal,
-        budget=_time_left(budget, clock, share), por=por, dfs=dfs, structural=structural,
-        progress=progress, on_found=report, symbolic=symbolic)
+        budget=_time_left(budget, clock, share), methods=replace(methods, on_found=report))
 
     def shorten(b: Budget) -> tuple[Result | None, Run]:
         started = time.monotonic()
-        s = search(net, b, progress=progress, deadlock=mask, cover=True)
+        s = search(net, b, progress=methods.progress, deadlock=mask, cover=True)
         took = time.monotonic() - started
         if s.hit is None or s.hit.kind != "deadlock":
             return None, Run("explicit", took, "stopped", s.states)

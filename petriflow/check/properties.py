@@ -273,7 +273,7 @@ def check_deadlock(
     >>> check_deadlock(net, terminal=["done"]).verdict
     Verdict.HOLDS
     """
-    from petriflow.check._portfolio import check_deadlock_portfolio, in_whole_budget
+    from petriflow.check._portfolio import Methods, check_deadlock_portfolio, in_whole_budget
 
     budget = Budget.of(max_states, timeout, max_memory)
     if terminal is None:
@@ -288,21 +288,18 @@ def check_deadlock(
             row = np.asarray([list(marking)], dtype=np.int64)
             return bool(mask(row)[0])
 
+    methods = Methods(por, dfs, structural, symbolic, progress, on_found)
     if _reduces(net, reduce):
         from petriflow.check._portfolio import reduced_deadlock
 
         named = (() if terminal is None or callable(terminal) else
                  (terminal,) if isinstance(terminal, str) else tuple(terminal))
         answer = reduced_deadlock(net, mask=mask, terminal=is_terminal, budget=budget,
-                                  por=por, dfs=dfs, structural=structural,
-                                  progress=progress, on_found=on_found, keep=named,
-                                  delay=not callable(terminal), symbolic=symbolic)
+                                  methods=methods, keep=named, delay=not callable(terminal))
         if answer is not None:
             return in_whole_budget(answer, budget)
     return in_whole_budget(check_deadlock_portfolio(
-        net, mask=mask, terminal=is_terminal, budget=budget, por=por, dfs=dfs,
-        structural=structural, progress=progress, on_found=on_found, symbolic=symbolic),
-        budget)
+        net, mask=mask, terminal=is_terminal, budget=budget, methods=methods), budget)
 
 
 def check_bounded(
