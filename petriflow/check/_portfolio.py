@@ -36,8 +36,9 @@ may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
    net) the symbolic and then the depth-first search go on with the time left.
 6. The symbolic search (:mod:`petriflow.check.symbolic`, on nets whose initial marking
    is 1-safe, where CUDD is installed) gets ``_SYMBOLIC_FIRST`` seconds after the probes
-   and ``_SYMBOLIC_SHARE`` of the time after that, more (up to ``_SYMBOLIC_MOST``) while
-   it finds markings faster than the other searches, resumed where it paused.  It
+   and ``_SYMBOLIC_SHARE`` of the time after that, ``_SYMBOLIC_MOST`` while it finds
+   markings ``_SYMBOLIC_LEAD`` times as fast as the other searches, resumed where it
+   paused.  It
    decides 1-safety either way, deadlock freedom once it has every marking (a net that
    proves not 1-safe leaves it to the others); its traces are shortened like the
    depth-first search's.
@@ -111,9 +112,11 @@ _DFS_MEMORY = 4
 #: search), and its share of the main search's elapsed time after that.
 _SYMBOLIC_FIRST = 0.5
 _SYMBOLIC_SHARE = 0.25
-#: The most of the time the symbolic search takes, while it finds markings faster than
-#: the main search stores them (then it is the likelier to finish first).
+#: The most of the time the symbolic search takes, while it finds markings
+#: ``_SYMBOLIC_LEAD`` times as fast as the explicit searches store them (then it is the
+#: likelier to finish first).
 _SYMBOLIC_MOST = 0.9
+_SYMBOLIC_LEAD = 10.0
 #: The share of a timeout the fullest deadlock reduction gets before the agglomeration
 #: of sequences alone is tried (see reduced_deadlock).
 _FIRST_REDUCTION = 0.5
@@ -387,14 +390,16 @@ class _Portfolio:
         return min(_DFS_MOST, max(_DFS_SHARE, own / total if total else 0.0))
 
     def symbolic_share(self, main_states: int, spent: float) -> float:
-        """The symbolic search's share: ``_SYMBOLIC_SHARE``, or more (up to
-        ``_SYMBOLIC_MOST``) while it finds markings faster than the other searches, as
-        where parts of the net run side by side and their markings multiply."""
+        """The symbolic search's share: ``_SYMBOLIC_SHARE``, or ``_SYMBOLIC_MOST`` while
+        it finds markings ``_SYMBOLIC_LEAD`` times as fast as the other searches
+        together, as where parts of the net run side by side and their markings
+        multiply.  (At rates alike neither is the likelier to finish first: its cost
+        grows with its diagrams, not with the markings, so the explicit searches keep
+        the most of the time.)"""
         if self.symbolic is None or self.symbolic.seconds <= 0 or spent <= 0:
             return _SYMBOLIC_SHARE
         main, dfs, own = self._rates(main_states, spent)
-        total = main + dfs + own
-        return min(_SYMBOLIC_MOST, max(_SYMBOLIC_SHARE, own / total if total else 0.0))
+        return _SYMBOLIC_MOST if own >= _SYMBOLIC_LEAD * (main + dfs) else _SYMBOLIC_SHARE
 
     def tick(self, main_states: int) -> None:
         self.main_states = main_states

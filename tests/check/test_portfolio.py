@@ -141,10 +141,13 @@ def test_a_search_that_finds_markings_faster_gets_more_of_the_time() -> None:
     slow = portfolio(_Ran(1.0, 1e3), _Ran(0.0, 0))
     slow.others_before_main = 0.0
     assert slow.symbolic_share(100_000, 2.0) == _SYMBOLIC_SHARE
-    even = portfolio(_Ran(1.0, 2e5), _Ran(0.0, 0))
-    even.others_before_main = 0.0
-    assert _SYMBOLIC_SHARE < even.symbolic_share(100_000, 2.0) < _SYMBOLIC_MOST
+    alike = portfolio(_Ran(1.0, 2e5), _Ran(0.0, 0))  # twice as fast: not enough
+    alike.others_before_main = 0.0
+    assert alike.symbolic_share(100_000, 2.0) == _SYMBOLIC_SHARE
+    ahead = portfolio(_Ran(1.0, 2e6), _Ran(0.0, 0))
+    ahead.others_before_main = 0.0
+    assert ahead.symbolic_share(100_000, 2.0) == _SYMBOLIC_MOST
     # a slice run before the main search started is not taken off the main search's
     # time (it was, and made its rate look endless: the symbolic share stayed least)
-    early = portfolio(_Ran(1.0, 2e5), _Ran(0.0, 0))
+    early = portfolio(_Ran(1.0, 2e6), _Ran(0.0, 0))
     assert early.symbolic_share(100_000, 0.5) > _SYMBOLIC_SHARE
