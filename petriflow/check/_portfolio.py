@@ -56,8 +56,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from petriflow.check._budget import Budget
 from petriflow.check._dfs import DepthFirst
-from petriflow.check._explore import Budget, Search, search
+from petriflow.check._explore import Search, search
 from petriflow.check._result import Result, Run, Stats, Trace, Verdict
 from petriflow.check._stubborn_bfs import reduced_search
 from petriflow.check.properties import _fullest_place, _stats

@@ -44,7 +44,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petriflow.check._bounds import UNBOUNDED, may_grow_without_bound
-from petriflow.check._explore import Collision, _Bits, _Counts, _KeySet, _Rep
+from petriflow.check._markings import Collision, _Bits, _Counts, _KeySet, _Rep
 from petriflow.check._result import Result, Stats, Trace, Verdict
 from petriflow.nets import Marking, Net
 

@@ -23,7 +23,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
-from petriflow.check._explore import Budget, Search, graph_of, lookup, search, sorted_unique
+from petriflow.check._budget import Budget
+from petriflow.check._explore import Search, graph_of, lookup, search
+from petriflow.check._markings import sorted_unique
 from petriflow.check._result import Result, Run, Stats, Trace, Verdict
 from petriflow.errors import CheckError
 from petriflow.nets import Marking, Net, fire, fire_sequence

@@ -33,7 +33,7 @@ from petriflow.check import (
     check_safe,
     find_dead_transitions,
 )
-from petriflow.check._explore import default_max_memory
+from petriflow.check._budget import default_max_memory
 from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
 from petriflow.check.structural import prove_live

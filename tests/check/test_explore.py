@@ -13,13 +13,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petriflow.check import (
+    _budget,
     _explore,
+    _markings,
     check_bounded,
     check_deadlock,
     explore,
     reachability_graph,
 )
-from petriflow.check._explore import Budget, default_max_memory, fast_path_applies
+from petriflow.check._budget import Budget, default_max_memory
+from petriflow.check._markings import fast_path_applies
 from petriflow.errors import CheckError
 from petriflow.nets import Net, NetBuilder, enabled, fire, fire_sequence
 
@@ -141,7 +144,7 @@ def test_an_unbounded_weighted_net_keeps_the_covering_test() -> None:
                                                                 "u": ["r"]},
                          initial={"p": 2})
     s = _explore.search(grow, Budget.of(), cover=True)
-    assert isinstance(s.rep, _explore._Packed) and not s.rep.proven and s.cover
+    assert isinstance(s.rep, _markings._Packed) and not s.rep.proven and s.cover
     space = explore(grow)
     assert space.method == "packed" and space.bounded is False
     assert space.reason is not None and space.reason.startswith("unbounded")
@@ -153,7 +156,7 @@ def test_packed_counts_span_several_words() -> None:
     post = {f"t{i}": {f"p{(i + 1) % 10}": 500} for i in range(10)}
     net = Net.from_arcs(pre=pre, post=post, initial={"p0": 1000})
     s = _explore.search(net, Budget.of())
-    assert isinstance(s.rep, _explore._Packed) and s.rep.width == 2
+    assert isinstance(s.rep, _markings._Packed) and s.rep.width == 2
     space = explore(net)
     assert space.method == "packed" and space.max_tokens == 1000
     assert (space.states, space.edges, space.deadlocks, space.max_tokens) == naive(net)
@@ -202,7 +205,7 @@ def test_guessed_fields_widen_when_a_count_outgrows_them() -> None:
     net = Net.from_arcs(pre={"move": ["p"]}, post={"move": ["q"], "mint": ["p"]},
                         read={"mint": ["never"]}, initial={"p": 200})
     s = _explore.search(net, Budget.of(), cover=True)
-    assert isinstance(s.rep, _explore._Packed) and not s.rep.proven
+    assert isinstance(s.rep, _markings._Packed) and not s.rep.proven
     assert s.rep.field_bits[net.place_id("q")] == 12 and s.complete
     space = explore(net)
     assert (space.states, space.max_tokens, space.bounded) == (201, 200, True)
@@ -252,7 +255,7 @@ def test_a_tiny_memory_budget_leaves_a_deadlock_check_inconclusive() -> None:
 
 
 def test_the_default_memory_budget_is_a_safe_share_of_what_is_available() -> None:
-    assert 0 < default_max_memory() <= _explore._available_bytes() * 0.6
+    assert 0 < default_max_memory() <= _budget._available_bytes() * 0.6
 
 
 def test_bad_budgets_are_refused() -> None:
@@ -363,18 +366,18 @@ def test_every_marking_of_a_small_product_is_found() -> None:
 def test_hash_collisions_restart_on_byte_keys(monkeypatch: pytest.MonkeyPatch) -> None:
     # Every row hashes to 0: the first duplicate-looking pair of different rows is a
     # collision, and the search must still count exactly (on byte keys).
-    original = _explore._Hashed.keys
+    original = _markings._Hashed.keys
 
-    def constant_hash(self: _explore._Hashed, rows: object) -> object:
+    def constant_hash(self: _markings._Hashed, rows: object) -> object:
         keys = original(self, rows)  # type: ignore[arg-type]
         keys[:, 0] = 0
         return keys
 
-    monkeypatch.setattr(_explore._Hashed, "keys", constant_hash)
+    monkeypatch.setattr(_markings._Hashed, "keys", constant_hash)
     net = ring(40, 2)
     space = explore(net)
     assert space.complete and (space.states, space.edges) == naive(net)[:2]
-    assert isinstance(_explore.search(net, Budget.of()).rep.keying, _explore._Bytes)
+    assert isinstance(_explore.search(net, Budget.of()).rep.keying, _markings._Bytes)
     weighted = Net.from_arcs(pre={"a": {"p": 2}, "b": ["q"]}, post={"a": ["q"], "b": ["p"]},
                              initial={"p": 3})
     assert explore(weighted).states == naive(weighted)[0]
@@ -399,7 +402,7 @@ def _wide_net(seed: int, places: int, transitions: int) -> Net:
 @given(st.integers(0, 2**32 - 1), st.integers(65, 200), st.integers(1, 40))
 def test_sparse_expansion_equals_the_table(seed: int, places: int, transitions: int) -> None:
     net = _wide_net(seed, places, transitions)
-    bits = _explore._Bits(net)
+    bits = _markings._Bits(net)
     rng = np.random.default_rng(seed)
     rows = rng.integers(0, 2**63, size=(700, bits.width), dtype=np.uint64)
     rows &= rng.integers(0, 2**63, size=rows.shape, dtype=np.uint64)  # sparser markings

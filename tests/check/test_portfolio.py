@@ -117,7 +117,7 @@ class _Ran:
 
 
 def test_a_search_that_finds_markings_faster_gets_more_of_the_time() -> None:
-    from petriflow.check._explore import Budget
+    from petriflow.check._budget import Budget
     from petriflow.check._portfolio import (
         _DFS_SHARE,
         _SYMBOLIC_MOST,

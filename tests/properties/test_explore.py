@@ -20,7 +20,8 @@ from petriflow.check import (
     reachability_graph,
 )
 from petriflow.check._bounds import structural_bounds
-from petriflow.check._explore import Budget, Search
+from petriflow.check._budget import Budget
+from petriflow.check._explore import Search
 from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
 from tests.properties.strategies import nets, safe_nets
 
