@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from petriflow.graph import Input, Node, Output
+from petriflow.graph import Input, Node, Output, node
 
-__all__ = ["Collect", "Counter"]
+__all__ = ["Collect", "Counter", "sink", "src"]
 
 
 class Counter(Node):
@@ -34,3 +34,13 @@ class Collect(Node):
 
     def process(self, x: Any) -> None:
         self.seen.append(x)
+
+
+@node
+def src() -> int:
+    """A source node type with one ``int`` output, for graphs that are only compiled."""
+
+
+@node
+def sink(x: int) -> None:
+    """A sink node type with one ``int`` input, for graphs that are only compiled."""

@@ -206,6 +206,7 @@ def test_a_failing_build_shows_the_files_traceback_only(tmp_path: Path,
 SLOW_FILE = '''
 import pathlib, time
 from petriflow import Graph, node
+from tests.common_nodes import sink
 
 @node
 def slow() -> int:
@@ -218,8 +219,6 @@ def stuck(x: int) -> int:
     time.sleep({stuck})
     return x
 
-@node
-def sink(x: int) -> None: ...
 
 graph = Graph("slow")
 graph.connect(graph.add(slow, "src").out, graph.add(stuck, "stuck").x)

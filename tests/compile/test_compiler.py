@@ -8,15 +8,8 @@ from petriflow.compile import compile_graph
 from petriflow.errors import CompileError, GraphError
 from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node, slot
 from petriflow.nets import Net
+from tests.common_nodes import sink, src
 from tests.compile.compile_helpers import arcs, can_fire, explore, marked, run
-
-
-@node
-def src() -> int: ...
-
-
-@node
-def sink(x: int) -> None: ...
 
 
 class Two(Node):
@@ -378,8 +371,6 @@ def test_pruned_and_unpruned_nets_are_deadlock_free() -> None:
     for net in (_bottom_chain(), _bottom_chain(pruning=False)):
         reach, dead = explore(net)
         assert not dead and all(m.is_safe() for m in reach)
-
-
 
 
 # -- activity (chapter 7) ---------------------------------------------------------------

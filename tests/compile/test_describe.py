@@ -6,8 +6,9 @@ import pytest
 
 from petriflow.compile import Term, compile_graph, connection_ends, describe
 from petriflow.errors import CompileError
-from petriflow.graph import Event, Graph, Input, Node, Output, node, slot
+from petriflow.graph import Event, Graph, Input, Node, Output, slot
 from petriflow.nets import NetBuilder
+from tests.common_nodes import src
 
 
 class Talk(Node):
@@ -19,10 +20,6 @@ class Talk(Node):
 
     @slot
     def hear(self, value): ...
-
-
-@node
-def src() -> int: ...
 
 
 def _graph() -> Graph:

@@ -5,15 +5,8 @@ from __future__ import annotations
 from petriflow.compile import analyse_pruning, compile_graph
 from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node, slot
 from petriflow.nets import Marking, Net
+from tests.common_nodes import sink, src
 from tests.compile.compile_helpers import can_fire, explore, marked, run, steps, trace_to
-
-
-@node
-def src() -> int: ...
-
-
-@node
-def sink(x: int) -> None: ...
 
 
 class Vk(Node):

@@ -27,19 +27,12 @@ from petriflow.compile import compile_graph, describe
 from petriflow.errors import GraphError
 from petriflow.graph import Event, Graph, Input, Node, Output, Slot, node
 from petriflow.nets import Net
+from tests.common_nodes import sink, src
 from tests.compile.compile_helpers import arcs, can_fire, explore, marked, run, steps
 
 
 @node
-def src() -> int: ...
-
-
-@node
 def stage(x: int) -> int: ...
-
-
-@node
-def sink(x: int) -> None: ...
 
 
 @node

@@ -7,18 +7,11 @@ import pytest
 from petriflow.check import check_deadlock
 from petriflow.compile import PruningInfo, analyse_pruning, compile_graph
 from petriflow.graph import Event, Graph, Input, Node, Output, node
-
-
-@node
-def src() -> int: ...
+from tests.common_nodes import sink, src
 
 
 @node
 def f(x: int) -> int: ...
-
-
-@node
-def sink(x: int) -> None: ...
 
 
 @node

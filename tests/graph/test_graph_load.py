@@ -17,12 +17,8 @@ REPO = Path(__file__).resolve().parents[2]
 
 HEADER = """
 from petriflow import Graph, Node, Output, Input, graph_factory, node
+from tests.common_nodes import sink, src
 
-@node
-def src() -> int: ...
-
-@node
-def sink(x: int) -> None: ...
 
 def chain(name):
     g = Graph(name)

@@ -8,13 +8,10 @@ import graphviz
 import pytest
 
 from petriflow.errors import GraphError, GraphWarning
-from petriflow.graph import Event, Graph, Input, Node, Output, Param, Slot, node
+from petriflow.graph import Event, Graph, Input, Node, Output, Param, Slot
 from petriflow.graph.render import render
+from tests.common_nodes import src
 from tests.conftest import NO_DOT
-
-
-@node
-def src() -> int: ...
 
 
 class Two(Node):

@@ -209,6 +209,7 @@ def test_opening_a_python_file_without_a_graph_answers_a_json_error(tmp_path):
 STUCK = '''
 import threading
 from petriflow import Graph, node
+from tests.common_nodes import sink
 
 RELEASE = threading.Event()
 
@@ -217,10 +218,6 @@ RELEASE = threading.Event()
 def stuck() -> int:
     RELEASE.wait(30)
     return 1
-
-
-@node
-def sink(x: int) -> None: ...
 
 
 graph = Graph("stuck")
