@@ -24,6 +24,16 @@ _NODE_PLACES = frozenset({"enabled", "lock", "busy", "sent", "notify", "running"
 _CONNECTION_PLACES = frozenset({"in", "enabled", "buf", "out", "nin", "nback", "nout"})
 
 
+#: What a marked place of a node's contract says (SEMANTICS.md section 7): an ``always``
+#: event still owed by a run, or paid; an exclusive group not yet decided, or decided.
+_CONTRACT = {
+    "due": "node {node} still owes event {name} in this run of {run} (declared always)",
+    "paid": "node {node} has triggered event {name} in this run of {run}",
+    "open": "node {node} has not yet chosen from group {name} in this run of {run}",
+    "closed": "node {node} has chosen from group {name} in this run of {run}",
+}
+
+
 @dataclass(frozen=True, slots=True)
 class _Part:
     """What a place or transition is in graph terms."""
@@ -184,6 +194,10 @@ def _step(net: Net, t: int) -> str | None:
         "done": f"slot {element} finished" + (f" for connection {detail}" if detail else ""),
         "notified": f"event {element} was notified",
     }
+    if role == "none":  # an exclusive group's choice of no member (section 7)
+        node, _, group = element.rpartition(".")
+        return f"{node} triggered no event of group {group}" + (f" (by {detail})"
+                                                                 if detail else "")
     return phrases.get(role)
 
 
@@ -326,6 +340,14 @@ def explain_marking(net: Net, marking: Sequence[int]) -> list[str]:
             own(e, frozenset({"enabled", "sent", "busy"}))
             if marked(e, "sent"):
                 lines.append(f"event {e} waits for its notification")
+    for e, roles in by_element.items():  # a node's contract (section 7): what a run owes
+        for role, phrase in _CONTRACT.items():
+            for i in roles.get(role, ()):
+                if marking[i]:
+                    explained.add(i)
+                    node, _, name = e.rpartition(".")
+                    lines.append(phrase.format(node=node, name=name,
+                                               run=parts[i].detail or "its handler"))
     for i, n in enumerate(marking):
         if n and i not in explained:
             lines.append(f"place {net.places[i].name} holds {n} token{'s' if n != 1 else ''}")

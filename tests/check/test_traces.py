@@ -150,3 +150,42 @@ def test_colour_variants_read_as_their_logical_element() -> None:
         f"1. connection {C} delivered [B]  ({C}/o[B])"
     ]
     assert explain_marking(net, net.initial) == [f"connection {C} is full"]
+
+
+# -- a node's contract (SEMANTICS.md section 7) -------------------------------------------
+
+
+def test_what_a_run_owes_by_its_contract_is_told() -> None:
+    from petriflow.compile import compile_graph
+    from petriflow.graph import Event, Graph, Node, Slot
+    from petriflow.nets import fire
+
+    class Owes(Node):
+        e = Event(triggered_by="process", always=True)
+        a = Event(triggered_by="process", group="g")
+        b = Event(triggered_by="process", group="g")
+
+        def process(self) -> None: ...
+
+    class Takes(Node):
+        s = Slot()
+
+    g = Graph("contract")
+    k = g.add(Owes, "k")
+    for port in ("e", "a", "b"):
+        g.connect(k[port], g.add(Takes, f"h_{port}").s)
+    net = compile_graph(g)
+    started = fire(net, net.initial, net.transition_id("k/ti"))
+    told = explain_marking(net, started)
+    assert "node k still owes event e in this run of process (declared always)" in told
+    assert "node k has not yet chosen from group g in this run of process" in told
+    assert not any(line.startswith("place k.") for line in told)
+    paid = fire(net, started, net.transition_id("k.e/fire[process]"))
+    chose = fire(net, paid, net.transition_id("k.g/none[process]"))
+    told = explain_marking(net, chose)
+    assert "node k has triggered event e in this run of process" in told
+    assert "node k has chosen from group g in this run of process" in told
+    steps = (net.transition_id("k/ti"), net.transition_id("k.e/fire[process]"),
+             net.transition_id("k.g/none[process]"))
+    lines = explain_trace(Trace(net, steps, chose))
+    assert lines[2].startswith("3. k triggered no event of group g (by process)")
