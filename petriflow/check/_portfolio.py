@@ -1139,3 +1139,50 @@ def reduced_dead_transitions(net: Net, find: Callable[[Net, float | None], Resul
     return replace(inner, verdict=Verdict.VIOLATED if missing else Verdict.HOLDS,
                    details=dict(details, dead=missing), runs=(ran, *inner.runs),
                    reason=None)
+
+
+def reduced_reversible(net: Net, budget: Budget, seconds: float | None) -> Result | None:
+    """Reversibility of a 1-safe ``net`` decided by the symbolic search (``seconds`` of
+    it at most) on ``net`` reduced by the rules that keep it, or ``None`` when CUDD is
+    missing, the net is not 1-safe or the search does not end.
+
+    Post-agglomeration keeps it: a run back to the initial marking (where the fused
+    places are empty) can be reordered so that each consumer directly follows its
+    producer, and a marking with a token waiting on a fused place reaches a stable one
+    by firing the waiting consumer.  Dead parts, constant places and duplicates do not
+    change the markings reached.  Pre-agglomeration is left out.
+    """
+    from petriflow.check.reductions import (
+        DEADLOCK,
+        RULES,
+        neutral_transitions,
+        pre_agglomerate,
+        reduce_net,
+    )
+    from petriflow.check.symbolic import SymbolicSearch, available
+
+    if not net.initial.is_safe() or not available():
+        return None
+    rules = [r for r in RULES if r not in (neutral_transitions, pre_agglomerate)]
+    red = reduce_net(net, DEADLOCK, delay=False, rules=rules)
+    search = SymbolicSearch(red.net, max_states=budget.max_states, deadlocks=False,
+                            home=True)
+    search.run(None if seconds is None else time.monotonic() + seconds)
+    space = search.space()
+    search.close()
+    run = Run("symbolic", space.seconds, "stopped", space.states)
+    if not space.complete or space.home is None:
+        return None
+    stats = Stats(space.states, 0, space.seconds, 0, "symbolic")
+    if space.home:
+        inner = Result("reversible", Verdict.HOLDS, stats, runs=(replace(run, outcome="holds"),))
+        ran, details = _reduction_note(red, inner)
+        return replace(inner, details=details, runs=(ran, *inner.runs))
+    assert space.away is not None
+    inner = Result("reversible", Verdict.VIOLATED, stats, trace=space.away,
+                   details={"reachable": True}, runs=(replace(run, outcome="violated"),))
+    lifted = red.lift(space.away)
+    _check_trace(net, lifted)
+    ran, details = _reduction_note(red, inner)
+    return replace(inner, trace=lifted, details=dict(details, shortest=False),
+                   runs=(ran, *inner.runs), shortest=False)

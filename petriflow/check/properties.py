@@ -583,7 +583,9 @@ def check_live(
     On a net of more than ``REDUCE_ABOVE`` places and transitions, where the whole graph
     is seldom in reach, the dead transitions are looked for first, with half of
     ``timeout`` (:func:`find_dead_transitions`: on the reduced net, symbolically where it
-    is 1-safe): a transition that never fires is not live.
+    is 1-safe): a transition that never fires is not live.  Where none is dead and the
+    net is reversible (:func:`check_reversible`, in the same half), every transition is
+    live: from any marking the initial one is reached again, and from it each fires.
 
     Returns
     -------
@@ -621,6 +623,16 @@ def check_live(
                           trace=Trace(net, (), net.initial), runs=dead.runs,
                           details={"not_live": dead.details["dead"], "dead": True},
                           reason="these transitions never fire, from the initial marking on")
+        if dead.holds:
+            half = None if timeout is None else max(timeout / 2 - (time.monotonic()
+                                                                   - started), 1e-3)
+            back = check_reversible(net, max_states=max_states, max_memory=max_memory,
+                                    timeout=half, progress=False)
+            if back.holds:  # from anywhere back to the start, whence each fires
+                return Result("live", Verdict.HOLDS, back.stats,
+                              runs=(*dead.runs, *back.runs),
+                              reason="every transition fires from the initial marking, "
+                                     "and the initial marking can always be reached again")
         if timeout is not None:
             budget = replace(budget, timeout=max(timeout - (time.monotonic() - started),
                                                  1e-3))
@@ -796,8 +808,15 @@ def check_reversible(
     timeout: float | None = None,
     max_memory: int | None = None,
     progress: bool | None = None,
+    symbolic: bool = True,
 ) -> Result:
     """Whether the net is reversible: its initial marking is a home marking.
+
+    On a 1-safe net of more than ``REDUCE_ABOVE`` places and transitions the symbolic
+    search goes first for half of ``timeout``, on the net reduced by the rules that keep
+    reversibility (:func:`~petriflow.check._portfolio.reduced_reversible`): it holds every
+    reachable marking, then goes backwards from the initial one.  A trace it gives leads
+    to a marking from which the initial one cannot be reached; it need not be shortest.
 
     Examples
     --------
@@ -806,8 +825,17 @@ def check_reversible(
     >>> check_reversible(net).verdict
     Verdict.HOLDS
     """
-    return _home(net, net.initial, "reversible", Budget.of(max_states, timeout, max_memory),
-                 progress)
+    budget = Budget.of(max_states, timeout, max_memory)
+    if symbolic and _reduces(net, None):
+        from petriflow.check._portfolio import reduced_reversible
+
+        started = time.monotonic()
+        answer = reduced_reversible(net, budget, None if timeout is None else timeout / 2)
+        if answer is not None:
+            return answer
+        if timeout is not None:
+            budget = replace(budget, timeout=max(timeout - (time.monotonic() - started), 1e-3))
+    return _home(net, net.initial, "reversible", budget, progress)
 
 
 def _home(net: Net, marking: Sequence[int], name: str, budget: Budget,

@@ -35,7 +35,7 @@ by its budget says so and proves nothing.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -96,6 +96,11 @@ class SymbolicSpace:
     #: The transitions some found marking enables (indices), when asked for: on a
     #: complete search, the others can never fire.
     fireable: frozenset[int] | None = None
+    #: When asked for, on a complete search: whether the initial marking can be reached
+    #: again from every marking (reversibility), and if not a firing sequence to a
+    #: marking from which it cannot.
+    home: bool | None = None
+    away: Trace | None = None
 
     @property
     def safe(self) -> bool | None:
@@ -333,6 +338,27 @@ def _trace(enc: _Encoding, rings: Sequence[Function], end: Function) -> tuple[in
     return tuple(path)
 
 
+def _backward(enc: _Encoding, reached: Function,
+              target: Function) -> Generator[None, None, Function]:
+    """The markings of ``reached`` from which a marking of ``target`` can be reached:
+    chaining backwards through the preimages, each step in turn, until a round adds
+    nothing (yielding after each preimage, so that a search can pause there)."""
+    b = enc.bdd
+    back = frontier = target & reached
+    while frontier != b.false:
+        new = b.false
+        source = frontier
+        for s in reversed(enc.steps):
+            before = enc.preimage(s, source) & reached & ~back
+            if before != b.false:
+                back |= before
+                new |= before
+                source |= before
+            yield
+        frontier = new
+    return back
+
+
 def _witness(net: Net, transitions: tuple[int, ...]) -> Trace:
     return Trace(net, transitions, Marking(fire_sequence(net, transitions)))
 
@@ -355,17 +381,22 @@ class SymbolicSearch:
     sorted; beyond that the deadlock question is left open (:attr:`SymbolicSpace.reason`
     says so).  Without ``deadlocks`` dead markings are not looked for (a 1-safety check
     needs none).  With ``fireable`` a search that ends says which transitions some
-    marking it found enables (:attr:`SymbolicSpace.fireable`).
+    marking it found enables (:attr:`SymbolicSpace.fireable`).  With ``home`` a search
+    that finds every marking goes on backwards from the initial marking, within them, to
+    tell whether it can always be reached again (:attr:`SymbolicSpace.home`).
     """
 
     def __init__(self, net: Net, *, max_memory: int | None = None,
                  max_states: int | None = None,
                  allowed: Callable[[npt.NDArray[np.int64]], npt.NDArray[np.bool_]] | None
                  = None, stop_at_deadlock: bool = False, deadlocks: bool = True,
-                 fireable: bool = False) -> None:
+                 fireable: bool = False, home: bool = False) -> None:
         self.net = net
         self.want_fireable = fireable
         self.fireable: frozenset[int] | None = None
+        self.want_home = home
+        self.home: bool | None = None
+        self.away: tuple[int, ...] | None = None
         self.allowed = allowed
         self.stop_at_deadlock = stop_at_deadlock
         self.deadlocks = deadlocks
@@ -450,7 +481,8 @@ class SymbolicSearch:
             self.net, complete, self._states, self.rounds, self._nodes, self.seconds,
             None if self.unsafe is None else _witness(self.net, self.unsafe),
             None if self.deadlock is None else _witness(self.net, self.deadlock),
-            self.reason if self.done or complete else reason, self.fireable)
+            self.reason if self.done or complete else reason, self.fireable,
+            self.home, None if self.away is None else _witness(self.net, self.away))
 
     def _dead(self, enc: _Encoding, stuck: Function) -> Function | None:
         """The markings of ``stuck`` (dead) that are deadlocks: all of them, or without
@@ -515,6 +547,11 @@ class SymbolicSearch:
         if self.want_fireable:
             self.fireable = frozenset(s.index for s in enc.steps
                                       if reached & (s.go | s.bad) != b.false)
+        if self.want_home and frontier == b.false and self.unsafe is None:
+            back = yield from _backward(enc, reached, rings[0])
+            self.home = back == reached
+            if not self.home:
+                self.away = _trace(enc, rings, reached & ~back)
 
 
 def symbolic_explore(

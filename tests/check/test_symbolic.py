@@ -15,7 +15,14 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from benchmarks.forkjoin import forkjoin
-from petriflow.check import check_deadlock, check_safe, explore, find_dead_transitions
+from petriflow.check import (
+    check_deadlock,
+    check_live,
+    check_reversible,
+    check_safe,
+    explore,
+    find_dead_transitions,
+)
 from petriflow.check.symbolic import SymbolicSearch, available, symbolic_explore
 from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
 from tests.check.test_reductions import CAP
@@ -214,3 +221,44 @@ def test_dead_transitions_of_astronomically_many_markings() -> None:
     net = _switches_and_a_stop(40)
     r = find_dead_transitions(net, reduce=False, timeout=60)
     assert r.holds and r.stats.method == "symbolic" and r.stats.states == 2**40 + 1
+
+
+def _returns(net: Net, start: Marking) -> bool:
+    """Whether the initial marking of ``net`` is reachable from ``start`` (brute force)."""
+    seen, queue = {start}, deque([start])
+    while queue:
+        m = queue.popleft()
+        if m == net.initial:
+            return True
+        for t in enabled(net, m):
+            n = fire(net, m, t)
+            if n not in seen:
+                seen.add(n)
+                queue.append(n)
+    return False
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(safe_nets())
+def test_reversibility_decided_symbolically_is_the_explicit_answer(net: Net) -> None:
+    from petriflow.check._budget import Budget
+    from petriflow.check._portfolio import reduced_reversible
+
+    explicit = check_reversible(net, max_states=CAP, symbolic=False)
+    symbolic = reduced_reversible(net, Budget.of(max_states=CAP), None)
+    if explicit.inconclusive or symbolic is None:
+        return
+    assert symbolic.verdict == explicit.verdict
+    if symbolic.violated:
+        trace = symbolic.trace
+        assert trace is not None and trace.net is net
+        assert fire_sequence(net, trace.transitions) == trace.final
+        assert not _returns(net, trace.final)
+
+
+def test_a_wide_fork_join_is_reversible_and_live_by_the_symbolic_search() -> None:
+    net = forkjoin(10)  # 564,950,519 markings
+    r = check_reversible(net, timeout=60)
+    assert r.holds and r.stats.method == "symbolic" and "reduction" in r.details
+    live = check_live(net, timeout=60)
+    assert live.holds and "reached again" in str(live.reason)
