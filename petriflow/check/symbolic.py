@@ -24,6 +24,10 @@ Markov, Sakallah, GLSVLSI 2003), which puts the places of a transition close tog
 CUDD's dynamic reordering is off, since sifting cost more than it saved on the nets
 tried (compiled robot graphs, fork-join pipelines).
 
+**Beyond the markings.**  A complete search also tells which transitions some reachable
+marking enables (the others never fire), and, going backwards from the initial marking
+within the markings found, whether it can always be reached again (reversibility).
+
 **Counts.**  :attr:`SymbolicSpace.states` is exact (an integer traversal of the diagram,
 not CUDD's floating-point count), so it can be compared with an explicit search's.
 
@@ -530,11 +534,12 @@ class SymbolicSearch:
                 if self._states > self._max_states:
                     self.reason = f"max_states={self._max_states}"
                     return
+            if not self.deadlocks or self.deadlock is not None or dead_open:
+                continue  # no dead marking is looked for (any more)
             fresh = frontier if self.rounds > 1 else frontier | rings[0]
             stuck = fresh & ~enc.enabled
-            if (not self.deadlocks or self.deadlock is not None or dead_open
-                    or stuck == b.false):
-                continue  # none of this round's markings is dead, or none is looked for
+            if stuck == b.false:
+                continue  # none of this round's markings is dead
             dead = self._dead(enc, stuck)
             if dead is None:
                 dead_open = True
