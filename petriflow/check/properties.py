@@ -568,6 +568,7 @@ def check_live(
     timeout: float | None = None,
     max_memory: int | None = None,
     progress: bool | None = None,
+    symbolic: bool = True,
 ) -> Result:
     """Whether every transition is live: from every reachable marking it can fire again.
 
@@ -617,7 +618,7 @@ def check_live(
         started = time.monotonic()
         dead = find_dead_transitions(net, max_states=max_states, max_memory=max_memory,
                                      timeout=None if timeout is None else timeout / 2,
-                                     progress=False)
+                                     progress=False, symbolic=symbolic)
         if dead.violated:
             return Result("live", Verdict.VIOLATED, dead.stats,
                           trace=Trace(net, (), net.initial), runs=dead.runs,
@@ -627,7 +628,7 @@ def check_live(
             half = None if timeout is None else max(timeout / 2 - (time.monotonic()
                                                                    - started), 1e-3)
             back = check_reversible(net, max_states=max_states, max_memory=max_memory,
-                                    timeout=half, progress=False)
+                                    timeout=half, progress=False, symbolic=symbolic)
             if back.holds:  # from anywhere back to the start, whence each fires
                 return Result("live", Verdict.HOLDS, back.stats,
                               runs=(*dead.runs, *back.runs),

@@ -82,8 +82,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("--no-structural", action="store_true",
                         help="skip the structural proofs (siphons and traps, invariants)")
     parser.add_argument("--no-symbolic", action="store_true",
-                        help="deadlock, safe, no-dead-transitions: skip the symbolic (BDD) "
-                        "search of 1-safe nets")
+                        help="deadlock, safe, live, no-dead-transitions, reversible: skip "
+                        "the symbolic (BDD) search of 1-safe nets")
     parser.add_argument("--no-reduce", action="store_true",
                         help="deadlock, safe, no-dead-transitions: check the net as it is, "
                         "not first reduced by the structural rules that keep the answer "
@@ -181,7 +181,7 @@ def _live(net: Net, args: argparse.Namespace) -> Result:
         if proof is not None:
             return proof
     return check_live(net, progress=False, max_states=args.max_states,
-                      timeout=timeout_share(args))
+                      timeout=timeout_share(args), symbolic=not args.no_symbolic)
 
 
 def _no_dead_transitions(net: Net, args: argparse.Namespace) -> Result:
@@ -227,7 +227,7 @@ def _no_dead_transitions(net: Net, args: argparse.Namespace) -> Result:
 
 def _reversible(net: Net, args: argparse.Namespace) -> Result:
     return check_reversible(net, progress=False, max_states=args.max_states,
-                            timeout=timeout_share(args))
+                            timeout=timeout_share(args), symbolic=not args.no_symbolic)
 
 
 _CHECKS: dict[str, Callable[[Net, argparse.Namespace], Result]] = {
