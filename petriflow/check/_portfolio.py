@@ -1112,15 +1112,9 @@ def reduced_dead_transitions(net: Net, find: Callable[[Net, float | None], Resul
     output ever does), nor the removal of duplicates (the one dropped would be reported
     dead), so neither is applied.
     """
-    from petriflow.check.reductions import (
-        DEADLOCK,
-        RULES,
-        duplicate_transitions,
-        pre_agglomerate,
-        reduce_net,
-    )
+    from petriflow.check.reductions import DEADLOCK, RULES, duplicate_transitions, reduce_net
 
-    rules = [r for r in RULES if r not in (duplicate_transitions, pre_agglomerate)]
+    rules = [r for r in RULES if r is not duplicate_transitions]
     red = reduce_net(net, DEADLOCK, delay=False, rules=rules)
     if not red.removed_anything:
         return None
@@ -1152,37 +1146,25 @@ def reduced_reversible(net: Net, budget: Budget, seconds: float | None) -> Resul
     by firing the waiting consumer.  Dead parts, constant places and duplicates do not
     change the markings reached.  Pre-agglomeration is left out.
     """
-    from petriflow.check.reductions import (
-        DEADLOCK,
-        RULES,
-        neutral_transitions,
-        pre_agglomerate,
-        reduce_net,
-    )
-    from petriflow.check.symbolic import SymbolicSearch, available
+    from petriflow.check.reductions import DEADLOCK, reduce_net
+    from petriflow.check.symbolic import available, symbolic_explore
 
     if not net.initial.is_safe() or not available():
         return None
-    rules = [r for r in RULES if r not in (neutral_transitions, pre_agglomerate)]
-    red = reduce_net(net, DEADLOCK, delay=False, rules=rules)
-    search = SymbolicSearch(red.net, max_states=budget.max_states, deadlocks=False,
-                            home=True)
-    search.run(None if seconds is None else time.monotonic() + seconds)
-    space = search.space()
-    search.close()
-    run = Run("symbolic", space.seconds, "stopped", space.states)
+    red = reduce_net(net, DEADLOCK, delay=False)
+    space = symbolic_explore(red.net, timeout=seconds, max_states=budget.max_states,
+                             deadlocks=False, home=True)
     if not space.complete or space.home is None:
         return None
     stats = Stats(space.states, 0, space.seconds, 0, "symbolic")
+    verdict = Verdict.HOLDS if space.home else Verdict.VIOLATED
+    inner = Result("reversible", verdict, stats,
+                   runs=(Run("symbolic", space.seconds, verdict.value, space.states),))
+    ran, details = _reduction_note(red, inner)
     if space.home:
-        inner = Result("reversible", Verdict.HOLDS, stats, runs=(replace(run, outcome="holds"),))
-        ran, details = _reduction_note(red, inner)
         return replace(inner, details=details, runs=(ran, *inner.runs))
     assert space.away is not None
-    inner = Result("reversible", Verdict.VIOLATED, stats, trace=space.away,
-                   details={"reachable": True}, runs=(replace(run, outcome="violated"),))
     lifted = red.lift(space.away)
     _check_trace(net, lifted)
-    ran, details = _reduction_note(red, inner)
-    return replace(inner, trace=lifted, details=dict(details, shortest=False),
+    return replace(inner, trace=lifted, details=dict(details, reachable=True, shortest=False),
                    runs=(ran, *inner.runs), shortest=False)

@@ -514,7 +514,7 @@ def dead_symbolically(net: Net, timeout: float | None,
     most a tenth of ``timeout``): it stops as soon as every transition has fired, which
     on a net without dead transitions is often long before the symbolic search has
     every marking."""
-    from petriflow.check.symbolic import SymbolicSearch, available
+    from petriflow.check.symbolic import available, symbolic_explore
 
     if not net.initial.is_safe() or not available():
         return None, timeout
@@ -524,10 +524,8 @@ def dead_symbolically(net: Net, timeout: float | None,
     if not found.inconclusive:
         return found, None
     left = None if timeout is None else max(timeout - (time.monotonic() - started), 1e-3)
-    search = SymbolicSearch(net, max_states=max_states, deadlocks=False, fireable=True)
-    search.run(None if left is None else time.monotonic() + left / 2)
-    space = search.space()
-    search.close()
+    space = symbolic_explore(net, timeout=None if left is None else left / 2,
+                             max_states=max_states, deadlocks=False, fireable=True)
     left = None if timeout is None else max(timeout - (time.monotonic() - started), 1e-3)
     if not space.complete or space.fireable is None:
         return None, left

@@ -566,6 +566,9 @@ def symbolic_explore(
     max_memory: int | None = None,
     max_states: int | None = None,
     stop_at_deadlock: bool = False,
+    deadlocks: bool = True,
+    fireable: bool = False,
+    home: bool = False,
 ) -> SymbolicSpace:
     """Every marking of ``net`` reachable by 1-safe firings, symbolically (see module).
 
@@ -573,7 +576,8 @@ def symbolic_explore(
     ``stop_at_deadlock`` after the round that found a dead marking
     (:attr:`SymbolicSpace.deadlock`), or when ``timeout`` seconds have passed
     or after the round that passed ``max_states`` markings (``complete`` false, with the
-    reason).  ``max_memory`` bounds CUDD's tables (bytes).
+    reason).  ``max_memory`` bounds CUDD's tables (bytes).  ``deadlocks``, ``fireable``
+    and ``home`` are :class:`SymbolicSearch`'s.
 
     >>> net = Net.from_arcs(pre={"a": ["p"], "b": ["q"]}, post={"a": ["r"], "b": ["s"]},
     ...                     initial={"p": 1, "q": 1})
@@ -584,7 +588,8 @@ def symbolic_explore(
     if not available():
         raise CheckError(_MISSING)
     search = SymbolicSearch(net, max_memory=max_memory, max_states=max_states,
-                            stop_at_deadlock=stop_at_deadlock)
+                            stop_at_deadlock=stop_at_deadlock, deadlocks=deadlocks,
+                            fireable=fireable, home=home)
     started = time.monotonic()
     search.run(None if timeout is None else started + timeout)
     space = search.space(reason=f"timeout={timeout} s")
