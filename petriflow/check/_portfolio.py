@@ -8,15 +8,17 @@ Run one after the other with a budget each, the first can spend the budget of th
 would answer.  So they share **one** deadline and memory budget (the depth-first search
 may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
 
-1. On a small net (up to ``_SMALL`` places and transitions) the structural proofs go
-   first, each with a short slice of the budget: z3 answers them in milliseconds there.
-2. A full breadth-first search runs for ``_PROBE`` seconds: it settles small spaces, with
-   shortest traces.  Then a depth-first probe as long, along stubborn sets (full
-   successor sets without ``por``): it decides shallow and small reduced cases.
-   On a larger net whose probes did not decide, the structural proofs then run once with
-   the z3 budgets they had before they were put in a portfolio (``_LARGE_DEADLOCK_PROOF``,
-   ``_LARGE_SAFE_PROOF``; at most half the time left): on a compiled robot graph the state
-   space is astronomic and a proof is what answers.
+1. A depth-first probe runs for ``_PROBE`` seconds, along stubborn sets (full successor
+   sets without ``por``): it finds a shallow violation, or a small reduced space, in a
+   millisecond.  Then a full breadth-first search as long: it settles small spaces, with
+   shortest traces.
+2. Where the probes did not decide, the structural proofs run: on a small net (up to
+   ``_SMALL`` places and transitions) with a short slice of the budget (z3 answers them
+   in milliseconds there), on a larger one with the z3 budgets they had before they were
+   put in a portfolio (``_LARGE_DEADLOCK_PROOF``, ``_LARGE_SAFE_PROOF``; at most half the
+   time left): on a compiled robot graph the state space is astronomic and a proof is
+   what answers.  (A 1-safety check has no full probe: its breadth-first search is the
+   main one.)
 3. The main search is breadth-first: reduced when stubborn sets thin the space enough to
    pay for their cost per marking, full otherwise (:func:`_probe_reduction`).  After each
    of its chunks the other methods get their share of the time spent so far.  The
@@ -24,8 +26,7 @@ may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
    markings faster than the other searches do (both then explore alike, and the faster is
    the likelier to finish), and its first ``_DFS_GRACE`` seconds on top (a violation a
    few hundred steps deep is then found in well under a second).  The structural proofs
-   get ``_STRUCTURAL_SHARE`` (retried with a doubled z3 timeout each time, on nets where
-   they did not go first).
+   get ``_STRUCTURAL_SHARE`` (retried with a doubled z3 timeout each time).
 4. A violation found by a method whose witnesses need not be shortest is reported at once
    (``on_found``, after ``_NOTIFY_AFTER`` seconds of shortening) and then shortened by the
    full breadth-first search, bounded by the witness's length, in the time left (without
@@ -70,7 +71,8 @@ __all__ = ["check_deadlock_portfolio", "check_safe_portfolio", "reduced_deadlock
            "reduced_safe"]
 
 IntArray = np.ndarray
-#: Places plus transitions up to which structural proofs go first.
+#: Places plus transitions up to which the structural proofs get the short z3 timeouts
+#: (see _Portfolio.structural_proof).
 _SMALL = 200
 #: Seconds of the depth-first probe (and at most this share of a timeout).
 _PROBE = 0.01
@@ -287,12 +289,16 @@ class _Portfolio:
             raise AssertionError("no depth-first search ran")
         return Run(dfs.method, self.dfs_seconds, outcome, dfs.states)
 
+    def dfs_stopped(self) -> None:
+        """Record the depth-first search's run, if one ran, as stopped short."""
+        if self.dfs is not None:
+            self.runs.append(self.dfs_run("stopped"))
+
     def finder_ran(self) -> None:
         """Record the run of the search that found :attr:`found` (the symbolic search's
         run is recorded when it ends), and the depth-first search's if it did not."""
         if self.found is not None and self.found.stats.method == "symbolic":
-            if self.dfs is not None:
-                self.runs.append(self.dfs_run("stopped"))
+            self.dfs_stopped()
         else:
             self.runs.append(self.dfs_run("violated"))
         self.symbolic_stopped()
@@ -347,14 +353,22 @@ class _Portfolio:
             self.runs.append(Run("symbolic", sym.seconds, "stopped", sym.space().states))
             sym.close()
 
-    def large_net_proof(self, seconds: float) -> Result | None:
-        """On a net too large for the structural proofs to go first, once the probes have
-        not decided (its state space is not small): the proofs, with up to ``seconds`` of
-        z3 each and at most half the time left.  On a compiled robot graph they are what
-        answers (the state space is astronomic); the searches get the rest."""
-        if self.structural is None or self.structural.done or self.small:
+    def structural_proof(self, seconds: float) -> Result | None:
+        """The structural proofs, once the probes have not decided (the state space is
+        not tiny).  On a small net they get up to 2 s of z3 each and at most a quarter of
+        the time left; on a larger one up to ``seconds`` each and at most half the time
+        left: on a compiled robot graph they are what answers (the state space is
+        astronomic); the searches get the rest.  When they decide, the depth-first
+        probe's run is recorded before theirs."""
+        if self.structural is None or self.structural.done:
             return None
-        return self.structural.attempt(self.net, self.clock.slice(seconds, 0.5), self.runs)
+        limit = (self.clock.slice(2.0, 0.25) if self.small
+                 else self.clock.slice(seconds, 0.5))
+        before = len(self.runs)
+        proof = self.structural.attempt(self.net, limit, self.runs)
+        if proof is not None and self.dfs is not None:
+            self.runs.insert(before, self.dfs_run("stopped"))  # it ran first
+        return proof
 
     # -- the tick between chunks of the main search ------------------------------------
 
@@ -615,10 +629,6 @@ def check_deadlock_portfolio(
         _check_trace(net, answer.trace)
         return _shorten(p, answer, full, dead)
 
-    if p.structural is not None and p.small:
-        proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
-        if proof is not None:
-            return _merge_runs(proof, p.runs)
     if not por and p.dfs is None and p.structural is None and p.symbolic is None:
         # One method alone: no probes.
         s = full(budget, None)
@@ -632,7 +642,18 @@ def check_deadlock_portfolio(
                                   reason=None if verdict is not Verdict.INCONCLUSIVE
                                   else s.reason,
                                   shortest=True if trace is not None else None), p.runs)
-    # A full search of a few milliseconds settles small spaces, with a shortest trace.
+    # A depth-first probe finds a deadlock of a small space first (or sees the whole
+    # space); then a full search of a few milliseconds settles small spaces, with a
+    # shortest trace.
+    if p.dfs is not None:
+        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE), probe=True)
+        if answer is not None:
+            p.runs.append(p.dfs_run(answer.verdict.value))
+            return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
+    if p.small:
+        proof = p.structural_proof(_LARGE_DEADLOCK_PROOF)
+        if proof is not None:
+            return _merge_runs(proof, p.runs)
     started = time.monotonic()
     first = full(Budget(budget.max_states, clock.slice(_PROBE_LONGEST, _PROBE_SHARE),
                         budget.max_memory, settle_states=_PROBE_STATES,
@@ -647,25 +668,18 @@ def check_deadlock_portfolio(
                                   shortest=None if trace is None else True), p.runs)
     p.runs.append(Run("explicit", took, "stopped", first.states))
     reduces = False
-    if p.dfs is not None:
-        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE), probe=True)
-        if answer is not None:
-            p.runs.append(p.dfs_run(answer.verdict.value))
-            return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
     if por:
         probe = _probe_reduction(net, terminal, clock, budget, first, p.runs)
         if isinstance(probe, Result):
-            if p.dfs is not None:
-                p.runs.append(p.dfs_run("stopped"))
+            p.dfs_stopped()
             return _merge_runs(probe, p.runs) if probe.holds else violated(probe)
         reduces = probe
-    proof = p.large_net_proof(_LARGE_DEADLOCK_PROOF)
+    proof = p.structural_proof(_LARGE_DEADLOCK_PROOF)
     if proof is not None:
         return _merge_runs(proof, p.runs)
     answer = p.run_symbolic(clock.slice(_SYMBOLIC_FIRST, _PROBE_SHARE))
     if answer is not None:
-        if p.dfs is not None:
-            p.runs.append(p.dfs_run("stopped"))
+        p.dfs_stopped()
         return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
     p.start_main()
     left = clock.left()
@@ -682,12 +696,10 @@ def check_deadlock_portfolio(
             p.runs.append(Run("explicit+por", time.monotonic() - p.main_start, outcome,
                               main.stats.states))
             if main.holds:
-                if p.dfs is not None:
-                    p.runs.append(p.dfs_run("stopped"))
+                p.dfs_stopped()
                 return _merge_runs(main, p.runs)
             if main.violated:
-                if p.dfs is not None:
-                    p.runs.append(p.dfs_run("stopped"))
+                p.dfs_stopped()
                 return violated(main)
             stopped_reason = main.reason
             main_result: Result | None = main
@@ -709,14 +721,12 @@ def check_deadlock_portfolio(
                 return _merge_runs(replace(p.found, reason=s.reason), p.runs)
             if trace is not None:
                 p.runs.append(Run("explicit", took, "violated", s.states))
-                if p.dfs is not None:
-                    p.runs.append(p.dfs_run("stopped"))
+                p.dfs_stopped()
                 return _merge_runs(Result("deadlock", Verdict.VIOLATED, _stats(s), trace=trace,
                                           shortest=True), p.runs)
             if s.complete:
                 p.runs.append(Run("explicit", took, "holds", s.states))
-                if p.dfs is not None:
-                    p.runs.append(p.dfs_run("stopped"))
+                p.dfs_stopped()
                 return _merge_runs(Result("deadlock", Verdict.HOLDS, _stats(s)), p.runs)
             p.runs.append(Run("explicit", took, "stopped", s.states))
             stopped_reason = s.reason
@@ -733,8 +743,7 @@ def check_deadlock_portfolio(
         p.runs.append(Run("explicit+por" if reduces else "explicit", took, "stopped",
                           p.main_states))
         if answer.stats.method.startswith("structural:") or answer.stats.method == "symbolic":
-            if p.dfs is not None:
-                p.runs.append(p.dfs_run("stopped"))
+            p.dfs_stopped()
             p.symbolic_stopped()
             if answer.stats.method.startswith("structural:") or answer.holds:
                 return _merge_runs(answer, p.runs)
@@ -748,8 +757,7 @@ def check_deadlock_portfolio(
                                                          or clock.left()):
         answer = p.run_symbolic(_more(clock))
         if answer is not None:
-            if p.dfs is not None:
-                p.runs.append(p.dfs_run("stopped"))
+            p.dfs_stopped()
             return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
     p.symbolic_stopped()
     if p.dfs is not None and not p.dfs.done and (clock.left() is None or clock.left()):
@@ -757,8 +765,7 @@ def check_deadlock_portfolio(
         if answer is not None:
             p.runs.append(p.dfs_run(answer.verdict.value))
             return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
-    if p.dfs is not None:
-        p.runs.append(p.dfs_run("stopped"))
+    p.dfs_stopped()
     if main_result is None:
         raise AssertionError("the main search left no answer")
     return _merge_runs(replace(main_result, reason=stopped_reason), p.runs)
@@ -790,10 +797,6 @@ def check_safe_portfolio(
     p = _Portfolio(net, "safe", budget, clock, search_dfs,
                    _Structural(proofs) if structural else None, None,
                    _symbolic(net, budget, symbolic, None, False))
-    if p.structural is not None and p.small:
-        proof = p.structural.attempt(net, clock.slice(2.0, 0.25), p.runs)
-        if proof is not None:
-            return _merge_runs(proof, p.runs)
     found: Result | None = None
     if p.dfs is not None:
         answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE), probe=True)
@@ -805,13 +808,12 @@ def check_safe_portfolio(
                 _check_trace(net, answer.trace)
             found = answer
     if found is None:
-        proof = p.large_net_proof(_LARGE_SAFE_PROOF)
+        proof = p.structural_proof(_LARGE_SAFE_PROOF)
         if proof is not None:
             return _merge_runs(proof, p.runs)
         answer = p.run_symbolic(clock.slice(_SYMBOLIC_FIRST, _PROBE_SHARE))
         if answer is not None and answer.holds:
-            if p.dfs is not None:
-                p.runs.append(p.dfs_run("stopped"))
+            p.dfs_stopped()
             return _merge_runs(answer, p.runs)
         if answer is not None and answer.trace is not None:
             _check_trace(net, answer.trace)
@@ -839,8 +841,7 @@ def check_safe_portfolio(
         answer = p.run_symbolic(_more(clock))
         if answer is not None and answer.holds:
             p.runs.append(Run("explicit", took, "stopped", result.stats.states))
-            if p.dfs is not None:
-                p.runs.append(p.dfs_run("stopped"))
+            p.dfs_stopped()
             return _merge_runs(answer, p.runs)
         if answer is not None and answer.trace is not None:
             _check_trace(net, answer.trace)
@@ -870,8 +871,8 @@ def check_safe_portfolio(
                 return _merge_runs(replace(answer, property="safe",
                                            details={"k": 1, "place": place,
                                                     "shortest": False}), p.runs)
-    elif p.dfs is not None:
-        p.runs.append(p.dfs_run("stopped"))
+    else:
+        p.dfs_stopped()
     shortest = True if result.violated else None
     return _merge_runs(replace(result, shortest=shortest), p.runs)
 

@@ -66,7 +66,11 @@ def test_safety_from_the_portfolio() -> None:
     unsafe = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q", "r"]}, initial={"p": 1, "q": 1})
     result = check_safe(unsafe, structural=True)
     assert result.violated and result.details["place"] == "q" and result.shortest is True
-    assert check_safe(philosophers(6), structural=True).stats.method == "structural:invariant"
+    # A space the depth-first probe sees whole is settled by it; a larger one by the proof.
+    assert check_safe(philosophers(6), structural=True).stats.method == "dfs"
+    large = check_safe(philosophers(20), structural=True)
+    assert large.holds and large.stats.method == "structural:invariant"
+    assert large.runs[0].method == "dfs"
 
 
 @settings(max_examples=100, deadline=None)

@@ -102,7 +102,7 @@ def test_por_deadlock_kept_when_the_full_search_runs_out() -> None:
     assert deep.violated and deep.shortest is False and deep.trace is not None
     replays(net, deep.trace)
     assert [(r.method, r.outcome) for r in deep.runs] == [
-        ("explicit", "stopped"), ("dfs", "violated"), ("explicit", "stopped")]
+        ("dfs", "violated"), ("explicit", "stopped")]
 
 
 def early_dead_end() -> Net:

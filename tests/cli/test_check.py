@@ -52,11 +52,12 @@ def ran_methods(ran: str) -> list[tuple[str, str]]:
     return [(m.group(1), m.group(3)) for m in found if m is not None]
 
 
-def test_a_cycle_holds_structurally(cycle: str, capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_cycle_holds(cycle: str, capsys: pytest.CaptureFixture[str]) -> None:
     code, lines, err = run(capsys, cycle)
     assert code == 0 and err == ""
-    assert lines == ["cycle: deadlock   holds  (structural: siphon-trap)",
-                     "cycle: safe       holds  (structural: invariant)"]
+    # The depth-first probe sees a space this small whole, before any proof is tried.
+    assert lines == ["cycle: deadlock   holds  (reduced depth-first search, 2 states)",
+                     "cycle: safe       holds  (depth-first search, 2 states)"]
     code, lines, err = run(capsys, cycle, "--property", "live")
     assert code == 0 and lines == ["cycle: live       holds  (structural: siphon-trap)"]
 
@@ -67,13 +68,13 @@ def test_without_structural_proofs_the_searches_decide(
     code, lines, _ = run(capsys, cycle, "--no-structural", "--property",
                          "deadlock,safe,live,no-dead-transitions,reversible")
     assert code == 0
-    assert lines == ["cycle: deadlock   holds  (full search, 2 states)",
+    assert lines == ["cycle: deadlock   holds  (reduced depth-first search, 2 states)",
                      "cycle: safe       holds  (depth-first search, 2 states)",
                      "cycle: live       holds  (full search, 2 states)",
                      "cycle: no-dead-transitions holds  (full search, 2 states)",
                      "cycle: reversible holds  (full search, 2 states)"]
     code, lines, _ = run(capsys, cycle, "--no-structural", "--no-por", "--property", "deadlock")
-    assert lines == ["cycle: deadlock   holds  (full search, 2 states)"]
+    assert lines == ["cycle: deadlock   holds  (depth-first search, 2 states)"]
 
 
 def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFixture[str]) -> None:
@@ -81,11 +82,10 @@ def test_a_deadlock_is_shown_with_its_trace(stuck: str, capsys: pytest.CaptureFi
     assert code == 1
     head, ran = lines[0].split("; ran ")
     assert head == "stuck: deadlock   violated after 2 steps  (full search, 3 states"
-    # The portfolio's methods in turn: the proofs fail, the full search's first
-    # milliseconds find the deadlock.
-    assert ran_methods(ran) == [
-        ("siphon-trap", "no proof"), ("state-equation", "no proof"),
-        ("full search", "violated")]
+    # The portfolio's methods in turn: the depth-first probe finds the deadlock, the full
+    # search shortens its trace.
+    assert ran_methods(ran) == [("reduced depth-first search", "violated"),
+                                ("full search", "shortened")]
     assert lines[1:] == [
 
         "    1. a fired",
@@ -116,7 +116,7 @@ def test_live_means_every_transition_can_always_fire_again(
     code, lines, _ = run(capsys, once, "--no-structural", "--property",
                          "deadlock,no-dead-transitions,live")
     assert code == 1 and lines[:3] == [
-        "once: deadlock   holds  (full search, 3 states)",
+        "once: deadlock   holds  (reduced depth-first search, 3 states)",
         "once: no-dead-transitions holds  (full search, 3 states)",
         "once: live       violated after 1 step: then start can never fire again  "
         "(full search, 3 states)"]
@@ -136,7 +136,7 @@ def test_json_gives_one_object_per_property(stuck: str, capsys: pytest.CaptureFi
     assert deadlock["stats"]["states"] == 3
     assert deadlock["stats"]["stopped"] is True
     assert deadlock["stats"]["edges_counted"] == "edges explored before the search stopped"
-    assert safe["method"] == "structural:invariant"  # r: on no invariant; the state equation
+    assert safe["method"] == "dfs"  # the depth-first probe sees the 3 markings
     assert dead["details"]["dead"] == ["c"] and dead["trace"] is None
     assert live["trace"] == ["a", "b"] and live["details"]["not_live"] == ["a", "b", "c"]
 
@@ -158,10 +158,8 @@ def test_a_budget_gives_inconclusive(tmp_path: Path, capsys: pytest.CaptureFixtu
     argv = [pnml(tmp_path, toggles), "--property", "deadlock", "--max-states", "50",
             "--no-structural"]
     code, lines, _ = run(capsys, *argv)
-    head, ran = lines[0].split("; ran ")
-    assert code == 0 and head == "toggles: deadlock   holds  (reduced depth-first search, 12 states"
-    assert ran_methods(ran) == [("full search", "stopped"),
-                                ("reduced depth-first search", "holds")]
+    assert code == 0
+    assert lines == ["toggles: deadlock   holds  (reduced depth-first search, 12 states)"]
     code, lines, _ = run(capsys, *argv, "--no-por")
     assert code == 3
     assert lines[0].startswith("toggles: deadlock   inconclusive: ")
@@ -230,7 +228,7 @@ def test_mcc_models_agree_with_the_known_answers(
         assert code == (1 if model.deadlock else 0)
     erk = mcc_models["ERK-PT-000001"]
     _, lines, _ = run(capsys, str(erk.path))
-    assert lines[0] == "ERK-PT-000001: deadlock   holds  (structural: siphon-trap)"
+    assert lines[0] == "ERK-PT-000001: deadlock   holds  (reduced depth-first search, 12 states)"
 
 
 def test_dead_transitions_with_and_without_reduction_agree(
@@ -253,7 +251,11 @@ def test_kanban_is_proved_deadlock_free_without_exploring(
 ) -> None:
     model = mcc_models["Kanban-PT-02000"]
     code, lines, _ = run(capsys, str(model.path), "--property", "deadlock")
-    assert code == 0 and lines == ["Kanban-PT-02000: deadlock   holds  (structural: siphon-trap)"]
+    head, ran = lines[0].split("; ran ")
+    assert code == 0 and head == "Kanban-PT-02000: deadlock   holds  (structural: siphon-trap"
+    # Only the depth-first probe's few thousand markings, then the proof.
+    assert ran_methods(ran) == [("reduced depth-first search", "stopped"),
+                                ("siphon-trap", "holds")]
 
 
 def test_a_reduced_trace_says_when_it_may_not_be_shortest(

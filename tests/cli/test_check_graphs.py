@@ -44,17 +44,18 @@ FIG_TRACE = [
     "    node join holds its lock and waits for input on relay.out->join.x",
     "    connection split.a->relay.x has notified split",
     "    connection split.b->join.y delivered B; it waits at join.y",
-    "figure_3_17: safe       holds  (structural: invariant)",
+    "figure_3_17: safe       holds  (depth-first search, 82 states)",
 ]
 
 
 def without_runs(lines: list[str]) -> list[str]:
     """The lines with the ``; ran ...`` list of methods cut from the first, after checking
-    that the full search decided."""
+    that the full search gave the trace (found it, or shortened the depth-first one's)."""
     if "; ran " not in lines[0]:
         return lines
     head, ran = lines[0].split("; ran ")
-    assert ran.endswith(" s violated)") and "full search" in ran.rsplit(", ", 1)[-1], ran
+    last = ran.rsplit(", ", 1)[-1]
+    assert "full search" in last and last.endswith((" s violated)", " s shortened)")), ran
     return [head + ")", *lines[1:]]
 
 
