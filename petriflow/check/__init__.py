@@ -3,8 +3,9 @@
 Every answer is a :class:`Result` with a three-valued :class:`Verdict`; a violated property
 carries a witness :class:`Trace` (:attr:`Result.shortest` says whether it is a shortest
 one), and :attr:`Result.runs` lists the methods a check ran (:class:`Run`).  The
-equivalence checks and labelled transition systems (and scipy behind them) are imported
-when first used, so that a property check does not pay for them.
+equivalence checks and labelled transition systems (and scipy behind them), and the
+structural proofs (and z3 behind them), are imported when first used, so that a check
+that a search decides does not pay for them.
 """
 
 from __future__ import annotations
@@ -13,11 +14,6 @@ import importlib
 from typing import TYPE_CHECKING
 
 from petriflow.check._explore import ReachabilityGraph, StateSpace, explore, reachability_graph
-from petriflow.check._linear import (
-    find_bounding_invariants,
-    find_unsafe_candidates,
-    prove_deadlock_free_by_state_equation,
-)
 from petriflow.check._result import Result, Run, Stats, Trace, Verdict
 from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
@@ -35,19 +31,13 @@ from petriflow.check.properties import (
     find_dead_transitions,
     never_both,
 )
-from petriflow.check.structural import (
-    check_unreachable,
-    find_siphon_without_marked_trap,
-    has_siphon_trap_property,
-    is_unreachable_by_state_equation,
-    place_invariants,
-    prove_deadlock_free,
-    prove_live,
-    prove_safe,
-    transition_invariants,
-)
 
 if TYPE_CHECKING:
+    from petriflow.check._linear import (
+        find_bounding_invariants,
+        find_unsafe_candidates,
+        prove_deadlock_free_by_state_equation,
+    )
     from petriflow.check._reduce import REDUCED, reduced_graph
     from petriflow.check.equivalence import (
         Diamond,
@@ -59,6 +49,17 @@ if TYPE_CHECKING:
     )
     from petriflow.check.lts import LTS, TAU, lts_from_net, tau_reduce
     from petriflow.check.reductions import Reduction, reduce_net
+    from petriflow.check.structural import (
+        check_unreachable,
+        find_siphon_without_marked_trap,
+        has_siphon_trap_property,
+        is_unreachable_by_state_equation,
+        place_invariants,
+        prove_deadlock_free,
+        prove_live,
+        prove_safe,
+        transition_invariants,
+    )
     from petriflow.check.symbolic import SymbolicSpace, symbolic_explore
 
 #: Where each lazily imported public name lives.
@@ -69,6 +70,12 @@ _LAZY = {
     **dict.fromkeys(("LTS", "TAU", "lts_from_net", "tau_reduce"), "petriflow.check.lts"),
     **dict.fromkeys(("Reduction", "reduce_net"), "petriflow.check.reductions"),
     **dict.fromkeys(("SymbolicSpace", "symbolic_explore"), "petriflow.check.symbolic"),
+    **dict.fromkeys(("find_bounding_invariants", "find_unsafe_candidates",
+                     "prove_deadlock_free_by_state_equation"), "petriflow.check._linear"),
+    **dict.fromkeys(("check_unreachable", "find_siphon_without_marked_trap",
+                     "has_siphon_trap_property", "is_unreachable_by_state_equation",
+                     "place_invariants", "prove_deadlock_free", "prove_live", "prove_safe",
+                     "transition_invariants"), "petriflow.check.structural"),
 }
 
 

@@ -8,17 +8,19 @@ Run one after the other with a budget each, the first can spend the budget of th
 would answer.  So they share **one** deadline and memory budget (the depth-first search
 may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
 
-1. A depth-first probe runs for ``_PROBE`` seconds, along stubborn sets (full successor
-   sets without ``por``): it finds a shallow violation, or a small reduced space, in a
-   millisecond.  Then a full breadth-first search as long: it settles small spaces, with
-   shortest traces.
+1. A depth-first probe, along stubborn sets (full successor sets without ``por``), runs
+   to ``_DFS_PROBE_STATES`` markings and ``_DFS_PROBE`` seconds: it finds a shallow
+   violation, or sees a small reduced space whole, in a millisecond.  On a net to be
+   reduced (:mod:`petriflow.check.reductions`) it runs before the reduction, which then
+   need not be computed.  Then a full breadth-first search runs to ``_PROBE_STATES``
+   markings and ``_PROBE`` seconds: it settles small spaces, with shortest traces.
 2. Where the probes did not decide, the structural proofs run: on a small net (up to
    ``_SMALL`` places and transitions) with a short slice of the budget (z3 answers them
-   in milliseconds there), on a larger one with the z3 budgets they had before they were
-   put in a portfolio (``_LARGE_DEADLOCK_PROOF``, ``_LARGE_SAFE_PROOF``; at most half the
-   time left): on a compiled robot graph the state space is astronomic and a proof is
-   what answers.  (A 1-safety check has no full probe: its breadth-first search is the
-   main one.)
+   in milliseconds there), on a larger one, after the reduced probe of step 3, with the
+   z3 budgets they had before they were put in a portfolio (``_LARGE_DEADLOCK_PROOF``,
+   ``_LARGE_SAFE_PROOF``; at most half the time left): on a compiled robot graph the
+   state space is astronomic and a proof is what answers.  (A 1-safety check has no
+   full probe: its breadth-first search is the main one.)
 3. The main search is breadth-first: reduced when stubborn sets thin the space enough to
    pay for their cost per marking, full otherwise (:func:`_probe_reduction`).  After each
    of its chunks the other methods get their share of the time spent so far.  The
@@ -51,6 +53,7 @@ Answers stay exact: ``holds`` only from a proof or a complete (reduced) explorat
 
 from __future__ import annotations
 
+import importlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -74,7 +77,8 @@ IntArray = np.ndarray
 #: Places plus transitions up to which the structural proofs get the short z3 timeouts
 #: (see _Portfolio.structural_proof).
 _SMALL = 200
-#: Seconds of the depth-first probe (and at most this share of a timeout).
+#: Seconds of the full-search probe (and at most this share of a timeout, as for each
+#: probe).
 _PROBE = 0.01
 _PROBE_SHARE = 0.02
 #: The full-search probe runs to this many states whatever the clock says (a space this
@@ -82,6 +86,13 @@ _PROBE_SHARE = 0.02
 #: depend on how loaded the machine is), and to ``_PROBE`` seconds beyond (at most
 #: ``_PROBE_LONGEST`` in all: a net whose states are that slow gets no more).
 _PROBE_STATES = 4096
+#: The depth-first probe along stubborn sets, first of all: its markings whatever the
+#: clock says, and its seconds beyond (it computes a stubborn set per marking in pure
+#: Python, slower by the marking than the full search, so it gets less: a space it does
+#: not see at once goes to the full probe).  Without stubborn sets (a 1-safety check,
+#: ``por=False``) it gets ``_PROBE_STATES`` markings and ``_PROBE`` seconds.
+_DFS_PROBE_STATES = 64
+_DFS_PROBE = 0.001
 #: The markings the reduced search's probe stores (it is slower by the marking).
 _REDUCED_PROBE_STATES = 1024
 _PROBE_LONGEST = 0.5
@@ -125,6 +136,18 @@ _SYMBOLIC_LEAD = 10.0
 _FIRST_REDUCTION = 0.5
 
 Proof = Callable[[Net, float | None], Result | None]
+
+
+def _proof(module: str, name: str) -> Proof:
+    """The structural proof ``petriflow.check.<module>.<name>``, imported when it is first
+    tried: z3 is behind it, and a check that a probe decides does not wait for z3 to load."""
+
+    def attempt(net: Net, timeout: float | None) -> Result | None:
+        prove = getattr(importlib.import_module(f"petriflow.check.{module}"), name)
+        answer: Result | None = prove(net, timeout=timeout)
+        return answer
+
+    return attempt
 
 
 class _Decided(Exception):
@@ -239,7 +262,9 @@ class _Portfolio:
         self.on_found = on_found
         self.runs: list[Run] = []
         self.small = len(net.places) + len(net.transitions) <= _SMALL
-        self.dfs_seconds = 0.0
+        self.dfs_seconds = 0.0 if dfs is None else dfs.seconds  # it may have run already
+        #: Where in :attr:`runs` the depth-first search's run goes: where it first ran.
+        self.dfs_index: int | None = 0 if dfs is not None and dfs.seconds else None
         #: A violation found by a method whose trace need not be shortest.
         self.found: Result | None = None
         self.found_at = 0.0
@@ -253,21 +278,21 @@ class _Portfolio:
 
     # -- the depth-first search --------------------------------------------------------
 
-    def run_dfs(self, seconds: float | None, probe: bool = False) -> Result | None:
+    def run_dfs(self, seconds: float | None = None, probe: bool = False) -> Result | None:
         """Give the depth-first search ``seconds`` (``None``: until it stops); its answer.
-        A ``probe`` runs to ``_PROBE_STATES`` states whatever the clock says (at most
-        ``_PROBE_LONGEST`` seconds)."""
+        A ``probe`` gets the probe's markings and seconds instead (:func:`_dfs_probe`)."""
         dfs = self.dfs
-        if dfs is None or dfs.done:
+        if dfs is None:
             return None
-        deadline = self.clock.deadline(seconds)
+        if dfs.done:  # a probe may find it decided already: an unsafe initial marking
+            return self.dfs_answer() if probe else None
+        if self.dfs_index is None:
+            self.dfs_index = len(self.runs)
         before = dfs.seconds
-        settle = None
         if probe:
-            latest = time.monotonic() + _PROBE_LONGEST
-            settle = (_PROBE_STATES, latest if self.clock.end is None
-                      else min(latest, self.clock.end))
-        dfs.run(deadline, settle)
+            _dfs_probe(dfs, self.clock)
+        else:
+            dfs.run(self.clock.deadline(seconds))
         self.dfs_seconds += dfs.seconds - before
         return self.dfs_answer()
 
@@ -283,16 +308,19 @@ class _Portfolio:
             return Result(self.name, Verdict.HOLDS, stats)
         return None
 
-    def dfs_run(self, outcome: str) -> Run:
+    def record_dfs(self, outcome: str) -> None:
+        """Record the depth-first search's run (all its slices), in :attr:`runs` where
+        it first ran."""
         dfs = self.dfs
         if dfs is None:
             raise AssertionError("no depth-first search ran")
-        return Run(dfs.method, self.dfs_seconds, outcome, dfs.states)
+        at = len(self.runs) if self.dfs_index is None else self.dfs_index
+        self.runs.insert(at, Run(dfs.method, self.dfs_seconds, outcome, dfs.states))
 
     def dfs_stopped(self) -> None:
         """Record the depth-first search's run, if one ran, as stopped short."""
         if self.dfs is not None:
-            self.runs.append(self.dfs_run("stopped"))
+            self.record_dfs("stopped")
 
     def finder_ran(self) -> None:
         """Record the run of the search that found :attr:`found` (the symbolic search's
@@ -300,7 +328,7 @@ class _Portfolio:
         if self.found is not None and self.found.stats.method == "symbolic":
             self.dfs_stopped()
         else:
-            self.runs.append(self.dfs_run("violated"))
+            self.record_dfs("violated")
         self.symbolic_stopped()
 
     # -- the symbolic search -----------------------------------------------------------
@@ -358,16 +386,14 @@ class _Portfolio:
         not tiny).  On a small net they get up to 2 s of z3 each and at most a quarter of
         the time left; on a larger one up to ``seconds`` each and at most half the time
         left: on a compiled robot graph they are what answers (the state space is
-        astronomic); the searches get the rest.  When they decide, the depth-first
-        probe's run is recorded before theirs."""
+        astronomic); the searches get the rest."""
         if self.structural is None or self.structural.done:
             return None
         limit = (self.clock.slice(2.0, 0.25) if self.small
                  else self.clock.slice(seconds, 0.5))
-        before = len(self.runs)
         proof = self.structural.attempt(self.net, limit, self.runs)
-        if proof is not None and self.dfs is not None:
-            self.runs.insert(before, self.dfs_run("stopped"))  # it ran first
+        if proof is not None:
+            self.dfs_stopped()
         return proof
 
     # -- the tick between chunks of the main search ------------------------------------
@@ -583,6 +609,38 @@ def _probe_reduction(
     return isinstance(depth, int) and depth >= _THINNER * max(1, full_depth)
 
 
+def _deadlock_dfs(net: Net, terminal: Callable[[Marking], bool] | None, budget: Budget,
+                  methods: Methods) -> DepthFirst | None:
+    """The depth-first search for a deadlock that ``methods`` allow, if they allow one."""
+    if not methods.dfs:
+        return None
+    return DepthFirst(net, "deadlock", terminal=terminal, reduced=methods.por,
+                      max_states=budget.max_states, max_memory=_depth_first_memory(budget))
+
+
+def depth_first_probe(net: Net, terminal: Callable[[Marking], bool] | None, budget: Budget,
+                      methods: Methods) -> DepthFirst | None:
+    """The depth-first probe on ``net`` itself, before a reduction is computed (a few
+    milliseconds, even on a large net): the search if it decided (a small reduced space,
+    a shallow deadlock), for :func:`check_deadlock_portfolio` to report, else ``None``."""
+    search_dfs = _deadlock_dfs(net, terminal, budget, methods)
+    if search_dfs is None:
+        return None
+    _dfs_probe(search_dfs, _Clock(budget.timeout))
+    return search_dfs if search_dfs.trace is not None or search_dfs.complete else None
+
+
+def _dfs_probe(dfs: DepthFirst, clock: _Clock) -> None:
+    """Run the depth-first probe: ``_DFS_PROBE_STATES`` markings whatever the clock says
+    (at most ``_PROBE_LONGEST`` seconds) and ``_DFS_PROBE`` seconds beyond along stubborn
+    sets; without them ``_PROBE_STATES`` and ``_PROBE``."""
+    states, seconds = ((_DFS_PROBE_STATES, _DFS_PROBE) if dfs.reduced
+                       else (_PROBE_STATES, _PROBE))
+    latest = clock.deadline(_PROBE_LONGEST)
+    dfs.run(clock.deadline(clock.slice(seconds, _PROBE_SHARE)),
+            (states, latest if latest is not None else 0.0))
+
+
 def check_deadlock_portfolio(
     net: Net,
     *,
@@ -590,22 +648,18 @@ def check_deadlock_portfolio(
     terminal: Callable[[Marking], bool] | None,
     budget: Budget,
     methods: Methods,
+    probed: DepthFirst | None = None,
 ) -> Result:
-    """Decide deadlock freedom with the ``methods`` allowed, under ``budget``."""
-    por, dfs, structural = methods.por, methods.dfs, methods.structural
+    """Decide deadlock freedom with the ``methods`` allowed, under ``budget``; ``probed``
+    is a depth-first search of ``net`` that already ran (:func:`depth_first_probe`)."""
+    por, structural = methods.por, methods.structural
     progress, on_found = methods.progress, methods.on_found
-    from petriflow.check._linear import prove_deadlock_free_by_state_equation
-    from petriflow.check.structural import prove_deadlock_free
-
     clock = _Clock(budget.timeout)
     proofs: list[tuple[str, Proof]] = [
-        ("siphon-trap", lambda n, t: prove_deadlock_free(n, timeout=t)),
-        ("state-equation", lambda n, t: prove_deadlock_free_by_state_equation(n, timeout=t)),
+        ("siphon-trap", _proof("structural", "prove_deadlock_free")),
+        ("state-equation", _proof("_linear", "prove_deadlock_free_by_state_equation")),
     ]
-    search_dfs = DepthFirst(net, "deadlock", terminal=terminal, reduced=por,
-                            max_states=budget.max_states,
-                            max_memory=_depth_first_memory(budget)
-                            ) if dfs else None
+    search_dfs = probed or _deadlock_dfs(net, terminal, budget, methods)
     budget = _breadth_first_share(budget, search_dfs)
     p = _Portfolio(net, "deadlock", budget, clock, search_dfs,
                    _Structural(proofs) if structural else None, on_found,
@@ -646,14 +700,10 @@ def check_deadlock_portfolio(
     # space); then a full search of a few milliseconds settles small spaces, with a
     # shortest trace.
     if p.dfs is not None:
-        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE), probe=True)
+        answer = p.run_dfs(probe=True)
         if answer is not None:
-            p.runs.append(p.dfs_run(answer.verdict.value))
+            p.record_dfs(answer.verdict.value)
             return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
-    if p.small:
-        proof = p.structural_proof(_LARGE_DEADLOCK_PROOF)
-        if proof is not None:
-            return _merge_runs(proof, p.runs)
     started = time.monotonic()
     first = full(Budget(budget.max_states, clock.slice(_PROBE_LONGEST, _PROBE_SHARE),
                         budget.max_memory, settle_states=_PROBE_STATES,
@@ -661,12 +711,17 @@ def check_deadlock_portfolio(
     trace = dead(first)
     took = time.monotonic() - started
     if trace is not None or first.complete:
+        p.dfs_stopped()  # the depth-first probe ran first
         p.runs.append(Run("explicit", took, "holds" if trace is None else "violated",
                           first.states))
         verdict = Verdict.HOLDS if trace is None else Verdict.VIOLATED
         return _merge_runs(Result("deadlock", verdict, _stats(first), trace=trace,
                                   shortest=None if trace is None else True), p.runs)
     p.runs.append(Run("explicit", took, "stopped", first.states))
+    if p.small:  # before the reduced probe: on a small net z3 answers in milliseconds
+        proof = p.structural_proof(_LARGE_DEADLOCK_PROOF)
+        if proof is not None:
+            return _merge_runs(proof, p.runs)
     reduces = False
     if por:
         probe = _probe_reduction(net, terminal, clock, budget, first, p.runs)
@@ -674,7 +729,7 @@ def check_deadlock_portfolio(
             p.dfs_stopped()
             return _merge_runs(probe, p.runs) if probe.holds else violated(probe)
         reduces = probe
-    proof = p.structural_proof(_LARGE_DEADLOCK_PROOF)
+    proof = None if p.small else p.structural_proof(_LARGE_DEADLOCK_PROOF)
     if proof is not None:
         return _merge_runs(proof, p.runs)
     answer = p.run_symbolic(clock.slice(_SYMBOLIC_FIRST, _PROBE_SHARE))
@@ -749,7 +804,7 @@ def check_deadlock_portfolio(
                 return _merge_runs(answer, p.runs)
             return violated(answer)
         p.symbolic_stopped()
-        p.runs.append(p.dfs_run(answer.verdict.value))
+        p.record_dfs(answer.verdict.value)
         return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
     # The main search stopped on a budget: the symbolic and the depth-first search may
     # still decide.
@@ -763,7 +818,7 @@ def check_deadlock_portfolio(
     if p.dfs is not None and not p.dfs.done and (clock.left() is None or clock.left()):
         answer = p.run_dfs(_more(clock))
         if answer is not None:
-            p.runs.append(p.dfs_run(answer.verdict.value))
+            p.record_dfs(answer.verdict.value)
             return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
     p.dfs_stopped()
     if main_result is None:
@@ -786,10 +841,8 @@ def check_safe_portfolio(
     """Decide 1-safety: the invariant proof, a depth-first search, the symbolic search
     and ``full_check`` (the breadth-first search, which also shortens) under
     ``budget``."""
-    from petriflow.check.structural import prove_safe
-
     clock = _Clock(budget.timeout)
-    proofs: list[tuple[str, Proof]] = [("invariant", lambda n, t: prove_safe(n, timeout=t))]
+    proofs: list[tuple[str, Proof]] = [("invariant", _proof("structural", "prove_safe"))]
     search_dfs = DepthFirst(net, "bound", k=1, max_states=budget.max_states,
                             max_memory=_depth_first_memory(budget)
                             ) if dfs else None
@@ -799,13 +852,18 @@ def check_safe_portfolio(
                    _symbolic(net, budget, symbolic, None, False))
     found: Result | None = None
     if p.dfs is not None:
-        answer = p.run_dfs(clock.slice(_PROBE, _PROBE_SHARE), probe=True)
+        answer = p.run_dfs(probe=True)
         if answer is not None:
-            p.runs.append(p.dfs_run(answer.verdict.value))
+            p.record_dfs(answer.verdict.value)
             if answer.holds:
                 return _merge_runs(replace(answer, property="safe"), p.runs)
             if answer.trace is not None:
                 _check_trace(net, answer.trace)
+                if not answer.trace.transitions:  # the initial marking: no shorter trace
+                    place = _fullest_place(net, answer.trace.final)
+                    return _merge_runs(replace(answer, property="safe", shortest=True,
+                                               details={"k": 1, "place": place,
+                                                        "shortest": True}), p.runs)
             found = answer
     if found is None:
         proof = p.structural_proof(_LARGE_SAFE_PROOF)
@@ -831,8 +889,8 @@ def check_safe_portfolio(
         p.runs.append(Run("explicit", time.monotonic() - p.main_start, "stopped"))
         method = stop.result.stats.method
         if p.dfs is not None:
-            p.runs.append(p.dfs_run("stopped" if method.startswith("structural:")
-                                    or method == "symbolic" else stop.result.verdict.value))
+            p.record_dfs("stopped" if method.startswith("structural:") or method == "symbolic"
+                         else stop.result.verdict.value)
         p.symbolic_stopped()
         return _merge_runs(replace(stop.result, property="safe"), p.runs)
     took = time.monotonic() - p.main_start
@@ -862,7 +920,7 @@ def check_safe_portfolio(
     if result.inconclusive and p.dfs is not None and not p.dfs.done:
         answer = p.run_dfs(_more(clock))
         if answer is not None:
-            p.runs.append(p.dfs_run(answer.verdict.value))
+            p.record_dfs(answer.verdict.value)
             if answer.holds:
                 return _merge_runs(replace(answer, property="safe"), p.runs)
             if answer.trace is not None:

@@ -291,17 +291,26 @@ def check_deadlock(
             return bool(mask(row)[0])
 
     methods = Methods(por, dfs, structural, symbolic, progress, on_found)
+    probed = None
     if _reduces(net, reduce):
-        from petriflow.check._portfolio import reduced_deadlock
+        from petriflow.check._portfolio import depth_first_probe, reduced_deadlock
 
-        named = (() if terminal is None or callable(terminal) else
-                 (terminal,) if isinstance(terminal, str) else tuple(terminal))
-        answer = reduced_deadlock(net, mask=mask, terminal=is_terminal, budget=budget,
-                                  methods=methods, keep=named, delay=not callable(terminal))
-        if answer is not None:
-            return in_whole_budget(answer, budget)
+        # By default a space the depth-first search sees at once needs no reduction.
+        started = time.monotonic()
+        probed = None if reduce else depth_first_probe(net, is_terminal, budget, methods)
+        if probed is None:
+            named = (() if terminal is None or callable(terminal) else
+                     (terminal,) if isinstance(terminal, str) else tuple(terminal))
+            left = budget if budget.timeout is None else replace(
+                budget, timeout=max(1e-3, budget.timeout - (time.monotonic() - started)))
+            answer = reduced_deadlock(net, mask=mask, terminal=is_terminal, budget=left,
+                                      methods=methods, keep=named,
+                                      delay=not callable(terminal))
+            if answer is not None:
+                return in_whole_budget(answer, budget)
     return in_whole_budget(check_deadlock_portfolio(
-        net, mask=mask, terminal=is_terminal, budget=budget, methods=methods), budget)
+        net, mask=mask, terminal=is_terminal, budget=budget, methods=methods,
+        probed=probed), budget)
 
 
 def check_bounded(

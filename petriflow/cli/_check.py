@@ -36,7 +36,6 @@ from petriflow.check import (
 from petriflow.check._budget import default_max_memory
 from petriflow.check._stubborn import find_deadlock_por
 from petriflow.check._traces import explain_marking, explain_trace
-from petriflow.check.structural import prove_live
 from petriflow.cli import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATED
 from petriflow.cli._args import FILE_HELP, positive_count, positive_seconds, timeout_share
 from petriflow.cli._equiv import detail_lines, fsm_equivalence
@@ -176,6 +175,8 @@ def _safe(net: Net, args: argparse.Namespace) -> Result:
 
 
 def _live(net: Net, args: argparse.Namespace) -> Result:
+    from petriflow.check.structural import prove_live  # z3: only when a proof is asked for
+
     if not args.no_structural:
         proof = prove_live(net)
         if proof is not None:
@@ -187,6 +188,7 @@ def _live(net: Net, args: argparse.Namespace) -> Result:
 def _no_dead_transitions(net: Net, args: argparse.Namespace) -> Result:
     from petriflow.check._portfolio import reduced_dead_transitions
     from petriflow.check.properties import _reduces, dead_symbolically
+    from petriflow.check.structural import prove_live
 
     if not args.no_structural:
         proof = prove_live(net)  # a live transition is not dead

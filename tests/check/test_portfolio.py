@@ -50,11 +50,32 @@ def test_a_trace_not_confirmed_shortest_says_so() -> None:
 
 def test_a_deep_deadlock_is_found_by_the_depth_first_search() -> None:
     net = deep_deadlock(0)
+    # Found along stubborn sets (the reduced probe, or the depth-first search beside the
+    # main search), where the full search cannot reach it in 200,000 states.
     result = check_deadlock(net, max_states=200_000, progress=False)
-    assert result.violated and result.stats.method == "dfs+por"
+    assert result.violated and result.stats.method in ("dfs+por", "explicit+por")
     assert result.trace is not None and len(result.trace) > 500
     assert not enabled(net, fire_sequence(net, result.trace.transitions))
     assert result.shortest is False  # the full search cannot confirm it in 200,000 states
+
+
+def test_a_space_the_depth_first_probe_sees_whole_is_not_reduced_first() -> None:
+    # 30 toggles beside a 100-step chain that ends: over REDUCE_ABOVE places and
+    # transitions, 101 * 2**30 markings in full, 32 along stubborn sets, none dead.
+    n = 30
+    pre = {f"go{i}": [f"a{i}"] for i in range(n)} | {f"back{i}": [f"b{i}"] for i in range(n)}
+    post = {f"go{i}": [f"b{i}"] for i in range(n)} | {f"back{i}": [f"a{i}"] for i in range(n)}
+    pre |= {f"s{j}": [f"t{j}"] for j in range(100)}
+    post |= {f"s{j}": [f"t{j + 1}"] for j in range(100)}
+    net = Net.from_arcs(pre=pre, post=post,
+                        initial={"t0": 1} | {f"a{i}": 1 for i in range(n)})
+    result = check_deadlock(net, terminal=(), progress=False)
+    assert result.holds
+    assert [(r.method, r.outcome, r.states) for r in result.runs] == [("dfs+por", "holds", 32)]
+    assert "reduction" not in result.details
+    # Asked for, the reduction is computed all the same.
+    assert "reduction" in check_deadlock(net, terminal=(), reduce=True,
+                                         progress=False).details
 
 
 def test_without_the_depth_first_search_the_full_search_decides() -> None:
@@ -66,6 +87,13 @@ def test_safety_from_the_portfolio() -> None:
     unsafe = Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q", "r"]}, initial={"p": 1, "q": 1})
     result = check_safe(unsafe, structural=True)
     assert result.violated and result.details["place"] == "q" and result.shortest is True
+    # An unsafe initial marking: the probe's witness is the empty trace, shortest at once.
+    doubled = check_safe(Net.from_arcs(pre={"t": ["p"]}, post={"t": ["q"]}, initial={"p": 2}),
+                         structural=True)
+    assert doubled.violated and doubled.trace is not None and not doubled.trace.transitions
+    assert doubled.shortest is True and doubled.details == {"k": 1, "place": "p",
+                                                            "shortest": True}
+    assert [(r.method, r.outcome) for r in doubled.runs] == [("dfs", "violated")]
     # A space the depth-first probe sees whole is settled by it; a larger one by the proof.
     assert check_safe(philosophers(6), structural=True).stats.method == "dfs"
     large = check_safe(philosophers(20), structural=True)

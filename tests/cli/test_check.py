@@ -246,16 +246,16 @@ def test_dead_transitions_with_and_without_reduction_agree(
     assert sorted(a["details"]["dead"]) == sorted(b["details"]["dead"])
 
 
-def test_kanban_is_proved_deadlock_free_without_exploring(
+def test_kanban_is_proved_deadlock_free_after_the_probes(
     mcc_models: dict[str, MccModel], capsys: pytest.CaptureFixture[str]
 ) -> None:
     model = mcc_models["Kanban-PT-02000"]
     code, lines, _ = run(capsys, str(model.path), "--property", "deadlock")
     head, ran = lines[0].split("; ran ")
     assert code == 0 and head == "Kanban-PT-02000: deadlock   holds  (structural: siphon-trap"
-    # Only the depth-first probe's few thousand markings, then the proof.
+    # Only the probes' few thousand markings, then the proof.
     assert ran_methods(ran) == [("reduced depth-first search", "stopped"),
-                                ("siphon-trap", "holds")]
+                                ("full search", "stopped"), ("siphon-trap", "holds")]
 
 
 def test_a_reduced_trace_says_when_it_may_not_be_shortest(

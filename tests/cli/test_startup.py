@@ -2,7 +2,8 @@
 
 scipy, networkx and z3 take a large share of a second to import; ``petriflow --version``
 must load none of them, and ``petriflow check`` on a ``.pnml`` file neither scipy,
-networkx, graphviz nor the graph compiler and the runtime.  Each case runs in a fresh
+networkx, graphviz nor the graph compiler and the runtime (nor z3, where a search decides
+before a structural proof is tried).  Each case runs in a fresh
 interpreter, whose ``sys.modules`` says what was imported.
 """
 
@@ -58,10 +59,23 @@ def test_checking_a_pnml_file_loads_neither_scipy_nor_the_compiler(tmp_path: Pat
                              name="toggle"), path)
     code, out, modules = imported("check", str(path), "--property", "deadlock,safe")
     assert code == 1 and "toggle: deadlock   violated" in out
-    assert not tops(modules) & {"scipy", "networkx", "graphviz"}
+    assert not tops(modules) & {"scipy", "networkx", "graphviz", "z3"}  # the probes decide
     assert not modules & {"petriflow.compile", "petriflow.graph", "petriflow.runtime",
                           "petriflow.equiv", "petriflow.nodes", "petriflow.sim",
                           "petriflow.check.equivalence", "petriflow.check.lts"}
+
+
+def test_a_proof_loads_z3_when_it_runs(tmp_path: Path) -> None:
+    # Kanban-style: few places, a space far too large for the probes; the proof answers.
+    n = 100_000
+    net = Net.from_arcs(pre={"make": ["free"], "use": ["made"]},
+                        post={"make": ["made"], "use": ["free"]},
+                        initial={"free": n}, name="pool")
+    path = tmp_path / "pool.pnml"
+    write_pnml(net, path)
+    code, out, modules = imported("check", str(path), "--property", "deadlock")
+    assert code == 0 and "pool: deadlock   holds  (structural: " in out
+    assert "z3" in tops(modules)
 
 
 def test_the_top_level_names_still_import_on_first_use() -> None:
@@ -71,4 +85,5 @@ def test_the_top_level_names_still_import_on_first_use() -> None:
     assert petriflow.Graph.__module__.startswith("petriflow.graph")
     assert callable(petriflow.compile_graph) and "Runtime" in dir(petriflow)
     assert petriflow.check.LTS.__module__ == "petriflow.check.lts"
+    assert petriflow.check.prove_safe.__module__ == "petriflow.check.structural"
     assert all(hasattr(petriflow.check, name) for name in petriflow.check.__all__)
