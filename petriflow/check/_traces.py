@@ -1,11 +1,12 @@
 """Traces and markings told in graph terms: nodes, connections, slots and events.
 
-A compiled net names its places and transitions after SEMANTICS.md section 1 and sets
-their ``role`` (the part of the name after ``/``, without a ``[...]`` suffix) and
-``element`` (a node ``k``, a connection ``src.port->dst.port``, or ``k.e`` / ``k.s`` for
-an event or slot of ``k``).  The functions here read those back; where a place or
-transition has no role, its name is split the same way, and where that gives nothing
-known (a PNML model), the plain names are used.
+A compiled net gives every place and transition its origin as data (SEMANTICS.md section
+1): the ``role`` (the part of the name after ``/``), the ``element`` (a node ``k``, a
+connection ``src.port->dst.port``, or ``k.e`` / ``k.s`` for an event or slot of ``k``) and
+the bracketed ``arg``; :mod:`petriflow.nets.origin` reads a transition's origin as a
+:class:`~petriflow.nets.origin.Term`, for the runtime and the compiler's callers as for
+this explainer.  A net built by hand with names of that form but no origin is read by its
+names; where that gives nothing known (a PNML model), the plain names are used.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from dataclasses import dataclass
 
 from petriflow.check._result import Trace
 from petriflow.nets import Net, Place, Transition
+from petriflow.nets.origin import arg_of, connection_ends, term_of
 
 __all__ = ["explain_marking", "explain_trace"]
 
@@ -40,47 +42,32 @@ class _Part:
 
     role: str | None
     element: str | None
-    detail: str | None  # the ``[...]`` of the logical name: a connection or a handler
+    detail: str | None  # its ``arg``: a connection, a handler run, an FSM state
 
 
 def _part(item: Place | Transition) -> _Part:
+    """The origin the compiler gave ``item``; what a net built by hand leaves out, its
+    name ``element/role[arg]`` says."""
     logical = item.logical or item.name
     head, slash, tail = logical.rpartition("/")
-    detail = None
-    if "[" in tail and tail.endswith("]"):
-        tail, _, rest = tail.partition("[")
-        detail = rest[:-1]
-    role = item.role or (tail if slash else None)
+    role = item.role or (tail.partition("[")[0] if slash else None)
     element = item.element or (head if slash else None)
-    return _Part(role, element, detail)
+    arg = item.arg
+    if arg is None and element is not None and logical.startswith(f"{element}/"):
+        arg = arg_of(logical, element)
+    return _Part(role, element, arg)
 
 
 def _is_connection(element: str) -> bool:
     return "->" in element
 
 
-def _owner(label: str) -> str:
-    """The node a port label belongs to: ``k`` of ``k.p``; a sub-graph ``v`` for its
-    inner graph port ``v:*p``; a graph port ``*p`` of the top level stands for itself."""
-    head, dot, _ = label.rpartition(".")
-    if dot:
-        return head
-    relay, star, _ = label.rpartition(":*")
-    return relay if star else label
-
-
 def _target_node(connection: str) -> str:
-    return _owner(connection.split("->", 1)[1])
+    return connection_ends(connection)[1][0]
 
 
 def _source_node(connection: str) -> str:
-    return _owner(connection.split("->", 1)[0])
-
-
-def _is_event_handler(detail: str) -> bool:
-    # An event's ``fire[h]`` names a handler (``process`` or ``s[c]``); a slot's
-    # ``fire[c]`` names the connection it serves.
-    return detail == "process" or "[" in detail or not _is_connection(detail)
+    return connection_ends(connection)[0][0]
 
 
 def _port(connection: str, end: int) -> str:
@@ -164,7 +151,8 @@ def _step(net: Net, t: int) -> str | None:
     role, element, detail = part.role, part.element, part.detail
     if role is None or element is None:
         return None
-    if _is_connection(element):
+    term = term_of(transition.name, element, role, detail, transition.colour)
+    if term.kind == "connection":
         phrases = {
             "i": f"connection {element} took the message",
             "o": f"connection {element} delivered",
@@ -176,9 +164,11 @@ def _step(net: Net, t: int) -> str | None:
         # an ``*E`` port of the top-level graph: the environment raises the event
         return f"the environment raised graph event {element}"
     if role == "fire" and detail is not None:
-        if _is_event_handler(detail):
-            return f"event {element} triggered (by {detail})"
-        return f"slot {element} took the message of connection {detail}"
+        # A slot's ``fire[c]`` serves connection ``c``; an event's ``fire[h]`` names the
+        # handler run that triggered it (``process``, or a slot's ``s[c]``).
+        if term.connection == detail:
+            return f"slot {element} took the message of connection {detail}"
+        return f"event {element} triggered (by {detail})"
     if role == "ti":
         phrase = (_node_step(net, t, role, element) if transition.colour is not None
                   else f"{element} started processing")

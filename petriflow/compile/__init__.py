@@ -44,10 +44,12 @@ Names beyond those SEMANTICS.md lists (all stable):
   inner connections, ``v/gather[binding]`` takes whatever colours the inner graph answers,
   and ``v/to`` always sends a message (the gathered list, maybe empty).
 
-:func:`describe` reads any compiled transition back as a :class:`Term` (node, port,
-handler run, connection), :func:`connection_ends` splits a connection id, and
-:func:`pipelined_connections` names the pipelined connections of a net, so that no caller
-parses names.
+Every place and transition carries its origin as data: ``element``, ``role``, the
+bracketed ``arg`` and the ``colour``.  :func:`describe` reads a compiled transition's
+origin as a :class:`Term` (node, port, handler run, connection), :func:`connection_ends`
+splits a connection id, and :func:`pipelined_connections` names the pipelined connections
+of a net (all three from :mod:`petriflow.nets.origin`, below the checker too, whose trace
+explainer reads the same terms), so that no caller parses names.
 
 Colour level: place variants are ``p[B]``, ``p[⊥]``, ``p[B+]``, ``p[B-]``, ``p[E]``,
 ``p[E+]``, ``p[E-]`` and ``k/busy[B]`` (``fk`` runs) or ``k/busy[⊥]`` (skipped).  A
@@ -60,9 +62,9 @@ events fired by ``process`` are ``k.e/fire[process][B+;active]``.
 """
 
 from petriflow.compile._compiler import compile_graph
-from petriflow.compile._describe import Term, connection_ends, describe, pipelined_connections
 from petriflow.compile._fsm_afg import FsmMapping, fsm_afg_mapping, fsm_to_afg
 from petriflow.compile._pruning import PruningInfo, analyse_pruning
+from petriflow.nets.origin import Term, connection_ends, describe, pipelined_connections
 
 __all__ = ["FsmMapping", "PruningInfo", "Term", "analyse_pruning", "compile_graph",
            "connection_ends", "describe", "fsm_afg_mapping", "fsm_to_afg",

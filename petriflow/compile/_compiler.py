@@ -19,7 +19,8 @@ from petriflow.compile._pruning import pruning_of
 from petriflow.errors import CompileError, GraphError
 from petriflow.graph import Event, Graph, Input, Output
 from petriflow.graph._graph import LEVELS, Level
-from petriflow.nets import Net, NetBuilder
+from petriflow.nets import Net, NetBuilder, Place, Transition
+from petriflow.nets.origin import arg_of
 
 __all__ = ["compile_graph"]
 
@@ -46,16 +47,16 @@ class _Run:
 class _Acc:
     """Places and transitions as they are found; fed to :class:`NetBuilder` at the end."""
 
-    places: dict[str, tuple[str, str, int, str | None, Colour]] = field(default_factory=dict)
-    trans: dict[str, tuple[str, str, str | None, Colour, list[str], list[str], list[str]]] = \
+    places: dict[str, tuple[Place, int]] = field(default_factory=dict)
+    trans: dict[str, tuple[Transition, list[str], list[str], list[str]]] = \
         field(default_factory=dict)
 
     def place(self, logical: str, role: str, element: str, colour: Colour = None,
               tokens: int = 0) -> str:
         name = _name(logical, colour)
         if name not in self.places:
-            self.places[name] = (role, element, tokens,
-                                 None if colour is None else logical, colour)
+            self.places[name] = (Place(name, role, element, None if colour is None
+                                       else logical, colour, arg_of(logical, element)), tokens)
         return name
 
     def transition(self, logical: str, role: str, element: str, colour: Colour,
@@ -63,17 +64,20 @@ class _Acc:
         name = _name(logical, colour)
         if name in self.trans:
             raise AssertionError(f"transition {name!r} compiled twice")
-        self.trans[name] = (role, element, None if colour is None else logical, colour,
+        self.trans[name] = (Transition(name, role, element,
+                                       None if colour is None else logical, colour,
+                                       arg_of(logical, element)),
                             list(pre), list(post), list(read))
 
     def build(self, name: str) -> Net:
         b = NetBuilder(name)
-        for p, (role, element, tokens, logical, colour) in self.places.items():
-            b.place(p, tokens=tokens, role=role, element=element, logical=logical,
-                    colour=colour)
-        for t, (role, element, logical, colour, _, _, _) in self.trans.items():
-            b.transition(t, role=role, element=element, logical=logical, colour=colour)
-        for t, (_, _, _, _, pre, post, read) in self.trans.items():
+        for p, (place, tokens) in self.places.items():
+            b.place(p, tokens=tokens, role=place.role, element=place.element,
+                    logical=place.logical, colour=place.colour, arg=place.arg)
+        for t, (tr, _, _, _) in self.trans.items():
+            b.transition(t, role=tr.role, element=tr.element, logical=tr.logical,
+                         colour=tr.colour, arg=tr.arg)
+        for t, (_, pre, post, read) in self.trans.items():
             for p in pre:
                 b.arc(p, t)
             for p in post:

@@ -2,7 +2,9 @@
 
 Everything else in petriflow stands on this package: the compiler produces a :class:`Net`,
 the checker explores it, the runtime plays its token game, and the exporters and the
-renderer write it out.  It knows nothing of dataflow graphs.
+renderer write it out.  It knows nothing of dataflow graphs beyond the origin a compiled
+place or transition carries (the graph element, its role), which
+:mod:`petriflow.nets.origin` reads in graph terms.
 """
 
 from petriflow.nets._firing import (

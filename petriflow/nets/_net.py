@@ -39,6 +39,8 @@ class Place:
 
     ``logical`` names the logical place a colour variant belongs to (``c/buf`` for
     ``c/buf[⊥]``) and ``colour`` the variant's colour; both are ``None`` for plain places.
+    ``arg`` is the argument the compiler put in brackets after the role (the state of an
+    FSM's ``k/state[s]``, the handler run of a contract's ``k.e/due[h]``), else ``None``.
     """
 
     name: str
@@ -46,10 +48,11 @@ class Place:
     element: str | None = None
     logical: str | None = None
     colour: str | None = None
+    arg: str | None = None
 
     def __repr__(self) -> str:
         fields = [("role", self.role), ("element", self.element)]
-        fields += [("logical", self.logical), ("colour", self.colour)]
+        fields += [("logical", self.logical), ("colour", self.colour), ("arg", self.arg)]
         extra = _describe(fields)
         return f"Place({self.name!r}{', ' + extra if extra else ''})"
 
@@ -59,7 +62,10 @@ class Transition:
     """A transition: a stable ``name``, its ``role`` and the graph ``element`` it comes from.
 
     ``logical`` names the logical transition a colour binding variant belongs to and
-    ``colour`` the binding; both are ``None`` for plain transitions.
+    ``colour`` the binding; both are ``None`` for plain transitions.  ``arg`` is the
+    argument the compiler put in brackets after the role (the connection a slot's
+    ``k.s/fire[c]`` serves, the handler run of an event's ``k.e/fire[h]``, an FSM
+    transition), else ``None``.
     """
 
     name: str
@@ -67,10 +73,11 @@ class Transition:
     element: str | None = None
     logical: str | None = None
     colour: str | None = None
+    arg: str | None = None
 
     def __repr__(self) -> str:
         fields = [("role", self.role), ("element", self.element)]
-        fields += [("logical", self.logical), ("colour", self.colour)]
+        fields += [("logical", self.logical), ("colour", self.colour), ("arg", self.arg)]
         extra = _describe(fields)
         return f"Transition({self.name!r}{', ' + extra if extra else ''})"
 
@@ -550,13 +557,14 @@ transition 'nowhere'
         element: str | None = None,
         logical: str | None = None,
         colour: str | None = None,
+        arg: str | None = None,
     ) -> str:
         """Add a place holding ``tokens`` initially; returns its name."""
         self._check_new(name)
         if not isinstance(tokens, int) or isinstance(tokens, bool) or tokens < 0:
             raise NetError(f"place {name!r} cannot hold {tokens!r} tokens initially; "
                            f"counts are ints >= 0", element=name)
-        self._places[name] = Place(name, role, element, logical, colour)
+        self._places[name] = Place(name, role, element, logical, colour, arg)
         self._tokens[name] = tokens
         return name
 
@@ -568,10 +576,11 @@ transition 'nowhere'
         element: str | None = None,
         logical: str | None = None,
         colour: str | None = None,
+        arg: str | None = None,
     ) -> str:
         """Add a transition; returns its name."""
         self._check_new(name)
-        self._transitions[name] = Transition(name, role, element, logical, colour)
+        self._transitions[name] = Transition(name, role, element, logical, colour, arg)
         return name
 
     def _check_weight(self, source: str, target: str, weight: object) -> int:

@@ -45,7 +45,7 @@ and transitions finds only the real ones::
     </toolspecific>
 
 ``net`` gives the exact net name; ``place`` and ``transition`` give the exact name and the
-optional ``role``, ``element``, ``logical`` and ``colour`` of the node whose ``id`` is
+optional ``role``, ``element``, ``logical``, ``colour`` and ``arg`` of the node whose ``id`` is
 ``ref`` (an absent attribute is ``None``); ``read`` says that the self-loop arcs between
 ``place`` and ``transition`` stand for a read arc of ``weight`` beside a consuming arc of
 ``consume`` tokens (``0``: none).  Ids are the petriflow names where those are plain ASCII
@@ -67,6 +67,7 @@ from xml.parsers import expat
 
 from petriflow.errors import ExportError, NetError, PnmlError
 from petriflow.nets._net import Net, Place, Transition
+from petriflow.nets.origin import arg_of
 
 __all__ = ["PETRIFLOW_NAMESPACE", "PNML_NAMESPACE", "PTNET_TYPE", "parse_pnml", "read_pnml",
            "to_pnml", "write_pnml"]
@@ -82,7 +83,7 @@ _TOOL_VERSION = "2"
 #: Per version of petriflow's element, the namespace its records must be in (version 1
 #: put them in the document's default namespace, whatever that was).
 _TOOL_NAMESPACES: dict[str, str | None] = {"1": None, "2": PETRIFLOW_NAMESPACE}
-_ATTRIBUTES = ("role", "element", "logical", "colour")
+_ATTRIBUTES = ("role", "element", "logical", "colour", "arg")
 _NATURAL = re.compile(r"[0-9]+", re.ASCII)
 #: The largest token count or arc weight read: the explorer counts tokens in signed 64-bit
 #: integers, and a larger number would wrap, not be refused, deep inside a search.
@@ -408,6 +409,11 @@ class _Reader:
                                      f"{record.tag} with that id", record, ref)
                 values = [record.attrib.get(a) for a in _ATTRIBUTES]
                 node_name = self.required(record, "name")
+                role, element, logical, _, arg = values
+                if arg is None and role is not None and element is not None \
+                        and (logical or node_name).startswith(f"{element}/"):
+                    # written before places and transitions carried ``arg``
+                    values[-1] = arg_of(logical or node_name, element)
                 if record.tag == "place":
                     places[index[ref]] = Place(node_name, *values)
                 else:

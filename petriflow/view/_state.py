@@ -440,11 +440,11 @@ a, a.out->b.x, b
     for p in sorted(kept):
         place = net.places[p]
         builder.place(place.name, tokens=net.initial[p], role=place.role, element=place.element,
-                      logical=place.logical, colour=place.colour)
+                      logical=place.logical, colour=place.colour, arg=place.arg)
     for t in own_t:
         tr = net.transitions[t]
         builder.transition(tr.name, role=tr.role, element=tr.element, logical=tr.logical,
-                           colour=tr.colour)
+                           colour=tr.colour, arg=tr.arg)
         for p, w in net.pre[t]:
             builder.arc(net.places[p].name, tr.name, w)
         for p, w in net.post[t]:

@@ -88,6 +88,24 @@ def test_fsm_terms_carry_their_argument() -> None:
     assert ignore.node == "ctl" and ignore.arg is not None and ":" in ignore.arg
 
 
+def test_places_and_transitions_carry_their_argument_as_data() -> None:
+    net = compile_graph(_graph(), colours=True)
+    items = (*net.places, *net.transitions)
+    # the bracketed argument of every compiled name, and nothing else
+    for item in items:
+        logical = item.logical or item.name
+        if "[" in logical:
+            assert item.arg is not None and logical.endswith(f"[{item.arg}]"), item
+        else:
+            assert item.arg is None, item
+    slot_fire = net.transitions[net.transition_id("k.hear/fire[k.said->k.hear][E]")]
+    assert slot_fire.arg == "k.said->k.hear" and slot_fire.colour == "E"
+    # describe reads the data, not the name: a transition whose bracket says otherwise
+    b = NetBuilder("hand")
+    b.transition("u.s/fire[whatever]", role="fire", element="u.s", arg="a.x->u.s")
+    assert describe(b.build(), 0).connection == "a.x->u.s"
+
+
 def test_connection_ends() -> None:
     assert connection_ends("a.x->b.y") == (("a", "x"), ("b", "y"))
     assert connection_ends("*in->v:k.x") == (("*in", "in"), ("v:k", "x"))

@@ -379,6 +379,18 @@ def test_a_namespace_aware_scan_sees_only_the_real_places_and_transitions() -> N
     assert [e.get("ref") for e in root.iter(f"{tool}place")] == ["p", "q"]
 
 
+def test_data_written_before_arg_gets_it_from_the_name() -> None:
+    tool = petriflow2('<place ref="p" name="k/state[s]" role="final" element="k"/>'
+                      '<transition ref="t" name="k.s/fire[a.x->k.s]" role="fire" '
+                      'element="k.s"/>')
+    net = parse_pnml(with_tool(LOOP, tool))
+    assert net.places[0].arg == "s" and net.transitions[0].arg == "a.x->k.s"
+    # a name not of the compiler's form is left alone
+    odd = parse_pnml(with_tool(LOOP, petriflow2('<place ref="p" name="p[1]" role="x" '
+                                                'element="k"/>')))
+    assert odd.places[0].arg is None
+
+
 def test_version_1_petriflow_data_is_still_read() -> None:
     # Earlier releases wrote the records in the PNML namespace, under version "1".
     tool = petriflow('<net name="old"/><place ref="p" name="c/buf" role="buffer"/>'

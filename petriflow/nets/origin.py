@@ -1,8 +1,12 @@
-"""Compiled transitions in graph terms: which node, port, handler run and connection.
+"""What a compiled net's transitions are in graph terms: node, port, handler run, connection.
 
-The compiler names every transition ``element/role[arg]`` (SEMANTICS.md section 1, and the
-additions listed in :mod:`petriflow.compile`); this module is the one place that reads
-those names back, so that the runtime and the trace explainer work with :class:`Term`\\ s.
+The compiler (:func:`petriflow.compile.compile_graph`) gives every place and transition
+its origin as data (SEMANTICS.md section 1): the graph ``element`` (a node ``k``, a
+connection ``src.port->dst.port``, an event or slot ``k.e``), the ``role`` and the
+bracketed ``arg`` of its name ``element/role[arg]``, and any ``colour``.  This module is
+the one place that reads that origin as a :class:`Term`, below both the compiler and the
+checker, so that the runtime, the trace explainer (:mod:`petriflow.check`) and the
+compiler's own callers share it; :mod:`petriflow.compile` exports the same names.
 """
 
 from __future__ import annotations
@@ -11,9 +15,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 from petriflow.errors import CompileError
-from petriflow.nets import Net, Transition
+from petriflow.nets._net import Net, Transition
 
-__all__ = ["Term", "connection_ends", "describe", "pipelined_connections"]
+__all__ = ["Term", "arg_of", "connection_ends", "describe", "pipelined_connections", "term_of"]
 
 #: roles whose bracketed argument is a connection id (slot and relay parts)
 _CONNECTION_ARG = ("fire", "done")
@@ -43,6 +47,23 @@ class Term:
     connection: str | None = None
     arg: str | None = None
     colour: str | None = None
+
+
+def arg_of(logical: str, element: str) -> str | None:
+    """The bracketed argument of a compiled logical name ``element/role[arg]``, or ``None``:
+    what the compiler keeps as a place's or transition's ``arg``.
+
+    >>> arg_of("lamp.toggle/fire[b.pressed->lamp.toggle]", "lamp.toggle")
+    'b.pressed->lamp.toggle'
+    >>> arg_of("cam/ti", "cam") is None, arg_of("k.e/fire[s[c]]", "k.e")
+    (True, 's[c]')
+    """
+    head = f"{element}/"
+    if not logical.startswith(head):
+        raise CompileError(f"{logical!r} is not named after its element {element!r}; "
+                           f"compiled names read 'element/role[arg]'")
+    _, bracket, arg = logical[len(head):].partition("[")
+    return arg[:-1] if bracket and arg.endswith("]") else None
 
 
 def connection_ends(connection: str) -> tuple[tuple[str, str], tuple[str, str]]:
@@ -103,35 +124,41 @@ def describe(net: Net, transition: int | str | Transition) -> Term:
         tr = net.transitions[transition]  # the runtime asks for every index: no checks
     else:
         tr = net.transitions[net.transition_id(transition)]
-    element, role = tr.element, tr.role
+    element, role, arg = tr.element, tr.role, tr.arg
     if element is None or role is None:
         raise CompileError(f"transition {tr.name!r} has no element and role; describe reads "
                            f"nets that compile_graph made")
-    logical = tr.logical or tr.name
     head = f"{element}/{role}"
-    if not logical.startswith(head):
+    if not (tr.logical or tr.name).startswith(head):
         raise CompileError(f"transition {tr.name!r} is not named {head!r}: not a net "
                            f"compile_graph made")
-    rest = logical[len(head):]
-    arg = rest[1:-1] if rest.startswith("[") and rest.endswith("]") else None
+    return term_of(tr.name, element, role, arg, tr.colour)
+
+
+def term_of(name: str, element: str, role: str, arg: str | None = None,
+            colour: str | None = None) -> Term:
+    """The :class:`Term` of a transition ``name`` whose origin is ``element``, ``role``,
+    ``arg`` and ``colour`` (what :func:`describe` returns, without looking it up).
+
+    >>> term_of("k.e/fire[s[a.x->k.s]]", "k.e", "fire", "s[a.x->k.s]").connection
+    'a.x->k.s'
+    """
     if "->" in element:
-        return Term(tr.name, "connection", role, connection=element, colour=tr.colour)
+        return Term(name, "connection", role, connection=element, colour=colour)
     owner, dot, port = element.rpartition(".")
     if not dot:
         handler = "process" if role in ("ti", "to") else None
-        return Term(tr.name, "node", role, node=element, handler=handler, arg=arg,
-                    colour=tr.colour)
+        return Term(name, "node", role, node=element, handler=handler, arg=arg, colour=colour)
     if role == "none":
-        return Term(tr.name, "group", role, node=owner, port=port, handler=arg,
-                    colour=tr.colour)
+        return Term(name, "group", role, node=owner, port=port, handler=arg, colour=colour)
     if arg is not None and role in _CONNECTION_ARG and "->" in arg and "[" not in arg:
-        return Term(tr.name, "port", role, node=owner, port=port, handler=f"{port}[{arg}]",
-                    connection=arg, colour=tr.colour)
+        return Term(name, "port", role, node=owner, port=port, handler=f"{port}[{arg}]",
+                    connection=arg, colour=colour)
     connection = None
     if arg is not None and "[" in arg:
         connection = arg[arg.index("[") + 1:-1]
-    return Term(tr.name, "port", role, node=owner, port=port, handler=arg,
-                connection=connection, colour=tr.colour)
+    return Term(name, "port", role, node=owner, port=port, handler=arg,
+                connection=connection, colour=colour)
 
 
 def pipelined_connections(net: Net) -> frozenset[str]:
