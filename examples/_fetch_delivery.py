@@ -4,11 +4,14 @@ the data flow around the control (``fetch_delivery_sdf.py``, ``fetch_delivery_af
 The robot (omnidirectional, 0.3 m radius) starts at ``"start"`` of
 :func:`petriflow.sim.robot_day_arena`.  The operators hand out one cube, labelled 1, at
 ``"filling_1"``; its delivery station ``"delivery_1"`` is not on the robot's map at the
-start, so the robot has to find it.  The mission is over when the operator at the
-delivery station has taken the cube out of the hopper (:class:`Watch`).
+start, so the robot has to find it.  The operators are part of the simulated world
+(:meth:`petriflow.sim.Simulation.add_operators`); the mission is over when the operator at
+the delivery station has taken the cube out of the hopper (:class:`Watch`, the referee,
+who looks at the world).
 
 Both mission graphs start from :func:`mission`: the odometry source (10 Hz), the
-velocity actuator and the watch; each file adds the behaviours of
+velocity actuator, the robot's view of the stations (read on each odometry message) and
+its requests to them, and the watch; each file adds the behaviours of
 :mod:`petriflow.nodes.fetch_nodes` and its control (an FSM, or activity).
 
 :func:`control_graph` builds the *control sub-graph*: each behaviour replaced by its
@@ -29,15 +32,21 @@ from petriflow.geometry import Pose
 from petriflow.graph import Event, Graph, Input, Node, NodeHandle, slot
 from petriflow.messages import RobotState
 from petriflow.nodes.fetch_nodes import (
-    CubeOperators,
     DeliverCube,
     Explore,
     FetchCube,
     FindDelivery,
     GoSignal,
 )
-from petriflow.robots import OdometrySource, SimLink, VelocityCommand, bind
-from petriflow.sim import OmniRobot, Simulation, robot_day_arena
+from petriflow.robots import (
+    OdometrySource,
+    SimLink,
+    StationReader,
+    StationSignal,
+    VelocityCommand,
+    bind,
+)
+from petriflow.sim import CubeOperators, OmniRobot, Simulation, robot_day_arena
 
 #: Simulated seconds the mission may take (it needs about 42 s).
 MISSION_TIME = 120.0
@@ -53,20 +62,21 @@ BEHAVIOURS: dict[str, type[Node]] = {
 
 
 class Watch(Node):
-    """Reports where the robot is every 5 s and ends the mission at the first delivery."""
+    """Reports where the robot is every 5 s and ends the mission at the first delivery:
+    the referee, who sees the world's operators (``link``'s), not the robot's view."""
 
     state = Input(RobotState)
     link: SimLink | None = None
-    operators: CubeOperators | None = None
 
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)
         self._next = 0.0
 
     def process(self, state: RobotState) -> None:
-        link, ops = type(self).link, type(self).operators
-        if link is None or ops is None:
+        link = type(self).link
+        if link is None:
             raise AssertionError("Watch is bound to no link")
+        ops = link.sim.operators("robot")
         if state.time >= self._next:
             self._next += 5.0
             link.report(f"robot at ({state.pose.x:5.2f}, {state.pose.y:5.2f}), "
@@ -84,23 +94,28 @@ def sign(pose: Pose, standoff: float = 0.6) -> Pose:
 
 
 def mission(name: str, level: str, *, echo: Any = None,
-            ) -> tuple[Graph, SimLink, CubeOperators, NodeHandle, NodeHandle]:
-    """A fresh simulation and the data flow every mission graph has: the odometry
-    source, the velocity actuator and the watch; ``(graph, link, operators, odometry,
-    actuator)``."""
+            ) -> tuple[Graph, SimLink, NodeHandle, NodeHandle, NodeHandle, NodeHandle]:
+    """A fresh simulation with its operators, and the data flow every mission graph has:
+    the odometry source, the velocity actuator, the stations' view (a reader ticked by the
+    odometry), the stations' request sink and the watch; ``(graph, link, odometry,
+    actuator, view, request)``."""
     arena = robot_day_arena()
     sim = Simulation(arena, seed=3)
     sim.add_robot("robot", OmniRobot(pose=arena.location("start"), max_speed=1.0))
+    sim.add_operators("robot", CubeOperators(
+        sign(arena.location("filling_1")),
+        {n: sign(arena.location(f"delivery_{n}")) for n in range(1, 5)},
+        cubes=[1], known=(2, 3)))
     link = SimLink(sim, dt=0.05, echo=echo)
-    ops = CubeOperators(sign(arena.location("filling_1")),
-                        {n: sign(arena.location(f"delivery_{n}")) for n in range(1, 5)},
-                        cubes=[1], known=(2, 3))
     g = Graph(name, level=level)  # type: ignore[arg-type]
     odom = g.add(bind(OdometrySource, link, "robot", rate=10.0), "odom")
     drive = g.add(bind(VelocityCommand, link, "robot"), "drive")
-    watch = type("Watch", (Watch,), {"link": link, "operators": ops, "__module__": __name__})
+    view = g.add(bind(StationReader, link, "robot"), "stations")
+    g.connect(odom.state, view.tick)
+    request = g.add(bind(StationSignal, link, "robot"), "signal")
+    watch = type("Watch", (Watch,), {"link": link, "__module__": __name__})
     g.connect(odom.state, g.add(watch, "watch").state)
-    return g, link, ops, odom, drive
+    return g, link, odom, drive, view, request
 
 
 def stand_in(node_type: type[Node], level: str) -> type[Node]:

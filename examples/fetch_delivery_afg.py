@@ -4,7 +4,9 @@ The SICK Robot Day 2014 robot (chapter 4) fetches a labelled cube at a filling s
 :func:`petriflow.sim.robot_day_arena` and delivers it to the station of its label.  One
 source, the odometry (``odom``, 10 Hz), clocks the behaviours of
 :mod:`petriflow.nodes.fetch_nodes`; the one that holds the activity commands the robot
-(``motion`` -> ``drive``).  No FSM: the activity walks the nodes of figure 8.3,
+(``motion`` -> ``drive``) and, when it perceives the stations (``stations``, read on each
+odometry message), asks them (``asks`` -> ``signal``).  No FSM: the activity walks the
+nodes of figure 8.3,
 
 ``*init`` -> ``wait`` (Wait for Start: the go signal) -> ``explore`` (Explore: MoveRobot
 2 m diagonally) -> ``fetch`` (Fetch Cube) -> ``deliver`` (Deliver Cube) when the map
@@ -24,9 +26,10 @@ What is simplified, and why:
   detect); the retries after "no target found" and "error or timeout" cannot happen in
   the simulation and are left out.  Deliver Cube runs the same routine at the delivery
   station.
-* The sign mapping and map lookup of figure 8.2 are the operators' record of seen signs
-  (:class:`~petriflow.nodes.fetch_nodes.CubeOperators`); Fetch Cube's two exits
-  ``known``/``unknown`` are the lookup's two activity flows.
+* The sign mapping and map lookup of figure 8.2 are the simulated world's record of seen
+  signs (:class:`~petriflow.sim.CubeOperators`, reached through the ``stations`` view and
+  the ``signal`` requests); Fetch Cube's two exits ``known``/``unknown`` are the lookup's
+  two activity flows.
 * The perception nodes of figure 8.3 (cube, sign and target detection) are left out: the
   simulation tells the behaviours what they would detect.
 
@@ -79,16 +82,21 @@ def _control(g: Graph, nodes: dict[str, NodeHandle],
 
 def build(echo: Any = None) -> tuple[Graph, SimLink]:
     """A fresh simulation and the mission graph that drives the robot in it."""
-    g, link, ops, odom, drive = _fetch_delivery.mission("fetch_afg", "afg", echo=echo)
+    g, link, odom, drive, view, request = _fetch_delivery.mission("fetch_afg", "afg",
+                                                                 echo=echo)
     motion = g.add(first_of(len(BEHAVIOURS)), "motion")  # the active behaviour is in charge
     g.connect(motion.out, drive.command)
+    askers = [k for k, t in BEHAVIOURS.items() if "request" in {p.name for p in t.spec.outputs}]
+    asks = g.add(first_of(len(askers)), "asks")  # and asks the stations, if it does
+    g.connect(asks.out, request.request)
     nodes = {}
     for i, (k, node_type) in enumerate(BEHAVIOURS.items()):
-        params: dict[str, Any] = {"operators": ops} if any(
-            p.name == "operators" for p in node_type.spec.params) else {}
-        nodes[k] = g.add(node_type, k, **params)
+        nodes[k] = g.add(node_type, k)
         g.connect(odom.state, nodes[k].state)
         g.connect(nodes[k].command, motion[f"in{i}"])
+        if k in askers:
+            g.connect(view.view, nodes[k].view)
+            g.connect(nodes[k].request, asks[f"in{askers.index(k)}"])
     _control(g, nodes)
     return g, link
 

@@ -4,7 +4,8 @@ The SICK Robot Day 2014 robot fetches a labelled cube at a filling station of
 :func:`petriflow.sim.robot_day_arena` and delivers it to the station of its label.  One
 source, the odometry (``odom``, 10 Hz), clocks one node, ``behaviours``
 (:func:`~petriflow.nodes.fetch_nodes.behaviour_switch`), which runs the behaviour of the
-FSM's current state and commands the robot (``drive``): as in chapter 4, the states of
+FSM's current state and commands the robot (``drive``), reading the stations (``stations``,
+on each odometry message) and asking them (``signal``): as in chapter 4, the states of
 the FSM ``control`` of figure 4.9 beside the graph do the control.  Each state arms its
 behaviour on entry (an event into the slot of ``behaviours`` named after it) and waits
 for the behaviour's exits (events of ``behaviours``):
@@ -89,10 +90,13 @@ def _control(g: Graph, arm: dict[str, PortRef], exits: dict[str, PortRef]) -> No
 
 def build(echo: Any = None) -> tuple[Graph, SimLink]:
     """A fresh simulation and the mission graph with its FSM."""
-    g, link, ops, odom, drive = _fetch_delivery.mission("fetch_sdf", "sdf+", echo=echo)
-    switch = g.add(behaviour_switch(**BEHAVIOURS), "behaviours", operators=ops)
+    g, link, odom, drive, view, request = _fetch_delivery.mission("fetch_sdf", "sdf+",
+                                                                 echo=echo)
+    switch = g.add(behaviour_switch(**BEHAVIOURS), "behaviours")
     g.connect(odom.state, switch.state)
+    g.connect(view.view, switch.view)
     g.connect(switch.command, drive.command)
+    g.connect(switch.request, request.request)
     _control(g, {b: switch[b] for b in BEHAVIOURS},
              {e: switch[e] for _, _, e, _ in TRANSITIONS})
     return g, link

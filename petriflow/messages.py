@@ -1,4 +1,5 @@
-"""The sensor messages that robot graphs pass: what a sensor reads and what odometry says.
+"""The sensor messages that robot graphs pass: what a sensor reads and what odometry says,
+what a robot perceives of the stations' operators and what it asks of them.
 
 They sit below :mod:`petriflow.sim` (which produces them) and :mod:`petriflow.nodes`
 (whose perception nodes consume them), so that a node written against them runs the same
@@ -15,7 +16,7 @@ from numpy.typing import NDArray
 
 from petriflow.geometry import Pose
 
-__all__ = ["DepthFrame", "LaserScan", "RobotState"]
+__all__ = ["DepthFrame", "LaserScan", "RobotState", "StationRequest", "StationView"]
 
 FloatArray = NDArray[np.float64]
 
@@ -51,3 +52,41 @@ class LaserScan:
     ranges: FloatArray
     angles: FloatArray
     pose: Pose
+
+
+@dataclass(frozen=True, slots=True)
+class StationView:
+    """What a robot perceives of the cube stations at simulation ``time``: the label of
+    the cube in its ``hopper`` (``None`` when empty), the pose of the ``filling`` station's
+    sign and the delivery ``signs`` on its map, ``(label, pose)`` by label.
+
+    Examples
+    --------
+    >>> view = StationView(0.0, 1, Pose(0, 0, 0), ((1, Pose(5, 0, 0)),))
+    >>> view.sign(1), view.sign(2), view.sign(None)
+    (Pose(x=5.0, y=0.0, theta=0.0), None, None)
+    """
+
+    time: float
+    hopper: int | None
+    filling: Pose
+    signs: tuple[tuple[int, Pose], ...]
+
+    def sign(self, label: int | None) -> Pose | None:
+        """The pose of delivery sign ``label`` if it is on the map, else ``None``."""
+        return next((pose for n, pose in self.signs if n == label), None)
+
+
+@dataclass(frozen=True, slots=True)
+class StationRequest:
+    """What a robot asks of the stations: ``signal`` (its lamp is on: an operator near it
+    should serve it) and ``look`` (map the delivery signs in sight).
+
+    Examples
+    --------
+    >>> StationRequest(signal=True)
+    StationRequest(signal=True, look=False)
+    """
+
+    signal: bool = False
+    look: bool = False

@@ -182,7 +182,7 @@ def test_the_mission_graphs_are_trace_equivalent_and_not_branching_bisimilar() -
     assert same.holds, same.details
     reduction = same.details["reduction"]
     assert reduction["a"]["method"] == "tau-confluence"  # type: ignore[index]
-    assert reduction["a"]["places"] == 155 and reduction["a"]["transitions"] == 134  # type: ignore[index]
+    assert reduction["a"]["places"] == 189 and reduction["a"]["transitions"] == 159  # type: ignore[index]
     assert same.stats.states < 50_000
     other = check_equivalent(sdf_graph, afg_graph, mapping, equivalence="branching")
     assert other.violated and other.details["trace"] == ("go", "timeout")

@@ -17,22 +17,27 @@ graph, where the FSM's states command the robot (chapter 4), :func:`behaviour_sw
 runs them inside one node: the FSM's state arms its behaviour through a slot on entry and
 waits for the node's exits.
 
-The human operators of the competition are :class:`CubeOperators`: they put a cube into
-the hopper of a robot that signals at a filling station, and take it out at a delivery
-station when the label matches; the stations' signs are discovered when the robot comes
-near them (the sign detection and mapping of section 4.3, reduced to a range test).
+The human operators of the competition, who put a cube into the hopper of a robot that
+signals at a filling station and take it out at a delivery station when the label
+matches, are part of the simulated world (:class:`petriflow.sim.CubeOperators`), not of
+the graph.  The station behaviours (:class:`FetchCube`, :class:`FindDelivery`,
+:class:`DeliverCube`) reach them through ports only: they read a
+:class:`~petriflow.messages.StationView` on ``view`` (the hopper, the signs on the map)
+beside the odometry, and send a :class:`~petriflow.messages.StationRequest` on
+``request`` (signal, or look for signs).  A request travels over a connection, so what
+came of it shows in the next view: a behaviour notices that it was served, or that a
+sign is found, one odometry message later than the operators acted.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 from petriflow.errors import GraphError
 from petriflow.geometry import Pose
 from petriflow.graph import Event, Input, Node, Output, Param, slot
-from petriflow.messages import RobotState
+from petriflow.messages import RobotState, StationRequest, StationView
 from petriflow.nodes.following import (
     STOP,
     MoveParams,
@@ -44,9 +49,7 @@ from petriflow.nodes.following import (
 )
 
 __all__ = [
-    "CubeOperators",
     "DeliverCube",
-    "Delivery",
     "Explore",
     "FetchCube",
     "FindDelivery",
@@ -55,81 +58,12 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, slots=True)
-class Delivery:
-    """A cube taken out of the hopper: its ``label``, where the robot stood (``pose``) and
-    when (``time``, simulated seconds)."""
+#: The request of a robot waiting at a station, and of one looking for signs.
+SIGNAL, LOOK = StationRequest(signal=True), StationRequest(look=True)
 
-    label: int
-    pose: Pose
-    time: float
-
-
-class CubeOperators:
-    """The operators at the stations, and what the robot has seen of the arena.
-
-    ``filling`` is the pose of the filling station's sign, ``delivery`` the signs of the
-    delivery stations by label (a sign's pose is on the wall, its angle the normal away
-    from the wall).  ``cubes`` are the labels of the cubes handed out, in order.  A robot
-    that signals (:meth:`signal`) within ``reach`` metres of a sign is served after
-    ``service`` seconds; a sign becomes known (:meth:`look`) within ``sight`` metres.
-
-    Examples
-    --------
-    >>> ops = CubeOperators(Pose(0, 0, 0), {1: Pose(5, 0, math.pi)}, cubes=[1])
-    >>> ops.signal(Pose(0.3, 0, math.pi), 0.0), ops.signal(Pose(0.3, 0, math.pi), 3.0)
-    (False, True)
-    >>> ops.hopper, ops.look(Pose(3.0, 0, 0)), ops.known
-    (1, [1], {1})
-    """
-
-    def __init__(self, filling: Pose, delivery: dict[int, Pose], *, cubes: list[int],
-                 known: tuple[int, ...] = (), reach: float = 0.5, sight: float = 2.5,
-                 service: float = 2.0) -> None:
-        unknown = [n for n in (*cubes, *known) if n not in delivery]
-        if unknown:
-            raise GraphError(f"CubeOperators: label {unknown[0]!r} has no delivery station; "
-                             f"the stations are: {', '.join(map(str, delivery))}",
-                             rule="param")
-        self.filling = filling
-        self.delivery = dict(delivery)
-        self.cubes = list(cubes)
-        self.known = set(known)
-        self.reach, self.sight, self.service = reach, sight, service
-        self.hopper: int | None = None
-        self.delivered: list[Delivery] = []
-        self._since: float | None = None
-
-    def __repr__(self) -> str:
-        return (f"CubeOperators(hopper={self.hopper!r}, known={sorted(self.known)!r}, "
-                f"delivered={len(self.delivered)})")
-
-    def _near(self, pose: Pose, sign: Pose) -> bool:
-        return math.hypot(pose.x - sign.x, pose.y - sign.y) <= self.reach
-
-    def signal(self, pose: Pose, time: float) -> bool:
-        """The robot at ``pose`` signals at ``time``; whether an operator served it (put
-        a cube in at the filling station, or took the cube out at its delivery station)."""
-        if self._since is None:
-            self._since = time
-        if time - self._since < self.service:
-            return False
-        self._since = None
-        if self.hopper is None and self.cubes and self._near(pose, self.filling):
-            self.hopper = self.cubes.pop(0)
-            return True
-        if self.hopper is not None and self._near(pose, self.delivery[self.hopper]):
-            self.delivered.append(Delivery(self.hopper, pose, time))
-            self.hopper = None
-            return True
-        return False
-
-    def look(self, pose: Pose) -> list[int]:
-        """The delivery signs newly seen from ``pose``."""
-        seen = [n for n, sign in self.delivery.items() if n not in self.known
-                and math.hypot(pose.x - sign.x, pose.y - sign.y) <= self.sight]
-        self.known.update(seen)
-        return seen
+#: One step of a behaviour: its command, its request to the stations (or ``None``), and
+#: when it is done the event to trigger with its message (else ``None, None``).
+Step = tuple[Twist, StationRequest | None, str | None, Any]
 
 
 class _Behaviour(Node):
@@ -152,28 +86,43 @@ class _Behaviour(Node):
     def _begin(self, message: Any) -> None:
         """Prepare a run (the message that armed the behaviour)."""
 
-    def _step(self, state: RobotState) -> tuple[Twist, str | None, Any]:
-        """One step: the command and, when done, the event to trigger with its message."""
+    def _step(self, state: RobotState, view: StationView | None) -> Step:
+        """One step on odometry ``state`` (and the ``view`` of the stations, for the
+        behaviours that perceive them)."""
         raise AssertionError(f"{type(self).__name__} defines no step")
 
-    def process(self, state: RobotState) -> Twist | None:
-        """The behaviour's command (``⊥`` while not armed)."""
+    def _run(self, state: RobotState, view: StationView | None,
+             ) -> tuple[Twist | None, StationRequest | None]:
+        """The step while armed (``⊥`` for both outputs otherwise); its exit, if any."""
         if not self._armed:
-            return None
-        command, event, message = self._step(state)
+            return None, None
+        command, request, event, message = self._step(state, view)
         if event is not None:
             self._armed = False
             self.trigger(event, message)
-        return command
+        return command, request
+
+    def process(self, state: RobotState) -> Twist | None:
+        """The behaviour's command (``⊥`` while not armed)."""
+        return self._run(state, None)[0]
 
 
-def _operators(node: Node) -> CubeOperators:
-    ops = node.params["operators"]
-    if not isinstance(ops, CubeOperators):
-        raise GraphError(f"node type {node.spec.name!r}: parameter 'operators' must be "
-                         f"CubeOperators, got {ops!r}", node=node.spec.name, port="operators",
-                         rule="param")
-    return ops
+class _Perceiving(_Behaviour):
+    """A behaviour that perceives the stations (``view``) and asks them (``request``)."""
+
+    view = Input(StationView)
+    request = Output(StationRequest, emits="maybe")
+
+    def process(self, state: RobotState,  # type: ignore[override]
+                view: StationView) -> tuple[Twist | None, StationRequest | None]:
+        """The behaviour's command and request (``⊥`` while not armed)."""
+        return self._run(state, view)
+
+
+def _view(node: Node, view: StationView | None) -> StationView:
+    if not isinstance(view, StationView):
+        raise AssertionError(f"{type(node).__name__} stepped without a view of the stations")
+    return view
 
 
 class GoSignal(_Behaviour):
@@ -189,8 +138,9 @@ class GoSignal(_Behaviour):
     after = Param(1.0)
     go = Event(float, triggered_by="process")
 
-    def _step(self, state: RobotState) -> tuple[Twist, str | None, Any]:
-        return STOP, ("go" if state.time >= self.params["after"] else None), state.time
+    def _step(self, state: RobotState, view: StationView | None) -> Step:
+        done = state.time >= self.params["after"]
+        return STOP, None, ("go" if done else None), state.time
 
 
 class Explore(_Behaviour):
@@ -210,54 +160,62 @@ class Explore(_Behaviour):
     def _begin(self, message: Any) -> None:
         self._from: Pose | None = None
 
-    def _step(self, state: RobotState) -> tuple[Twist, str | None, Any]:
+    def _step(self, state: RobotState, view: StationView | None) -> Step:
         if self._from is None:
             self._from = state.pose
         step = move_robot(self.params["move"], self._from, state.pose)
-        return step.command, ("done" if step.done else None), (state.pose.x, state.pose.y)
+        return (step.command, None, ("done" if step.done else None),
+                (state.pose.x, state.pose.y))
 
 
-class _Station(_Behaviour):
+class _Station(_Perceiving):
     """The station routine of figure 4.10: go to the sign (``travel``), drive to the wall
-    (``dock``), signal and wait for the operator, back up (``travel`` again)."""
+    (``dock``), signal and wait for the operator (at most ``patience`` seconds), back up
+    (``travel`` again)."""
 
-    operators = Param(None)
     travel = Param(PositionParams(standoff=0.7, max_speed=0.8, tolerance=0.05,
                                   angle_tolerance=0.05))
     dock = Param(PositionParams(standoff=0.35, max_speed=0.2, tolerance=0.02))
+    patience = Param(6.0)
 
     def _begin(self, message: Any) -> None:
         self._phase = "go"
-        self._served = False
         self._signalled = 0.0
 
-    def _sign(self) -> Pose:
+    def _sign(self, view: StationView) -> Pose:
         raise AssertionError(f"{type(self).__name__} has no sign")
 
-    def _finish(self, state: RobotState, served: bool) -> tuple[str | None, Any]:
+    def _served(self, view: StationView) -> bool:
+        raise AssertionError(f"{type(self).__name__} has no service")
+
+    def _finish(self, view: StationView) -> tuple[str | None, Any]:
         raise AssertionError(f"{type(self).__name__} has no end")
 
-    def _step(self, state: RobotState) -> tuple[Twist, str | None, Any]:
-        p, sign = self.params, self._sign()
+    def _step(self, state: RobotState, view: StationView | None) -> Step:
+        p, view = self.params, _view(self, view)
+        sign = self._sign(view)
         if self._phase == "signal":
-            self._served = _operators(self).signal(state.pose, state.time)
-            if self._served or state.time - self._signalled > 3 * _operators(self).service:
+            if self._served(view):
                 self._phase = "back"
-            return STOP, None, None
+                return STOP, None, None, None
+            # keep signalling; give up (and retry) after ``patience`` seconds
+            if state.time - self._signalled > p["patience"]:
+                self._phase = "back"
+            return STOP, SIGNAL, None, None
         step = position_to_target(p["dock" if self._phase == "dock" else "travel"],
                                   state.pose, sign)
         if not step.done:
-            return step.command, None, None
+            return step.command, None, None, None
         if self._phase == "go":
             self._phase = "dock"
         elif self._phase == "dock":
             self._phase, self._signalled = "signal", state.time
         else:
-            event, message = self._finish(state, self._served)
+            event, message = self._finish(view)
             if event is None:
                 self._phase = "go"  # the routine failed: retry from the start
-            return STOP, event, message
-        return STOP, None, None
+            return STOP, None, event, message
+        return STOP, None, None, None
 
 
 class FetchCube(_Station):
@@ -272,26 +230,30 @@ class FetchCube(_Station):
     --------
     >>> [e.name for e in FetchCube.spec.events]
     ['known', 'unknown']
+    >>> [p.name for p in FetchCube.spec.inputs[:2]], FetchCube.spec.outputs[:2]
+    (['state', 'view'], (Output(Twist, emits='maybe'), Output(StationRequest, emits='maybe')))
     """
 
     known = Event(tuple, triggered_by="process", group="lookup")
     unknown = Event(int, triggered_by="process", group="lookup")
 
-    def _sign(self) -> Pose:
-        return _operators(self).filling
+    def _sign(self, view: StationView) -> Pose:
+        return view.filling
 
-    def _finish(self, state: RobotState, served: bool) -> tuple[str | None, Any]:
-        ops = _operators(self)
-        if ops.hopper is None:
+    def _served(self, view: StationView) -> bool:
+        return view.hopper is not None
+
+    def _finish(self, view: StationView) -> tuple[str | None, Any]:
+        if view.hopper is None:
             return None, None
-        if ops.hopper in ops.known:
-            return "known", (ops.hopper, ops.delivery[ops.hopper])
-        return "unknown", ops.hopper
+        sign = view.sign(view.hopper)
+        return ("unknown", view.hopper) if sign is None else ("known", (view.hopper, sign))
 
 
 class DeliverCube(_Station):
     """"Deliver cube" of figure 4.9: the station routine of :class:`FetchCube` at the
-    delivery station of the cube in the hopper; ``delivered`` once the operator took it.
+    delivery station of the cube in the hopper; ``delivered`` (its label) once the
+    operator took it out.
 
     Examples
     --------
@@ -303,24 +265,30 @@ class DeliverCube(_Station):
 
     def _begin(self, message: Any) -> None:
         super()._begin(message)
-        # the station is the hopper's, not the message's: an FSM's entry carries no data
-        ops = _operators(self)
-        if ops.hopper is None:
-            raise AssertionError(f"node {self.node_id!r}: delivering without a cube")
-        self._station = ops.delivery[ops.hopper]
+        # the station is the hopper's, not the message's: an FSM's entry carries no data;
+        # the hopper shows in the first view the run sees
+        self._label: int | None = None
 
-    def _sign(self) -> Pose:
-        return self._station
+    def _sign(self, view: StationView) -> Pose:
+        if self._label is None:
+            self._label = view.hopper
+        sign = view.sign(self._label)
+        if sign is None:
+            raise AssertionError(f"node {self.node_id!r}: delivering cube {self._label!r} "
+                                 f"to a station not on the map")
+        return sign
 
-    def _finish(self, state: RobotState, served: bool) -> tuple[str | None, Any]:
-        ops = _operators(self)
-        return ("delivered", ops.delivered[-1].label) if served else (None, None)
+    def _served(self, view: StationView) -> bool:
+        return view.hopper is None
+
+    def _finish(self, view: StationView) -> tuple[str | None, Any]:
+        return ("delivered", self._label) if self._served(view) else (None, None)
 
 
-class FindDelivery(_Behaviour):
+class FindDelivery(_Perceiving):
     """"Find delivery for N" of figure 4.9: drive counter-clockwise around the arena's
-    centre on a circle of ``radius`` at ``speed`` until the station of the cube in the
-    hopper is seen; ``found`` (N, the pose of its sign).
+    centre on a circle of ``radius`` at ``speed``, looking for signs, until the station of
+    the cube in the hopper is on the map; ``found`` (N, the pose of its sign).
 
     Examples
     --------
@@ -328,17 +296,16 @@ class FindDelivery(_Behaviour):
     4.3
     """
 
-    operators = Param(None)
     radius = Param(4.3)
     speed = Param(0.8)
     gain = Param(1.0)
     found = Event(tuple, triggered_by="process")
 
-    def _step(self, state: RobotState) -> tuple[Twist, str | None, Any]:
-        ops, p, pose = _operators(self), self.params, state.pose
-        ops.look(pose)
-        if ops.hopper in ops.known:
-            return STOP, "found", (ops.hopper, ops.delivery[ops.hopper])
+    def _step(self, state: RobotState, view: StationView | None) -> Step:
+        p, pose, view = self.params, state.pose, _view(self, view)
+        sign = view.sign(view.hopper)
+        if sign is not None:
+            return STOP, None, "found", (view.hopper, sign)
         r, bearing = math.hypot(pose.x, pose.y), math.atan2(pose.y, pose.x)
         # tangential (counter-clockwise) plus a radial correction towards the circle
         vr = max(-p["speed"], min(p["speed"], p["gain"] * (p["radius"] - r)))
@@ -347,7 +314,7 @@ class FindDelivery(_Behaviour):
         wy = vr * math.sin(bearing) + vt * math.cos(bearing)
         c, s = math.cos(pose.theta), math.sin(pose.theta)
         heading = wrap_angle(bearing + math.pi / 2 - pose.theta)
-        return Twist(c * wx + s * wy, -s * wx + c * wy, heading), None, None
+        return Twist(c * wx + s * wy, -s * wx + c * wy, heading), LOOK, None, None
 
 
 def behaviour_switch(**behaviours: type[Node]) -> type[Node]:
@@ -356,14 +323,17 @@ def behaviour_switch(**behaviours: type[Node]) -> type[Node]:
 
     A slot per behaviour (named by the keyword) arms it and disarms the others; the node's
     events are the behaviours' exits, one group (one exit per run).  The behaviours are
-    the types of this module, run inside the node (their ``operators`` parameter is the
-    node's).
+    the types of this module, run inside the node with its parameters' defaults.  When one
+    of them perceives the stations, the node has their ports too: the input ``view`` and
+    the output ``request`` (``⊥`` while a behaviour that asks nothing runs).
 
     Examples
     --------
     >>> Control = behaviour_switch(wait=GoSignal, explore=Explore)
     >>> [s.name for s in Control.spec.slots], [e.name for e in Control.spec.events]
     (['wait', 'explore'], ['go', 'done'])
+    >>> [p.name for p in behaviour_switch(wait=GoSignal, find=FindDelivery).spec.inputs]
+    ['state', 'view']
     """
     if not behaviours or not all(isinstance(t, type) and issubclass(t, _Behaviour)
                                  for t in behaviours.values()):
@@ -376,24 +346,29 @@ def behaviour_switch(**behaviours: type[Node]) -> type[Node]:
                 raise GraphError(f"behaviour_switch: exit {e.name!r} of {t.__name__} names "
                                  f"another exit or a behaviour; rename one", rule="param")
             exits[e.name] = Event(e.type, triggered_by="process", group="exit")
+    perceives = any(issubclass(t, _Perceiving) for t in behaviours.values())
 
     def __init__(self: Any, **params: Any) -> None:
         Node.__init__(self, **params)
-        self._behaviours = {
-            k: t(**({"operators": params["operators"]} if "operators" in params
-                    and any(p.name == "operators" for p in t.spec.params) else {}))
-            for k, t in behaviours.items()}
+        self._behaviours = {k: t() for k, t in behaviours.items()}
 
-    def process(self: Any, state: RobotState) -> Twist | None:
+    def run(self: Any, state: RobotState, view: StationView | None,
+            ) -> tuple[Twist | None, StationRequest | None]:
         for b in self._behaviours.values():
             if b._armed:
-                command: Twist
-                command, event, message = b._step(state)
+                command, request, event, message = b._step(state, view)
                 if event is not None:
                     b._armed = False
                     self.trigger(event, message)
-                return command
-        return None
+                return command, request
+        return None, None
+
+    def process_seeing(self: Any, state: RobotState, view: StationView,
+                       ) -> tuple[Twist | None, StationRequest | None]:
+        return run(self, state, view)
+
+    def process_blind(self: Any, state: RobotState) -> Twist | None:
+        return run(self, state, None)[0]
 
     def arm(name: str) -> Any:
         def handler(self: Any, message: Any) -> None:
@@ -406,8 +381,9 @@ def behaviour_switch(**behaviours: type[Node]) -> type[Node]:
 
     ns: dict[str, Any] = {k: arm(k) for k in behaviours}
     ns.update(exits)
-    ns.update(operators=Param(None), state=Input(RobotState),
-              command=Output(Twist, emits="maybe"), __init__=__init__, process=process,
-              __module__=__name__,
-              __doc__=f"Runs the armed one of: {', '.join(behaviours)}.")
+    ns.update(state=Input(RobotState), command=Output(Twist, emits="maybe"),
+              __init__=__init__, process=process_seeing if perceives else process_blind,
+              __module__=__name__, __doc__=f"Runs the armed one of: {', '.join(behaviours)}.")
+    if perceives:
+        ns.update(view=Input(StationView), request=Output(StationRequest, emits="maybe"))
     return type("BehaviourSwitch", (Node,), ns)

@@ -9,7 +9,10 @@ runtime's clock): :class:`OdometrySource` (pose, velocity, lift), :class:`LaserS
 :class:`DepthSource`; :class:`LaserReader` and :class:`DepthReader` read on the ticks of
 another stream instead, so that a robot's graph has one source.  Sinks
 (:class:`VelocityCommand`, :class:`LiftCommand`) take their command on an optional
-synchronous input and ignore ``⊥`` (no controller in charge); several controllers of one
+synchronous input and ignore ``⊥`` (no controller in charge).  The station operators of
+the simulated world (:class:`~petriflow.sim.CubeOperators`) are reached the same way:
+:class:`StationReader` publishes what the robot perceives of them on the ticks of another
+stream, :class:`StationSignal` hands them the robot's requests.  Several controllers of one
 actuator meet in a :func:`~petriflow.nodes.generic.first_of` node.  (Output -> slot
 connections into one actuator would work too, but every one of them is an asynchronous
 path that interleaves with all the others in the model: the state space grows by a
@@ -28,7 +31,7 @@ import numpy.typing as npt
 from petriflow.errors import GraphError
 from petriflow.geometry import Pose
 from petriflow.graph import Input, Node, Output
-from petriflow.messages import DepthFrame, LaserScan, RobotState
+from petriflow.messages import DepthFrame, LaserScan, RobotState, StationRequest, StationView
 from petriflow.nodes.following import Twist
 from petriflow.sim import Simulation
 
@@ -40,6 +43,8 @@ __all__ = [
     "LiftCommand",
     "OdometrySource",
     "SimLink",
+    "StationReader",
+    "StationSignal",
     "VelocityCommand",
     "bind",
     "occupancy_grid",
@@ -171,6 +176,8 @@ class _SimNode(Node):
     sim_link: ClassVar[SimLink | None] = None
     robot_name: ClassVar[str] = ""
     sensor_name: ClassVar[str] = ""
+    #: whether the node talks to the robot's station operators (checked by :func:`bind`)
+    needs_operators: ClassVar[bool] = False
 
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)
@@ -218,6 +225,8 @@ def bind(node_type: type[N], link: SimLink, robot: str, *, sensor: str | None = 
         raise GraphError(f"bind({node_type.__name__}, ...): the link must be a SimLink, got "
                          f"{link!r}", node=node_type.__name__, rule="param")
     link.sim.robot(robot)
+    if node_type.needs_operators:
+        link.sim.operators(robot)
     ns: dict[str, Any] = {"sim_link": link, "robot_name": robot, "__doc__": node_type.__doc__,
                           "__module__": node_type.__module__}
     if sensor is not None:
@@ -378,6 +387,58 @@ class LiftCommand(_SimNode):
         """Move the lift at ``speed``."""
         if speed is not None:
             self._synced().lift_speed = float(speed)
+
+
+class StationReader(_SimNode):
+    """What the robot perceives of the station operators of the simulation
+    (:meth:`~petriflow.sim.Simulation.add_operators`), once per message on ``tick``: a
+    :class:`~petriflow.messages.StationView` (the hopper, the filling station's sign, the
+    delivery signs on the robot's map).
+
+    Examples
+    --------
+    >>> StationReader.spec.inputs[0].name, StationReader.spec.outputs
+    ('tick', (Output(StationView),))
+    """
+
+    needs_operators = True
+    tick = Input(Any)
+    view = Output(StationView)
+
+    def process(self, tick: Any) -> StationView:
+        """The stations as the robot perceives them now."""
+        link = self._synced()
+        ops = link.sim.operators(self.robot_name)
+        return StationView(link.sim.time, ops.hopper, ops.filling, ops.signs())
+
+
+class StationSignal(_SimNode):
+    """The robot's requests to the station operators: a
+    :class:`~petriflow.messages.StationRequest` on ``request`` signals them (they serve a
+    robot near a station after their service time) and looks for signs from where the
+    robot is now; ``⊥`` asks nothing.  What came of it shows on the next
+    :class:`StationReader` message.
+
+    Examples
+    --------
+    >>> StationSignal.spec.inputs
+    (Input(StationRequest, optional=True),)
+    """
+
+    needs_operators = True
+    request = Input(StationRequest, optional=True)
+
+    def process(self, request: StationRequest | None = None) -> None:
+        """Hand ``request`` to the operators."""
+        if request is None:
+            return
+        link = self._synced()
+        ops = link.sim.operators(self.robot_name)
+        pose = link.sim.robot(self.robot_name).pose
+        if request.signal:
+            ops.signal(pose, link.sim.time)
+        if request.look:
+            ops.look(pose)
 
 
 def run_mission(runtime: Any, link: SimLink, *, duration: float, chunk: float = 0.5) -> bool:

@@ -11,6 +11,7 @@ import numpy as np
 
 from petriflow.errors import SimError
 from petriflow.sim._geometry import INTEGRAL, FloatArray, Pose, check_positive
+from petriflow.sim._operators import CubeOperators
 from petriflow.sim._world import Cylinder, World
 
 __all__ = ["Reading", "Robot", "Sensor", "Simulation"]
@@ -119,6 +120,7 @@ class Simulation:
         self._sensors: dict[str, dict[str, _Mounted]] = {}
         self._trajectories: dict[str, _Track] = {}
         self._collisions: list[tuple[float, str]] = []
+        self._operators: dict[str, CubeOperators] = {}
 
     def __repr__(self) -> str:
         return f"<Simulation t={self._time:g} robots={list(self._robots)}>"
@@ -223,6 +225,40 @@ class Simulation:
     def robot(self, name: str) -> Robot:
         """The robot ``name`` as it is now."""
         return self._robot(name)
+
+    def add_operators(self, robot: str, operators: CubeOperators) -> None:
+        """Put the station ``operators`` that serve ``robot`` into the world.
+
+        Examples
+        --------
+        >>> from petriflow.sim import CubeOperators, OmniRobot, World
+        >>> sim = Simulation(World())
+        >>> sim.add_robot("r", OmniRobot())
+        >>> sim.add_operators("r", CubeOperators(Pose(), {1: Pose(5, 0, 0)}, cubes=[1]))
+        >>> sim.operators("r").hopper is None
+        True
+        >>> sim.operators("s")
+        Traceback (most recent call last):
+        ...
+        petriflow.errors.SimError: the simulation has no robot 's'; its robots are: r
+        """
+        self._robot(robot)
+        if not isinstance(operators, CubeOperators):
+            raise SimError(f"robot {robot!r}: operators must be CubeOperators, got "
+                           f"{operators!r}", element=robot)
+        if robot in self._operators:
+            raise SimError(f"robot {robot!r} has operators already", element=robot)
+        self._operators[robot] = operators
+
+    def operators(self, robot: str) -> CubeOperators:
+        """The station operators that serve ``robot`` (:meth:`add_operators`)."""
+        self._robot(robot)
+        if robot not in self._operators:
+            served = ", ".join(self._operators) or "none"
+            raise SimError(f"robot {robot!r} has no station operators in the simulation "
+                           f"(add them with Simulation.add_operators); the robots served "
+                           f"are: {served}", element=robot)
+        return self._operators[robot]
 
     def sensor_pose(self, robot: str, sensor: str) -> Pose:
         """Where ``robot``'s ``sensor`` is now, in the world frame."""

@@ -16,7 +16,6 @@ from petriflow.cli import main
 from petriflow.compile import compile_graph
 from petriflow.equiv import check_equivalent, load_mapping
 from petriflow.graph import GraphFile, load_graph_file
-from petriflow.nodes.fetch_nodes import CubeOperators
 from petriflow.robots import run_mission
 from petriflow.runtime import Runtime, SimClock
 
@@ -63,8 +62,7 @@ def test_the_robot_delivers_the_cube_at_its_station(path: Path) -> None:
     graph, link = ns["build"]()
     with Runtime(graph, clock=SimClock()) as rt:
         assert run_mission(rt, link, duration=ns["MISSION_TIME"])
-    ops = type(rt.node("watch")).operators
-    assert isinstance(ops, CubeOperators)
+    ops = link.sim.operators("robot")  # the world's, reached by the robot through ports
     assert not rt.incidents and not link.sim.collisions
     (delivery,) = ops.delivered
     station = link.sim.world.location(f"delivery_{delivery.label}")

@@ -12,7 +12,7 @@ from petriflow.check import Verdict, check_deadlock
 from petriflow.compile import compile_graph
 from petriflow.errors import GraphError, SimError
 from petriflow.graph import Graph, Input, Node, Output
-from petriflow.messages import LaserScan, RobotState
+from petriflow.messages import LaserScan, RobotState, StationRequest, StationView
 from petriflow.nodes.following import Twist
 from petriflow.nodes.generic import StaticValue, first_of
 from petriflow.robots import (
@@ -22,13 +22,24 @@ from petriflow.robots import (
     LiftCommand,
     OdometrySource,
     SimLink,
+    StationReader,
+    StationSignal,
     VelocityCommand,
     bind,
     occupancy_grid,
     run_mission,
 )
 from petriflow.runtime import Runtime, SimClock
-from petriflow.sim import DepthCamera, LaserScanner, OmniRobot, Pose, Simulation, Wall, World
+from petriflow.sim import (
+    CubeOperators,
+    DepthCamera,
+    LaserScanner,
+    OmniRobot,
+    Pose,
+    Simulation,
+    Wall,
+    World,
+)
 
 
 def _link() -> SimLink:
@@ -95,6 +106,56 @@ def test_actuators_drive_the_robot_and_the_lift() -> None:
     assert link.sim.robot("r").pose.x == pytest.approx(1.0, abs=0.06)
     assert link.lift == pytest.approx(0.02, abs=1e-3)
     assert rt._live["keep"].obj.seen[-1].lift == pytest.approx(link.lift, abs=2e-3)
+
+
+class Asker(Node):
+    """Signals on every view until the view shows a cube; looks once it has one."""
+
+    view = Input(StationView)
+    request = Output(StationRequest)
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.seen: list[StationView] = []
+
+    def process(self, view: StationView) -> StationRequest:
+        self.seen.append(view)
+        return StationRequest(signal=view.hopper is None, look=view.hopper is not None)
+
+
+def test_the_operators_serve_a_robot_only_through_the_station_ports() -> None:
+    link = _link()
+    ops = CubeOperators(Pose(-0.3, 0.0, 0.0), {1: Pose(2.0, 0.0, math.pi),
+                                              2: Pose(0.0, 9.0, 0.0)},
+                        cubes=[1], known=(2,), service=0.95)
+    link.sim.add_operators("r", ops)
+    g = Graph("stations")
+    odom = g.add(bind(OdometrySource, link, "r", rate=10.0), "odom")
+    view = g.add(bind(StationReader, link, "r"), "view")
+    ask = g.add(Asker, "ask")
+    signal = g.add(bind(StationSignal, link, "r"), "signal")
+    g.connect(odom.state, view.tick)
+    g.connect(view.view, ask.view)
+    g.connect(ask.request, signal.request)
+    assert check_deadlock(compile_graph(g, colours=True)).verdict is Verdict.HOLDS
+    rt = Runtime(g, clock=SimClock())
+    rt.run(duration=1.55)
+    seen = rt._live["ask"].obj.seen
+    assert all(v.filling == ops.filling for v in seen)
+    # served at 1.0 s (the first signal after the service time); the view shows it one
+    # message later, when the robot stopped signalling and looked
+    assert [(round(v.time, 2), v.hopper) for v in seen[9:13]] == [
+        (0.9, None), (1.0, None), (1.1, 1), (1.2, 1)]
+    assert ops.hopper == 1 and ops.known == {1, 2}  # the look at 1.1 s saw sign 1
+    assert seen[11].signs == ((2, Pose(0.0, 9.0, 0.0)),)
+    assert seen[12].signs == ((1, Pose(2.0, 0.0, math.pi)), (2, Pose(0.0, 9.0, 0.0)))
+
+
+@pytest.mark.parametrize("node_type", [StationReader, StationSignal])
+def test_the_station_nodes_bind_only_to_a_robot_with_operators(node_type: type) -> None:
+    with pytest.raises(SimError, match="robot 'r' has no station operators in the "
+                                       "simulation"):
+        bind(node_type, _link(), "r")
 
 
 def test_binding_refuses_what_the_simulation_does_not_have() -> None:
