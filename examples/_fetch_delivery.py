@@ -11,8 +11,9 @@ who looks at the world).
 
 Both mission graphs start from :func:`mission`: the odometry source (10 Hz), the
 velocity actuator, the robot's view of the stations (read on each odometry message) and
-its requests to them, and the watch; each file adds the behaviours of
-:mod:`petriflow.nodes.fetch_nodes` and its control (an FSM, or activity).
+the watch; each file adds the behaviours of :mod:`petriflow.nodes.fetch_nodes`, the sinks
+of their requests to the stations (:func:`station_signal`) and its control (an FSM, or
+activity).
 
 :func:`control_graph` builds the *control sub-graph*: each behaviour replaced by its
 :func:`stand_in` (its slot and its exits, no data flow), wired by the same function that
@@ -94,11 +95,11 @@ def sign(pose: Pose, standoff: float = 0.6) -> Pose:
 
 
 def mission(name: str, level: str, *, echo: Any = None,
-            ) -> tuple[Graph, SimLink, NodeHandle, NodeHandle, NodeHandle, NodeHandle]:
+            ) -> tuple[Graph, SimLink, NodeHandle, NodeHandle, NodeHandle]:
     """A fresh simulation with its operators, and the data flow every mission graph has:
-    the odometry source, the velocity actuator, the stations' view (a reader ticked by the
-    odometry), the stations' request sink and the watch; ``(graph, link, odometry,
-    actuator, view, request)``."""
+    the odometry source, the velocity actuator, the robot's view of the stations (a
+    reader ticked by the odometry) and the watch; ``(graph, link, odometry, actuator,
+    view)``.  The requests to the stations go to the sinks of :func:`station_signal`."""
     arena = robot_day_arena()
     sim = Simulation(arena, seed=3)
     sim.add_robot("robot", OmniRobot(pose=arena.location("start"), max_speed=1.0))
@@ -112,10 +113,14 @@ def mission(name: str, level: str, *, echo: Any = None,
     drive = g.add(bind(VelocityCommand, link, "robot"), "drive")
     view = g.add(bind(StationReader, link, "robot"), "stations")
     g.connect(odom.state, view.tick)
-    request = g.add(bind(StationSignal, link, "robot"), "signal")
     watch = type("Watch", (Watch,), {"link": link, "__module__": __name__})
     g.connect(odom.state, g.add(watch, "watch").state)
-    return g, link, odom, drive, view, request
+    return g, link, odom, drive, view
+
+
+def station_signal(g: Graph, link: SimLink, node_id: str) -> NodeHandle:
+    """A sink in ``g`` for the robot's requests to the stations (signal, look)."""
+    return g.add(bind(StationSignal, link, "robot"), node_id)
 
 
 def stand_in(node_type: type[Node], level: str) -> type[Node]:

@@ -5,8 +5,8 @@ The SICK Robot Day 2014 robot (chapter 4) fetches a labelled cube at a filling s
 source, the odometry (``odom``, 10 Hz), clocks the behaviours of
 :mod:`petriflow.nodes.fetch_nodes`; the one that holds the activity commands the robot
 (``motion`` -> ``drive``) and, when it perceives the stations (``stations``, read on each
-odometry message), asks them (``asks`` -> ``signal``).  No FSM: the activity walks the
-nodes of figure 8.3,
+odometry message), asks them (``signal_fetch``, ``signal_find``, ``signal_deliver``).  No
+FSM: the activity walks the nodes of figure 8.3,
 
 ``*init`` -> ``wait`` (Wait for Start: the go signal) -> ``explore`` (Explore: MoveRobot
 2 m diagonally) -> ``fetch`` (Fetch Cube) -> ``deliver`` (Deliver Cube) when the map
@@ -28,7 +28,7 @@ What is simplified, and why:
   station.
 * The sign mapping and map lookup of figure 8.2 are the simulated world's record of seen
   signs (:class:`~petriflow.sim.CubeOperators`, reached through the ``stations`` view and
-  the ``signal`` requests); Fetch Cube's two exits ``known``/``unknown`` are the lookup's
+  the ``signal_*`` requests); Fetch Cube's two exits ``known``/``unknown`` are the lookup's
   two activity flows.
 * The perception nodes of figure 8.3 (cube, sign and target detection) are left out: the
   simulation tells the behaviours what they would detect.
@@ -36,7 +36,8 @@ What is simplified, and why:
 The mission ends when the cube has been taken out at its delivery station (``watch``).
 ``petriflow check examples/fetch_delivery_afg.py`` proves both graphs of the file
 deadlock-free and 1-safe in a few seconds (the state equation and place invariants; the
-stubborn-set search agrees over the 11,670 markings it explores of the mission graph);
+stubborn-set search run alone, ``--no-structural --no-symbolic``, agrees over the 6,923
+markings it explores of the mission graph);
 ``python examples/fetch_delivery_afg.py --plot run.png`` runs the mission and draws the
 trajectory. ``control`` is the control sub-graph that ``petriflow equiv`` compares with
 the SDF+ version (``examples/fetch_delivery.toml``): the activity's connections of
@@ -82,21 +83,20 @@ def _control(g: Graph, nodes: dict[str, NodeHandle],
 
 def build(echo: Any = None) -> tuple[Graph, SimLink]:
     """A fresh simulation and the mission graph that drives the robot in it."""
-    g, link, odom, drive, view, request = _fetch_delivery.mission("fetch_afg", "afg",
-                                                                 echo=echo)
+    g, link, odom, drive, view = _fetch_delivery.mission("fetch_afg", "afg", echo=echo)
     motion = g.add(first_of(len(BEHAVIOURS)), "motion")  # the active behaviour is in charge
     g.connect(motion.out, drive.command)
-    askers = [k for k, t in BEHAVIOURS.items() if "request" in {p.name for p in t.spec.outputs}]
-    asks = g.add(first_of(len(askers)), "asks")  # and asks the stations, if it does
-    g.connect(asks.out, request.request)
     nodes = {}
     for i, (k, node_type) in enumerate(BEHAVIOURS.items()):
         nodes[k] = g.add(node_type, k)
         g.connect(odom.state, nodes[k].state)
         g.connect(nodes[k].command, motion[f"in{i}"])
-        if k in askers:
+        if "view" in {p.name for p in node_type.spec.inputs}:
+            # a sink per behaviour that asks: a merge of the three would join concurrent
+            # outputs, and its interleavings multiply the explored state space by seven
             g.connect(view.view, nodes[k].view)
-            g.connect(nodes[k].request, asks[f"in{askers.index(k)}"])
+            g.connect(nodes[k].request,
+                      _fetch_delivery.station_signal(g, link, f"signal_{k}").request)
     _control(g, nodes)
     return g, link
 

@@ -31,7 +31,8 @@ What is simplified, and why:
 The mission ends when the cube has been taken out at its delivery station (``watch``).
 ``petriflow check examples/fetch_delivery_sdf.py`` proves both graphs of the file
 deadlock-free and 1-safe in a few seconds (the state equation and place invariants; the
-stubborn-set search agrees over the 21,480 markings it explores of the mission graph);
+stubborn-set search run alone, ``--no-structural --no-symbolic``, agrees over the 5,950
+markings it explores of the mission graph);
 ``python examples/fetch_delivery_sdf.py --plot run.png`` runs the mission and draws the
 trajectory. ``control`` is the control sub-graph that ``petriflow equiv`` compares with
 the AFG version (``examples/fetch_delivery.toml``): the FSM over a stand-in per
@@ -90,8 +91,8 @@ def _control(g: Graph, arm: dict[str, PortRef], exits: dict[str, PortRef]) -> No
 
 def build(echo: Any = None) -> tuple[Graph, SimLink]:
     """A fresh simulation and the mission graph with its FSM."""
-    g, link, odom, drive, view, request = _fetch_delivery.mission("fetch_sdf", "sdf+",
-                                                                 echo=echo)
+    g, link, odom, drive, view = _fetch_delivery.mission("fetch_sdf", "sdf+", echo=echo)
+    request = _fetch_delivery.station_signal(g, link, "signal")
     switch = g.add(behaviour_switch(**BEHAVIOURS), "behaviours")
     g.connect(odom.state, switch.state)
     g.connect(view.view, switch.view)
