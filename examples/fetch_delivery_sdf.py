@@ -4,7 +4,8 @@ The SICK Robot Day 2014 robot fetches a labelled cube at a filling station of
 :func:`petriflow.sim.robot_day_arena` and delivers it to the station of its label.  One
 source, the odometry (``odom``, 10 Hz), clocks one node, ``behaviours``
 (:func:`~petriflow.nodes.fetch_nodes.behaviour_switch`), which runs the behaviour of the
-FSM's current state and commands the robot (``drive``): as in chapter 4, the states of
+FSM's current state and commands the robot (``drive``), reading the stations (``stations``,
+on each odometry message) and asking them (``signal``): as in chapter 4, the states of
 the FSM ``control`` of figure 4.9 beside the graph do the control.  Each state arms its
 behaviour on entry (an event into the slot of ``behaviours`` named after it) and waits
 for the behaviour's exits (events of ``behaviours``):
@@ -30,7 +31,8 @@ What is simplified, and why:
 The mission ends when the cube has been taken out at its delivery station (``watch``).
 ``petriflow check examples/fetch_delivery_sdf.py`` proves both graphs of the file
 deadlock-free and 1-safe in a few seconds (the state equation and place invariants; the
-stubborn-set search agrees over the 21,480 markings it explores of the mission graph);
+stubborn-set search run alone, ``--no-structural --no-symbolic``, agrees over the 5,950
+markings it explores of the mission graph);
 ``python examples/fetch_delivery_sdf.py --plot run.png`` runs the mission and draws the
 trajectory. ``control`` is the control sub-graph that ``petriflow equiv`` compares with
 the AFG version (``examples/fetch_delivery.toml``): the FSM over a stand-in per
@@ -89,10 +91,13 @@ def _control(g: Graph, arm: dict[str, PortRef], exits: dict[str, PortRef]) -> No
 
 def build(echo: Any = None) -> tuple[Graph, SimLink]:
     """A fresh simulation and the mission graph with its FSM."""
-    g, link, ops, odom, drive = _fetch_delivery.mission("fetch_sdf", "sdf+", echo=echo)
-    switch = g.add(behaviour_switch(**BEHAVIOURS), "behaviours", operators=ops)
+    g, link, odom, drive, view = _fetch_delivery.mission("fetch_sdf", "sdf+", echo=echo)
+    request = _fetch_delivery.station_signal(g, link, "signal")
+    switch = g.add(behaviour_switch(**BEHAVIOURS), "behaviours")
     g.connect(odom.state, switch.state)
+    g.connect(view.view, switch.view)
     g.connect(switch.command, drive.command)
+    g.connect(switch.request, request.request)
     _control(g, {b: switch[b] for b in BEHAVIOURS},
              {e: switch[e] for _, _, e, _ in TRANSITIONS})
     return g, link
