@@ -23,7 +23,8 @@ from petriflow.runtime._plan import PlanNode
 from petriflow.runtime._report import HandlerTally
 
 if TYPE_CHECKING:
-    from petriflow.runtime._runtime import Runtime
+    from petriflow.runtime._calls import NodeCalls
+    from petriflow.runtime._jobs import Jobs
 
 __all__ = ["DEADLINE_FLOOR", "DEADLINE_PERIODS", "INLINE_BELOW", "MEASURED_RUNS",
            "SETTLE_GRACE", "Context", "Iteration", "Job", "Live", "Watchdog", "Worker"]
@@ -126,7 +127,7 @@ class Context:
 
     __slots__ = ("_runtime", "node_id")
 
-    def __init__(self, runtime: Runtime, node_id: str) -> None:
+    def __init__(self, runtime: NodeCalls, node_id: str) -> None:
         self._runtime = runtime
         self.node_id = node_id
 
@@ -147,7 +148,7 @@ class Context:
 class Worker(threading.Thread):
     """One thread group: runs the handlers of its nodes one at a time, in order."""
 
-    def __init__(self, name: str, runtime: Runtime) -> None:
+    def __init__(self, name: str, runtime: Jobs) -> None:
         super().__init__(name=f"petriflow-{name}", daemon=True)
         self.jobs: deque[Job | None] = deque()
         self.ready = threading.Semaphore(0)
@@ -175,7 +176,7 @@ class Watchdog(threading.Thread):
     """Looks every ``interval`` seconds for handlers past their node's deadline while a run
     goes on (on its own thread, so that a handler that never returns is reported too)."""
 
-    def __init__(self, runtime: Runtime, interval: float) -> None:
+    def __init__(self, runtime: Jobs, interval: float) -> None:
         super().__init__(name="petriflow-watchdog", daemon=True)
         self.runtime, self.interval = runtime, interval
         self.halt = threading.Event()
