@@ -1,4 +1,4 @@
-"""Tests of petriflow/equiv.py beyond FSM equivalence (tests/check/test_fsm_equivalence.py):
+"""Tests of petriflow/equiv/ beyond FSM equivalence (tests/check/test_fsm_equivalence.py):
 observations, model against model, mapping files."""
 
 from __future__ import annotations

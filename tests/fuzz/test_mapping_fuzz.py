@@ -1,4 +1,4 @@
-"""Broken mapping files of ``petriflow equiv`` are refused in one line (petriflow/equiv.py)."""
+"""Broken mapping files of ``petriflow equiv`` are refused in one line (petriflow/equiv/)."""
 
 from __future__ import annotations
 
