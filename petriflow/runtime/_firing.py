@@ -27,8 +27,7 @@ class Firing(Jobs):
         """Work out the fused steps (again after a hook was added: a tap)."""
         hooks, kinds = self._hooks, self._plan.kinds
         free = [k == FREE and h is None for k, h in zip(kinds, hooks, strict=True)]
-        self._steps_of = fused_steps(
-            self.net, free, [h is None for h in hooks], self._moves)
+        self._steps_of = fused_steps(self.net, free, [h is None for h in hooks], self._moves)
 
     def _loop(self, limit: int, until: float | None,
               ) -> tuple[int, Literal["steps", "duration", "dead", "stopped", "error"]]:
