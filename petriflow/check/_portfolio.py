@@ -91,7 +91,7 @@ _PROBE_STATES = 4096
 #: Python, slower by the marking than the full search, so it gets less: a space it does
 #: not see at once goes to the full probe).  Without stubborn sets (a 1-safety check,
 #: ``por=False``) it gets ``_PROBE_STATES`` markings and ``_PROBE`` seconds.
-_DFS_PROBE_STATES = 64
+_DFS_PROBE_STATES = 16
 _DFS_PROBE = 0.001
 #: The markings the reduced search's probe stores (it is slower by the marking).
 _REDUCED_PROBE_STATES = 1024
