@@ -43,8 +43,10 @@ __all__ = ["DepthFirst"]
 _ENTRY_BYTES = 72
 #: Seeds of stubborn sets tried per marking (those with the fewest dependents).
 _SEEDS = 3
-#: Firings between two looks at the clock.
+#: Firings between two looks at the clock; fewer while a probe's few markings are settled
+#: (along stubborn sets a marking can cost 100 us: 64 firings would overrun a 1 ms probe).
 _CHECK_EVERY = 64
+_CHECK_SETTLING = 4
 
 MarkingPredicate = Callable[[Marking], bool]
 GOALS = ("deadlock", "bound", "predicate")
@@ -233,7 +235,8 @@ class DepthFirst:
         visited, path, via, todo, enabled = (self._visited, self._path, self._via,
                                              self._todo, self._enabled)
         max_states, max_memory = self.max_states, self.max_memory
-        budget_check = _CHECK_EVERY
+        every = _CHECK_EVERY if settle is None else _CHECK_SETTLING
+        budget_check = every
         while todo:
             mask = todo[-1]
             if not mask:
@@ -264,7 +267,7 @@ class DepthFirst:
                 return
             budget_check -= 1
             if budget_check <= 0:
-                budget_check = _CHECK_EVERY
+                budget_check = every
                 if max_states is not None and self.states >= max_states:
                     self.reason = f"max_states={max_states} reached"
                     return

@@ -78,8 +78,9 @@ IntArray = np.ndarray
 #: (see _Portfolio.structural_proof).
 _SMALL = 200
 #: Seconds of the full-search probe (and at most this share of a timeout, as for each
-#: probe).
-_PROBE = 0.01
+#: probe): a space of about 10,000 markings is settled in it, and it is under 1% of any
+#: check whose main search runs for 2 s or more.
+_PROBE = 0.02
 _PROBE_SHARE = 0.02
 #: The full-search probe runs to this many states whatever the clock says (a space this
 #: small is settled in milliseconds, so the answer and the method that gave it do not
@@ -91,8 +92,8 @@ _PROBE_STATES = 4096
 #: Python, slower by the marking than the full search, so it gets less: a space it does
 #: not see at once goes to the full probe).  Without stubborn sets (a 1-safety check,
 #: ``por=False``) it gets ``_PROBE_STATES`` markings and ``_PROBE`` seconds.
-_DFS_PROBE_STATES = 16
-_DFS_PROBE = 0.001
+_DFS_PROBE_STATES = 32
+_DFS_PROBE = 0.002
 #: The markings the reduced search's probe stores (it is slower by the marking).
 _REDUCED_PROBE_STATES = 1024
 _PROBE_LONGEST = 0.5
