@@ -234,12 +234,22 @@ def branching_bisimilar(left: LTS, right: LTS) -> Result:
     cut = _incomplete(prop, left, right, started, method)
     if cut is not None:
         return cut
+    names, sccs, _, partition = _branching(left, right)
+    block = np.asarray(partition.block, dtype=np.int64)[sccs]
+    return _bisimulation_answer(prop, left, right, partition, block, names, started, method)
+
+
+def _branching(left: LTS, right: LTS) -> tuple[tuple[str, ...], np.ndarray,
+                                               tuple[np.ndarray, np.ndarray, np.ndarray],
+                                               _bisim.Partition]:
+    """Both LTSs as one, their tau-cycles divided out and refined to branching
+    bisimilarity: the label names, each state's tau-SCC, the quotient's arcs (source,
+    label, target by SCC) and the partition of the SCCs."""
     names, n, src, lab, dst = _union(left, right)
     sccs = _bisim.tau_sccs(n, src, lab, dst)
     m, _, s, lb, d = _bisim.quotient(sccs, 0, src, lab, dst)
     partition = _bisim.refine(m, s, lb, d, branching=True, n_labels=len(names))
-    block = np.asarray(partition.block, dtype=np.int64)[sccs]
-    return _bisimulation_answer(prop, left, right, partition, block, names, started, method)
+    return names, sccs, (s, lb, d), partition
 
 
 def _bisimulation_answer(
@@ -284,12 +294,9 @@ def weakly_bisimilar(left: LTS, right: LTS) -> Result:
     cut = _incomplete(prop, left, right, started, method)
     if cut is not None:
         return cut
-    names, n, src, lab, dst = _union(left, right)
-    sccs = _bisim.tau_sccs(n, src, lab, dst)
-    m, _, s, lb, d = _bisim.quotient(sccs, 0, src, lab, dst)
     # Branching bisimilar states are weakly bisimilar: dividing them out first keeps the
     # saturation (up to quadratic in the states) small.
-    branching = _bisim.refine(m, s, lb, d, branching=True, n_labels=len(names))
+    names, sccs, (s, lb, d), branching = _branching(left, right)
     groups = np.asarray(branching.block, dtype=np.int64)
     k, _, s, lb, d = _bisim.quotient(groups, 0, s, lb, d)
     s, lb, d = _bisim.saturate(k, s, lb, d)

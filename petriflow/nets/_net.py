@@ -168,6 +168,19 @@ def _unknown(kind: str, name: object, known: Sequence[str]) -> NetError:
     return NetError(f"the net has no {kind} {name!r}{hint}", element=str(name))
 
 
+def _lookup(kind: str, ref: object, names: Mapping[str, int]) -> int:
+    """The index of the ``kind`` (place or transition) named or numbered ``ref``."""
+    if isinstance(ref, str):
+        try:
+            return names[ref]
+        except KeyError:
+            raise _unknown(kind, ref, list(names)) from None
+    index = _index(ref, len(names))
+    if index is not None:
+        return index
+    raise NetError(f"{kind} {ref!r} is neither a name nor an index in 0..{len(names) - 1}")
+
+
 class Net:
     """A frozen place/transition net with read arcs and arc weights.
 
@@ -438,33 +451,12 @@ class Net:
 
     def place_id(self, ref: PlaceRef) -> int:
         """The index of a place given as a :class:`Place`, a name or an index."""
-        if isinstance(ref, Place):
-            ref = ref.name
-        if isinstance(ref, str):
-            try:
-                return self.place_index[ref]
-            except KeyError:
-                raise _unknown("place", ref, list(self.place_index)) from None
-        index = _index(ref, len(self.places))
-        if index is not None:
-            return index
-        raise NetError(f"place {ref!r} is neither a name nor an index in "
-                       f"0..{len(self.places) - 1}")
+        return _lookup("place", ref.name if isinstance(ref, Place) else ref, self.place_index)
 
     def transition_id(self, ref: TransitionRef) -> int:
         """The index of a transition given as a :class:`Transition`, a name or an index."""
-        if isinstance(ref, Transition):
-            ref = ref.name
-        if isinstance(ref, str):
-            try:
-                return self.transition_index[ref]
-            except KeyError:
-                raise _unknown("transition", ref, list(self.transition_index)) from None
-        index = _index(ref, len(self.transitions))
-        if index is not None:
-            return index
-        raise NetError(f"transition {ref!r} is neither a name nor an index in "
-                       f"0..{len(self.transitions) - 1}")
+        return _lookup("transition", ref.name if isinstance(ref, Transition) else ref,
+                       self.transition_index)
 
     def place(self, ref: PlaceRef) -> Place:
         """The :class:`Place` given by name or index."""
