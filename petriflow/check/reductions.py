@@ -605,11 +605,8 @@ def post_agglomerate(work: _Work, goal: str) -> _Work:
         live.drop_place(p)
         places.discard(p)
         fused += 1
-    if not fused:
-        return replace(work, one_token=frozenset(safe), no_proof=frozenset(gave_up))
-    return replace(work, trans=trans, places=frozenset(places), next_id=next_id,
-                   one_token=frozenset(safe), no_proof=frozenset(gave_up),
-                   rules=work.counted("post-agglomeration", fused))
+    return _agglomerated(work, "post-agglomeration", fused, safe, gave_up, trans, places,
+                         next_id, work.delayed)
 
 
 def pre_agglomerate(work: _Work, goal: str) -> _Work:
@@ -671,11 +668,20 @@ def pre_agglomerate(work: _Work, goal: str) -> _Work:
         live.drop_place(p)
         places.discard(p)
         fused += 1
+    return _agglomerated(work, "pre-agglomeration", fused, safe, gave_up, trans, places,
+                         next_id, tuple(delayed))
+
+
+def _agglomerated(work: _Work, rule: str, fused: int, safe: set[int], gave_up: set[int],
+                  trans: dict[int, _T], places: set[int], next_id: int,
+                  delayed: tuple[tuple[Arcs, tuple[int, ...]], ...]) -> _Work:
+    """``work`` after an agglomeration ``rule`` removed ``fused`` places (none: only the
+    one-token proofs it found, ``safe`` and ``gave_up``, are kept)."""
+    proved = replace(work, one_token=frozenset(safe), no_proof=frozenset(gave_up))
     if not fused:
-        return replace(work, one_token=frozenset(safe), no_proof=frozenset(gave_up))
-    return replace(work, trans=trans, places=frozenset(places), next_id=next_id,
-                   delayed=tuple(delayed), one_token=frozenset(safe),
-                   no_proof=frozenset(gave_up), rules=work.counted("pre-agglomeration", fused))
+        return proved
+    return replace(proved, trans=trans, places=frozenset(places), next_id=next_id,
+                   delayed=delayed, rules=work.counted(rule, fused))
 
 
 Rule = Callable[[_Work, str], _Work]

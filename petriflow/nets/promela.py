@@ -192,16 +192,26 @@ def _tool(name: str) -> str:
     return path
 
 
-def _run(command: list[str], workdir: Path, timeout: float | None, what: str) -> str:
+def _output(command: list[str], workdir: Path, timeout: float | None,
+            what: str) -> tuple[int, str]:
+    """The exit status and the output (stdout, then stderr) of ``command``."""
     try:
         done = subprocess.run(command, cwd=workdir, capture_output=True, text=True,
                               timeout=timeout, check=False)
     except subprocess.TimeoutExpired:
         raise ExportError(f"{what} did not finish within {timeout} s") from None
-    output = done.stdout + done.stderr
-    if done.returncode != 0 or "error:" in output.lower().replace("errors:", ""):
-        tail = "\n".join(output.strip().splitlines()[-5:])
-        raise ExportError(f"{what} failed (exit status {done.returncode}):\n{tail}")
+    return done.returncode, done.stdout + done.stderr
+
+
+def _failed(what: str, status: int, output: str) -> ExportError:
+    tail = "\n".join(output.strip().splitlines()[-5:])
+    return ExportError(f"{what} failed (exit status {status}):\n{tail}")
+
+
+def _run(command: list[str], workdir: Path, timeout: float | None, what: str) -> str:
+    status, output = _output(command, workdir, timeout, what)
+    if status != 0 or "error:" in output.lower().replace("errors:", ""):
+        raise _failed(what, status, output)
     return output
 
 
@@ -277,12 +287,7 @@ def _explore(
     depth = 100_000
     while True:
         command = ["./pan", "-n", "-c0", f"-m{depth}", f"-w{hash_bits}"]
-        try:
-            done = subprocess.run(command, cwd=workdir, capture_output=True, text=True,
-                                  timeout=timeout, check=False)
-        except subprocess.TimeoutExpired:
-            raise ExportError(f"pan did not finish within {timeout} s") from None
-        output = done.stdout + done.stderr
+        status, output = _output(command, workdir, timeout, "pan")
         if "max search depth too small" not in output:
             break
         if depth >= 10_000_000:
@@ -295,9 +300,8 @@ def _explore(
         kind, limit = _type(net, max_tokens)
         raise ExportError(f"place {place!r} of net {net.name!r} outgrows Promela's {kind} "
                           f"(at most {limit} tokens); pass a larger max_tokens")
-    if done.returncode != 0:
-        tail = "\n".join(output.strip().splitlines()[-5:])
-        raise ExportError(f"pan failed (exit status {done.returncode}):\n{tail}")
+    if status != 0:
+        raise _failed("pan", status, output)
     stored = _count(output, "states, stored")
     steps = _count(output, "transitions")
     # The report's header lists "invalid end states" among the checks; the finding is a line
