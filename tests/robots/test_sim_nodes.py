@@ -40,6 +40,7 @@ from petriflow.sim import (
     Wall,
     World,
 )
+from tests.common_nodes import Collect
 
 
 def _link() -> SimLink:
@@ -52,24 +53,13 @@ def _link() -> SimLink:
     return link
 
 
-class Keep(Node):
-    x = Input(object)
-
-    def __init__(self, **params: Any) -> None:
-        super().__init__(**params)
-        self.seen: list[Any] = []
-
-    def process(self, x: Any) -> None:
-        self.seen.append(x)
-
-
 def test_sources_read_the_simulation_at_their_rates_on_the_runtime_clock() -> None:
     link = _link()
     g = Graph("sense")
     odom = g.add(bind(OdometrySource, link, "r", rate=5.0), "odom")
     laser = g.add(bind(LaserSource, link, "r", sensor="laser", rate=2.0), "laser")
     cam = g.add(bind(DepthReader, link, "r", sensor="cam"), "cam")
-    a, b, c = g.add(Keep, "a"), g.add(Keep, "b"), g.add(Keep, "c")
+    a, b, c = g.add(Collect, "a"), g.add(Collect, "b"), g.add(Collect, "c")
     g.connect(odom.state, a.x)
     g.connect(odom.state, cam.tick)
     g.connect(cam.frame, c.x)
@@ -95,7 +85,7 @@ def test_actuators_drive_the_robot_and_the_lift() -> None:
     pick = g.add(first_of(1), "pick")
     drive = g.add(bind(VelocityCommand, link, "r"), "drive")
     lift = g.add(bind(LiftCommand, link, "r"), "lift")
-    keep = g.add(Keep, "keep")
+    keep = g.add(Collect, "keep")
     g.connect(odom.state, keep.x)
     g.connect(go.out, pick.in0)
     g.connect(pick.out, drive.command)
