@@ -142,9 +142,14 @@ class DepthFirst:
         self._start()
 
     @property
+    def decided(self) -> bool:
+        """Whether the search found a witness or visited everything."""
+        return self.trace is not None or self.complete
+
+    @property
     def done(self) -> bool:
-        """Whether the search has decided (found a witness or visited everything) or stopped."""
-        return self.trace is not None or self.complete or self.reason is not None
+        """Whether the search has decided or stopped (on a budget)."""
+        return self.decided or self.reason is not None
 
     @property
     def method(self) -> str:

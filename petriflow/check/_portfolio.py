@@ -622,13 +622,13 @@ def _deadlock_dfs(net: Net, terminal: Callable[[Marking], bool] | None, budget: 
 def depth_first_probe(net: Net, terminal: Callable[[Marking], bool] | None, budget: Budget,
                       methods: Methods) -> DepthFirst | None:
     """The depth-first probe on ``net`` itself, before a reduction is computed (a few
-    milliseconds, even on a large net): the search if it decided (a small reduced space,
-    a shallow deadlock), for :func:`check_deadlock_portfolio` to report, else ``None``."""
+    milliseconds, even on a large net), if ``methods`` allow the search: for
+    :func:`check_deadlock_portfolio` to report where it decided (a small reduced space, a
+    shallow deadlock), and to go on with where ``net`` is checked unreduced."""
     search_dfs = _deadlock_dfs(net, terminal, budget, methods)
-    if search_dfs is None:
-        return None
-    _dfs_probe(search_dfs, _Clock(budget.timeout))
-    return search_dfs if search_dfs.trace is not None or search_dfs.complete else None
+    if search_dfs is not None:
+        _dfs_probe(search_dfs, _Clock(budget.timeout))
+    return search_dfs
 
 
 def _dfs_probe(dfs: DepthFirst, clock: _Clock) -> None:
@@ -652,7 +652,8 @@ def check_deadlock_portfolio(
     probed: DepthFirst | None = None,
 ) -> Result:
     """Decide deadlock freedom with the ``methods`` allowed, under ``budget``; ``probed``
-    is a depth-first search of ``net`` that already ran (:func:`depth_first_probe`)."""
+    is a depth-first search of ``net`` that already ran (:func:`depth_first_probe`): it
+    goes on where it stopped."""
     por, structural = methods.por, methods.structural
     progress, on_found = methods.progress, methods.on_found
     clock = _Clock(budget.timeout)

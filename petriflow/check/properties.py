@@ -291,26 +291,32 @@ def check_deadlock(
             return bool(mask(row)[0])
 
     methods = Methods(por, dfs, structural, symbolic, progress, on_found)
+    started = time.monotonic()
     probed = None
     if _reduces(net, reduce):
         from petriflow.check._portfolio import depth_first_probe, reduced_deadlock
 
-        # By default a space the depth-first search sees at once needs no reduction.
-        started = time.monotonic()
+        # By default a space the depth-first search sees at once needs no reduction; where
+        # the reduction removes nothing, the unreduced check goes on with the probe.
         probed = None if reduce else depth_first_probe(net, is_terminal, budget, methods)
-        if probed is None:
+        if probed is None or not probed.decided:
             named = (() if terminal is None or callable(terminal) else
                      (terminal,) if isinstance(terminal, str) else tuple(terminal))
-            left = budget if budget.timeout is None else replace(
-                budget, timeout=max(1e-3, budget.timeout - (time.monotonic() - started)))
-            answer = reduced_deadlock(net, mask=mask, terminal=is_terminal, budget=left,
-                                      methods=methods, keep=named,
-                                      delay=not callable(terminal))
+            answer = reduced_deadlock(net, mask=mask, terminal=is_terminal,
+                                      budget=_rest(budget, started), methods=methods,
+                                      keep=named, delay=not callable(terminal))
             if answer is not None:
                 return in_whole_budget(answer, budget)
     return in_whole_budget(check_deadlock_portfolio(
-        net, mask=mask, terminal=is_terminal, budget=budget, methods=methods,
-        probed=probed), budget)
+        net, mask=mask, terminal=is_terminal, budget=_rest(budget, started),
+        methods=methods, probed=probed), budget)
+
+
+def _rest(budget: Budget, started: float) -> Budget:
+    """``budget`` less the time spent since ``started`` (``time.monotonic``)."""
+    if budget.timeout is None:
+        return budget
+    return replace(budget, timeout=max(1e-3, budget.timeout - (time.monotonic() - started)))
 
 
 def check_bounded(
