@@ -15,7 +15,7 @@ import heapq
 from typing import Literal
 
 from petriflow.runtime._jobs import Jobs
-from petriflow.runtime._plan import FREE, fused_steps
+from petriflow.runtime._plan import FREE, cleared, fused_steps
 
 __all__ = ["Firing"]
 
@@ -27,7 +27,12 @@ class Firing(Jobs):
         """Work out the fused steps (again after a hook was added: a tap)."""
         hooks, kinds = self._hooks, self._plan.kinds
         free = [k == FREE and h is None for k, h in zip(kinds, hooks, strict=True)]
-        self._steps_of = fused_steps(self.net, free, [h is None for h in hooks], self._moves)
+        heads = [h is None for h in hooks]
+        self._steps_of = fused_steps(self.net, free, heads, self._moves)
+        # a hook may read what its transition consumed: only a transition without one lets
+        # go of the messages it moved on at once
+        self._clears = [cleared(self.net, (t,), self._moves) if head else ()
+                        for t, head in enumerate(heads)]
 
     def _loop(self, limit: int, until: float | None,
               ) -> tuple[int, Literal["steps", "duration", "dead", "stopped", "error"]]:
@@ -35,7 +40,7 @@ class Firing(Jobs):
                                              self._pos, self._sched)
         pre, post, needers, moves, hooks, vals = (self._pre, self._post, self._needers,
                                                   self._moves, self._hooks, self._vals)
-        fused_of, forced = self._steps_of, self._forced
+        fused_of, forced, clears = self._steps_of, self._forced, self._clears
         fusing = self.fused
         rnd = self._rng.random
         record = self._firings.append if self.recording else None
@@ -98,6 +103,8 @@ class Firing(Jobs):
             if step is None:
                 for s, d in moves[t]:
                     vals[d] = vals[s]
+                for s in clears[t]:
+                    vals[s] = None
                 produced = post[t]
             else:
                 for p in step.inner:
@@ -106,6 +113,8 @@ class Firing(Jobs):
                         raise self._unsafe(p, marks[p] + 1, t)
                 for s, d in step.moves:
                     vals[d] = vals[s]
+                for s in step.clears:
+                    vals[s] = None
                 produced = step.post
             for p in produced:
                 c = marks[p] + 1

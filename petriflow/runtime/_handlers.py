@@ -93,8 +93,9 @@ class Live:
     tallies: dict[str, HandlerTally] = field(default_factory=dict)
     queue: deque[Any] = field(default_factory=deque)
     #: ti variant -> places of the positional arguments of process (the none-slot for
-    #: an unconnected input or a ⊥), and (place, parameter) of parameter inputs
-    args: dict[int, tuple[tuple[int, ...], tuple[tuple[int, str], ...]]] = \
+    #: an unconnected input or a ⊥), (place, parameter) of parameter inputs, and the input
+    #: places whose messages the run takes (emptied once read)
+    args: dict[int, tuple[tuple[int, ...], tuple[tuple[int, str], ...], tuple[int, ...]]] = \
         field(default_factory=dict)
     data_outputs: tuple[Output, ...] = ()
     param_outputs: tuple[tuple[str, str], ...] = ()

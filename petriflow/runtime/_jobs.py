@@ -65,11 +65,14 @@ class Jobs(NodeCalls):
 
     def _inputs(self, live: Live, t: int) -> tuple[Any, ...]:
         vals = self._vals
-        places, params = live.args[t]
+        places, params, clears = live.args[t]
         for p, name in params:
             if vals[p] is not None:
                 self._set_param(live, name, vals[p])
-        return tuple([vals[p] for p in places])
+        args = tuple([vals[p] for p in places])
+        for p in clears:
+            vals[p] = None
+        return args
 
     def _environment(self, live: Live, job: Job) -> None:
         """The handlers of top-level graph ports: data in, data out, events out."""

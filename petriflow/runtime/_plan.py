@@ -10,7 +10,7 @@ indexes tuples.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -272,16 +272,40 @@ class Fused:
 
     ``seq`` is the firing sequence it stands for (the head first); ``post`` the places the
     whole sequence marks in the end, ``inner`` the places it marks and unmarks on the way
-    (empty before the step in a 1-safe net), and ``moves`` the message moves of its members
-    in order.  The head's ``pre`` is the step's.
+    (empty before the step in a 1-safe net), ``moves`` the message moves of its members
+    in order, and ``clears`` the places those moves emptied (:func:`cleared`).  The head's
+    ``pre`` is the step's.
     """
 
     seq: tuple[int, ...]
     post: tuple[int, ...]
     inner: tuple[int, ...]
     moves: tuple[tuple[int, int], ...]
+    clears: tuple[int, ...]
     #: ``len(seq)``, read on every firing of the step
     size: int
+
+
+def cleared(net: Net, seq: Sequence[int], moves: list[tuple[tuple[int, int], ...]],
+            ) -> tuple[int, ...]:
+    """The places whose message firing ``seq`` moved away and whose token it consumed
+    without marking them again: the runtime lets go of those messages at once, so that a
+    message is held once, where its token is, and not also where it was (a camera frame
+    per connection, otherwise, until the next one overwrites it).
+
+    >>> from petriflow.nets import Net
+    >>> n = Net.from_arcs(pre={"t": ["a"], "u": ["b"]}, post={"t": ["b"], "u": ["c"]},
+    ...                   initial={"a": 1})
+    >>> a, b, c = (n.place_index[x] for x in "abc")
+    >>> moves = [((a, b),), ((b, c),)]
+    >>> cleared(n, [0], moves) == (a,), cleared(n, [0, 1], moves) == (a, b)
+    (True, True)
+    """
+    last: dict[int, bool] = {}  # place -> whether the sequence left it marked
+    for t in seq:
+        last.update((p, False) for p, _ in net.pre[t])
+        last.update((p, True) for p, _ in net.post[t])
+    return tuple(sorted({s for t in seq for s, _ in moves[t] if last.get(s) is False}))
 
 
 def follower(net: Net, free: list[bool], p: int) -> int:
@@ -342,5 +366,6 @@ def fused_steps(net: Net, free: list[bool], heads: list[bool],
         steps.append(Fused(tuple(seq),
                            tuple(p for t in seq for p, _ in net.post[t] if (t, p) not in inner),
                            tuple(p for _, p in sorted(inner)),
-                           tuple(m for t in seq for m in moves[t]), len(seq)))
+                           tuple(m for t in seq for m in moves[t]), cleared(net, seq, moves),
+                           len(seq)))
     return steps

@@ -80,7 +80,7 @@ class Setup(Observing):
                 elif live.rate is not None:
                     live.deadline = max(DEADLINE_PERIODS / live.rate, DEADLINE_FLOOR)
             self._live[k] = live
-            self._prepare(live, len(net.places))
+            self._prepare(live, net)
         n_t, n_p = len(net.transitions), len(net.places)
         self._marks = list(net.initial if marking is None else marking)
         self._vals = [None] * (n_p + 1) if vals is None else vals
@@ -149,17 +149,23 @@ class Setup(Observing):
             elif live.pending:
                 self._advance(live)
 
-    def _prepare(self, live: Live, none_slot: int) -> None:
+    def _prepare(self, live: Live, net: Net) -> None:
         """Precompute where a node's arguments come from and what its outputs are."""
         pn, spec = live.plan, live.plan.spec
+        none_slot = len(net.places)
         params = {f"in_{p.name}": p.name for p in spec.params} if spec else {}
         for t, inputs in pn.ti_inputs.items():
             where = {port: none_slot if bottom else p for port, p, bottom in inputs}
             names = [i.name for i in spec.inputs if i.name not in params] if spec else \
                 list(where)
+            # the handler holds its messages: the input places, whose tokens ti consumed,
+            # let go of them (see ``_plan.cleared``)
+            marked = {p for p, _ in net.post[t]}
             live.args[t] = (tuple(where.get(n, none_slot) for n in names),
                             tuple((where[port], name) for port, name in params.items()
-                                  if where.get(port, none_slot) != none_slot))
+                                  if where.get(port, none_slot) != none_slot),
+                            tuple(sorted(({p for p, _ in net.pre[t]} - marked)
+                                         & {p for _, p, _ in inputs})))
         if spec is not None:
             outs = {f"out_{p.name}": p.name for p in spec.params}
             live.data_outputs = tuple(o for o in spec.outputs if o.name not in outs)

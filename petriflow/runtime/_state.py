@@ -59,6 +59,8 @@ class State:
     _hooks: list[Callable[[int], None] | None]
     _code: list[bool]
     _steps_of: list[Fused | None]
+    #: per transition, the places whose message its firing moved on (emptied at once)
+    _clears: list[tuple[int, ...]]
     # the token game: marking, messages and the enabled list
     _marks: list[int]
     _vals: list[Any]

@@ -128,3 +128,55 @@ def test_every_example_records_the_same_fused_or_not_and_every_record_replays(
                 if scheduler == "sequential":
                     sequential.append(rt.record.segments)
     assert sequential[0] == sequential[1]
+
+
+class Frame:
+    """A message that says when it is no longer held (a weak reference to it dies)."""
+
+
+@node
+def frames() -> Frame:
+    return Frame()
+
+
+@node
+def keep(x: Frame) -> Frame:
+    return x
+
+
+@node
+def drop(x: Frame) -> None:
+    return None
+
+
+@pytest.mark.parametrize(("scheduler", "fused"), [("sequential", True), ("sequential", False),
+                                                  ("threaded", True)])
+def test_a_message_is_let_go_once_the_last_node_took_it(scheduler: str, fused: bool) -> None:
+    import gc
+    import weakref
+
+    g = Graph("frames")
+    prev = g.add(frames, "src").out
+    for i in range(3):
+        h = g.add(keep, f"n{i}")
+        g.connect(prev, h.x)
+        prev = h.out
+    g.connect(prev, g.add(drop, "sink").x)
+    sent: list[weakref.ref[Frame]] = []
+    made = frames.function
+
+    def tracked() -> Frame:
+        frame = made()
+        sent.append(weakref.ref(frame))
+        return frame
+
+    rt = Runtime(g, scheduler=scheduler, fused=fused, record=False)  # type: ignore[arg-type]
+    rt._live["src"].obj.process = tracked  # type: ignore[union-attr]
+    rt.run(steps=400)
+    taken = rt.profile()["sink"].count
+    rt.close()
+    gc.collect()
+    assert taken >= 3
+    # every frame the sink took is gone: no place still holds a message whose token left
+    # it (before, each connection kept its last message until the next overwrote it)
+    assert all(ref() is None for ref in sent[:taken])
