@@ -24,12 +24,25 @@ A target is ``met`` only when the worst round meets it, ``MISSED`` when even the
 misses it, and ``not supported by the spread`` in between.  A round that is impossible is
 noise and makes a figure unsupported: a threaded speed-up above the machine's usable cores,
 or the runtime faster than the direct calls it makes by more than the overhead to resolve.
+
+**The allocator is pinned.**  The numpy nodes allocate arrays of a few hundred kilobytes.
+glibc's malloc moves its threshold for serving those by ``mmap`` as it goes and trims the
+heap's top after frees, so whether a call page-faults depends on the heap's history, not on
+the code timed: the direct loop took 736 minor faults an iteration where the runtime, which
+holds its messages a little longer, took 290, and a worker thread's own arena took almost
+none (the "speed-up" of 2.6x on 2 cores the branches showed came from that).  ``main`` fixes
+both thresholds with ``mallopt`` before anything is measured (``--no-pin`` leaves them), and
+the sections print the minor faults an iteration of each contender, so that a figure a
+fault count explains can be seen as such.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
+import ctypes.util
 import os
+import resource
 import statistics
 import time
 from collections.abc import Callable, Sequence
@@ -285,10 +298,18 @@ def branches(width: int = 4) -> Graph:
     return g
 
 
+def _delivered(rt: Runtime, sinks: Sequence[str]) -> int:
+    """The messages every one of ``sinks`` has taken (the fewest of them)."""
+    profile = rt.profile()
+    return min(profile[k].count for k in sinks)
+
+
 def _branch_seconds(rt: Runtime, iterations: int) -> float:
-    start = rt.profile()["sink0"].count
+    """Seconds until every branch has delivered ``iterations`` more messages."""
+    sinks = [k for k in rt.profile() if k.startswith("sink")]
+    start = _delivered(rt, sinks)
     began = time.perf_counter()
-    while rt.profile()["sink0"].count < start + iterations:
+    while _delivered(rt, sinks) < start + iterations:
         rt.run(steps=50)
     return time.perf_counter() - began
 
@@ -344,6 +365,42 @@ def usable_cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         return os.cpu_count() or 1
+
+
+#: glibc's ``mallopt`` parameters: the top of the heap is never trimmed below this, and
+#: blocks of this size or more come from ``mmap`` (both fixed: no dynamic threshold)
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+PINNED_BYTES = 1 << 28
+
+
+def pin_allocator() -> str:
+    """Fix glibc's trim and ``mmap`` thresholds for this process (see the module); says
+    what it did, or why it could not."""
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name)
+        done = libc.mallopt(M_TRIM_THRESHOLD, PINNED_BYTES) == 1 and \
+            libc.mallopt(M_MMAP_THRESHOLD, PINNED_BYTES) == 1
+    except (OSError, AttributeError):  # not glibc: nothing to pin, nothing that moves
+        return f"allocator: not pinned ({name or 'no C library'} has no mallopt)"
+    if not done:
+        return "allocator: not pinned (mallopt refused the thresholds)"
+    return f"allocator: glibc trim and mmap thresholds pinned at {PINNED_BYTES >> 20} MiB"
+
+
+def minor_faults() -> int:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+
+def faulting(measure: Callable[[], float], faults: list[float], per: int,
+             ) -> Callable[[], float]:
+    """``measure``, keeping the minor faults of each call divided by ``per`` in ``faults``."""
+    def run() -> float:
+        before = minor_faults()
+        value = measure()
+        faults.append((minor_faults() - before) / per)
+        return value
+    return run
 
 
 def _calibrate(target: float = 1e-3) -> int:
@@ -403,15 +460,19 @@ def overhead_section(rounds: int, iterations: int) -> None:
     rt = Runtime(pipeline(), record=False)
     _runtime_pipeline(rt, 5)
     _direct_pipeline(5)
-    seconds = interleave({"direct": lambda: _direct_pipeline(iterations),
-                          "runtime": lambda: _runtime_pipeline(rt, iterations)}, rounds)
+    faults: dict[str, list[float]] = {"direct": [], "runtime": []}
+    seconds = interleave({
+        "direct": faulting(lambda: _direct_pipeline(iterations), faults["direct"], iterations),
+        "runtime": faulting(lambda: _runtime_pipeline(rt, iterations), faults["runtime"],
+                            iterations)}, rounds)
     direct, runtime = seconds["direct"], seconds["runtime"]
     over = [r / d - 1.0 for d, r in zip(direct, runtime, strict=True)]
     nodes = STAGES + 2
     print(f"pipeline of {nodes} numpy nodes (about {min(direct) / nodes * 1e3:.2f} ms each), "
           f"{rounds} interleaved rounds of {iterations} iterations, ms per iteration:")
-    print(f"  direct calls  {spread([d * 1e3 for d in direct], '{:.3f}', lower=True)}")
-    print(f"  runtime       {spread([r * 1e3 for r in runtime], '{:.3f}', lower=True)}")
+    for name, values in seconds.items():
+        print(f"  {name.ljust(8)}  {spread([v * 1e3 for v in values], '{:.3f}', lower=True)}; "
+              f"minor faults an iteration: median {statistics.median(faults[name]):,.0f}")
     if min(over) < -0.03:
         # the runtime makes the very calls of the direct loop and more: a round in which it
         # is faster by more than the target says the noise is larger than the 3% to resolve
@@ -429,7 +490,9 @@ def speed_up_section(rounds: int, iterations: int) -> None:
                 for s in ("sequential", "threaded")}
     for rt in runtimes.values():
         rt.run(steps=200)
-    seconds = interleave({s: (lambda rt=rt: _branch_seconds(rt, iterations))  # type: ignore[misc]
+    faults: dict[str, list[float]] = {s: [] for s in runtimes}
+    seconds = interleave({s: faulting(lambda rt=rt: _branch_seconds(rt, iterations),  # type: ignore[misc]
+                                      faults[s], iterations)
                           for s, rt in runtimes.items()}, rounds)
     for rt in runtimes.values():
         rt.close()
@@ -438,7 +501,8 @@ def speed_up_section(rounds: int, iterations: int) -> None:
     print(f"4 parallel GIL-releasing branches, {rounds} interleaved rounds of {iterations} "
           f"iterations, seconds:")
     for name, values in seconds.items():
-        print(f"  {name.ljust(10)}  {spread(values, '{:.3f}', lower=True)}")
+        print(f"  {name.ljust(10)}  {spread(values, '{:.3f}', lower=True)}; minor faults an "
+              f"iteration: median {statistics.median(faults[name]):,.0f}")
     if max(ratios) > cores:
         judged = f"not supported by the spread: a round shows more than the {cores} usable " \
                  f"cores allow, which is noise"
@@ -454,17 +518,23 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="short rounds (about 20 s)")
     parser.add_argument("--rounds", type=int, default=None,
                         help="interleaved rounds of each comparison (at least 5)")
+    parser.add_argument("--no-pin", action="store_true",
+                        help="leave glibc's allocator thresholds dynamic (see the module)")
     args = parser.parse_args(argv)
+    print("allocator: not pinned (--no-pin)" if args.no_pin else pin_allocator())
+    # other processes take cores from the threaded figures: say how many were busy
+    print(f"machine: {usable_cores()} usable cores, load average {os.getloadavg()[0]:.2f} "
+          f"at the start")
     rounds = max(5, args.rounds or (5 if args.quick else 7))
     SIZE = _calibrate()
     if args.quick:
         chain_section(rounds, 0.15)
         overhead_section(rounds, 30)
-        speed_up_section(rounds, 5)
+        speed_up_section(rounds, 10)
     else:
         chain_section(rounds, 0.6)
         overhead_section(rounds, 120)
-        speed_up_section(rounds, 15)
+        speed_up_section(rounds, 30)
 
 
 if __name__ == "__main__":
