@@ -331,8 +331,12 @@ def _function_node(fn: Callable[..., Any], emits: Emits, essential: bool) -> typ
         else:
             ns["out"] = Output(result, emits=emits)
 
-    def process(self: Node, *args: Any) -> Any:
-        return fn(*args, **self.params)
+    if any(isinstance(v, Param) for v in ns.values()):
+        def process(self: Node, *args: Any) -> Any:
+            return fn(*args, **self.params)
+    else:
+        def process(self: Node, *args: Any) -> Any:
+            return fn(*args)  # nothing to pass but the messages: called on each of them
 
     ns["process"] = process
     ns["function"] = staticmethod(fn)

@@ -52,7 +52,7 @@ class NodeCalls(Iterating):
             raise
         if live.job is None:
             raise AssertionError(f"node {k!r} triggered without a job")
-        live.job.events.append((event, value))
+        live.job.events += ((event, value),)
 
     def _publish(self, k: str, port: str, value: Any) -> None:
         live = self._caller(k)
@@ -71,6 +71,8 @@ class NodeCalls(Iterating):
             raise error
         if job is None:
             raise AssertionError(f"node {k!r} published without a job")
+        if job.published is None:
+            job.published = {}
         job.published[port] = value
 
     def _is_active(self, k: str) -> bool:

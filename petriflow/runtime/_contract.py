@@ -22,7 +22,7 @@ __all__ = ["check_trigger", "check_type", "closing", "gate_closed", "outputs"]
 
 
 def _returned(k: str, data: tuple[Output, ...], result: Any,
-              published: Mapping[str, Any]) -> dict[str, Any]:
+              published: Mapping[str, Any] | None) -> dict[str, Any]:
     """``{output: message}`` from what ``process`` returned or published; a value of the
     wrong shape, or naming an output the node does not have, breaks its contract."""
     names = [o.name for o in data]
@@ -120,6 +120,14 @@ def outputs(live: Live, job: Job) -> dict[str, Any]:
         port = pn.port
         return {port.name: job.result} if port is not None and port.kind == "*O" else {}
     data = live.data_outputs
+    if len(data) == 1 and not job.published and not live.param_outputs:
+        # the common shape, one output and nothing published: what the loop below does
+        o, value = data[0], job.result
+        if value is None or o.emits == "never":
+            _check_emits(pn.id, o, value)
+        elif type(value) is not o.type:  # exactly its class: fits
+            check_type(pn.id, "output", o.name, o.type, value)
+        return {o.name: value}
     try:
         outputs = _returned(pn.id, data, job.result, job.published)
     except ContractError:

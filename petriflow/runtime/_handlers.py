@@ -56,8 +56,10 @@ class Job:
     args: tuple[Any, ...]
     result: Any = None
     error: BaseException | None = None
-    published: dict[str, Any] = field(default_factory=dict)
-    events: list[tuple[str, Any]] = field(default_factory=list)
+    #: what the run published (``None`` until it does: most runs never publish)
+    published: dict[str, Any] | None = None
+    #: the events the run triggered, in order (a tuple: most runs trigger none)
+    events: tuple[tuple[str, Any], ...] = ()
     duration: float = 0.0
     running: bool = False
     #: when the handler began (``time.perf_counter``), for a handler still running

@@ -46,7 +46,14 @@ class Jobs(NodeCalls):
             slot, key, place = pn.slot_fires[t]
             job = Job(live, slot, key, (self._vals[place],))
         else:
-            job = Job(live, "process", "process", self._inputs(live, t))
+            vals = self._vals
+            places, params, taken = live.args[t]
+            for p, name in params:
+                if vals[p] is not None:
+                    self._set_param(live, name, vals[p])
+            job = Job(live, "process", "process", tuple([vals[p] for p in places]))
+            for p in taken:
+                vals[p] = None
         live.job = job
         if live.obj is None:
             self._environment(live, job)
@@ -62,17 +69,6 @@ class Jobs(NodeCalls):
                 live.inline = None  # it ran long: back to its thread, measured anew
                 live.measured = 0
             self._complete(job)
-
-    def _inputs(self, live: Live, t: int) -> tuple[Any, ...]:
-        vals = self._vals
-        places, params, clears = live.args[t]
-        for p, name in params:
-            if vals[p] is not None:
-                self._set_param(live, name, vals[p])
-        args = tuple([vals[p] for p in places])
-        for p in clears:
-            vals[p] = None
-        return args
 
     def _environment(self, live: Live, job: Job) -> None:
         """The handlers of top-level graph ports: data in, data out, events out."""
@@ -160,10 +156,15 @@ class Jobs(NodeCalls):
         live = job.node
         pn = live.plan
         if live.obj is not None:
+            duration = job.duration
             live.count += 1
-            live.total += job.duration
-            live.longest = max(live.longest, job.duration)
-            live.tallies.setdefault(job.handler, HandlerTally()).add(job.duration)
+            live.total += duration
+            if duration > live.longest:
+                live.longest = duration
+            tally = live.tallies.get(job.handler)
+            if tally is None:
+                tally = live.tallies[job.handler] = HandlerTally()
+            tally.add(duration)
             if live.inline is None:
                 # the shortest run: on a thread a run's time includes waiting for the GIL
                 live.measured += 1
@@ -195,15 +196,18 @@ class Jobs(NodeCalls):
             return
         try:
             end: tuple[str, Any]
+            sent: dict[str, Any] | None = None  # the messages of a process run
             if job.handler == "process":
-                end = ("to", outputs(live, job))
+                sent = outputs(live, job)
+                end = ("to", sent)
             else:
                 if job.result is not None:
                     raise ContractError(f"node {pn.id!r}: slot {job.handler!r} returned "
                                         f"{describe(job.result)}; a slot sends by events, not "
                                         f"by returning", node=pn.id, port=job.handler)
                 end = ("done", job.key)
-            closed = closing(live, job)
+            # a handler whose contract lets it trigger nothing closes nothing
+            closed = closing(live, job) if live.may.get(job.handler) != () else []
         except ContractError as error:
             self._fail(live, error, "contract", error.port)
             return
@@ -211,8 +215,15 @@ class Jobs(NodeCalls):
             live.pending.extend(("event", e) for e in job.events)
         if closed:
             live.pending.extend(("none", g) for g in closed)
-        live.pending.append(end)
-        self._advance(live)
+        if live.pending or sent is None:
+            live.pending.append(end)
+            self._advance(live)
+        else:  # a run that owes only its to: what _advance does for it, without the queue
+            live.armed_item = end
+            t = self._to_variant(live, self._activity(pn), sent)
+            if t >= 0:
+                live.armed, live.armed_value = t, sent
+                self._arm(t)
 
     def _overdue(self) -> None:
         """Report each handler running past its node's deadline, once (watchdog thread)."""

@@ -21,6 +21,10 @@ from petriflow.runtime._segments import Recording
 
 __all__ = ["Owed"]
 
+#: the choices of a node with one output: a message, or ``⊥``
+_MESSAGE: tuple[str, ...] = ("B",)
+_NO_MESSAGE: tuple[str, ...] = (BOTTOM,)
+
 
 class Owed(Recording):
     """A node's owed transitions and its failures (see the module)."""
@@ -114,7 +118,11 @@ class Owed(Recording):
 
     def _to_variant(self, live: Live, act: int, outputs: dict[str, Any]) -> int:
         pn = live.plan
-        choice = tuple(["B" if outputs.get(p) is not None else BOTTOM for p in pn.out_ports])
+        ports = pn.out_ports
+        if len(ports) == 1:
+            choice = _MESSAGE if outputs.get(ports[0]) is not None else _NO_MESSAGE
+        else:
+            choice = tuple(["B" if outputs.get(p) is not None else BOTTOM for p in ports])
         t = self._of_this_run(pn.to_variants.get((act, choice), ()))
         if t is not None:  # the common case, first of the keys below
             return t
