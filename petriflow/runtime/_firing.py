@@ -14,6 +14,7 @@ from __future__ import annotations
 import heapq
 from typing import Literal
 
+from petriflow.runtime._compiled import compile_steps
 from petriflow.runtime._jobs import Jobs
 from petriflow.runtime._plan import FREE, cleared, fused_steps
 
@@ -33,6 +34,8 @@ class Firing(Jobs):
         # go of the messages it moved on at once
         self._clears = [cleared(self.net, (t,), self._moves) if head else ()
                         for t, head in enumerate(heads)]
+        self._compiled = compile_steps(self._pre, self._post, self._needers, self._moves,
+                                       self._clears, self._steps_of) if self.fused else None
 
     def _loop(self, limit: int, until: float | None,
               ) -> tuple[int, Literal["steps", "duration", "dead", "stopped", "error"]]:
@@ -41,7 +44,7 @@ class Firing(Jobs):
         pre, post, needers, moves, hooks, vals = (self._pre, self._post, self._needers,
                                                   self._moves, self._hooks, self._vals)
         fused_of, forced, clears = self._steps_of, self._forced, self._clears
-        fusing = self.fused
+        compiled = self._compiled
         rnd = self._rng.random
         record = self._firings.append if self.recording else None
         record_all = self._firings.extend if self.recording else None
@@ -50,13 +53,13 @@ class Firing(Jobs):
         fired, base = 0, self._steps
         expired = until is not None and clock.now() >= until
         while True:
+            walk = True
             if forced:
                 # the rest of a step fired one by one comes first, whatever else happens
                 if fired == limit:
                     return fired, "steps"
                 t = forced.popleft()
                 armed[t] = True  # disarmed while it waited here: see below
-                step = None
             else:
                 if expired:
                     return fired, "duration"
@@ -78,62 +81,57 @@ class Firing(Jobs):
                     continue
                 t = sched[int(rnd() * n)] if n > 1 else sched[0]
                 step = fused_of[t]
-                if step is not None and not (fusing and (limit < 0 or
-                                                         fired + step.size <= limit)):
+                if compiled is not None and (step is None or limit < 0 or
+                                             fired + step.size <= limit):
+                    unsafe = compiled[t](marks, missing, pos, sched, armed, vals)
+                    if unsafe is not None:
+                        self._steps = base + fired
+                        p, by = unsafe
+                        raise self._unsafe(p, marks[p], by)
+                    if step is not None:
+                        if record_all is not None:
+                            record_all(step.seq)
+                        fired += step.size
+                        continue  # a fused step runs no hook: its members have none
+                    walk = False
+                elif step is not None:
                     # the members fire next, by the loop above; disarmed meanwhile, they
                     # stay out of the enabled list as in a fused step, which keeps the
                     # list's order and so the choices the same
                     for u in step.seq[1:]:
                         armed[u] = False
                         forced.append(u)
-                    step = None
-            for p in pre[t]:
-                c = marks[p] - 1
-                marks[p] = c
-                if not c:
-                    for u in needers[p]:
-                        missing[u] += 1
-                        if pos[u] >= 0:
-                            i = pos[u]
-                            last = sched.pop()
-                            if last != u:
-                                sched[i] = last
-                                pos[last] = i
-                            pos[u] = -1
-            if step is None:
+            if walk:  # one transition, place by place: what a compiled step writes out
+                for p in pre[t]:
+                    c = marks[p] - 1
+                    marks[p] = c
+                    if not c:
+                        for u in needers[p]:
+                            missing[u] += 1
+                            if pos[u] >= 0:
+                                i = pos[u]
+                                last = sched.pop()
+                                if last != u:
+                                    sched[i] = last
+                                    pos[last] = i
+                                pos[u] = -1
                 for s, d in moves[t]:
                     vals[d] = vals[s]
                 for s in clears[t]:
                     vals[s] = None
-                produced = post[t]
-            else:
-                for p in step.inner:
-                    if marks[p]:
+                for p in post[t]:
+                    c = marks[p] + 1
+                    marks[p] = c
+                    if c == 1:
+                        for u in needers[p]:
+                            m = missing[u] - 1
+                            missing[u] = m
+                            if not m and armed[u]:
+                                pos[u] = len(sched)
+                                sched.append(u)
+                    else:
                         self._steps = base + fired
-                        raise self._unsafe(p, marks[p] + 1, t)
-                for s, d in step.moves:
-                    vals[d] = vals[s]
-                for s in step.clears:
-                    vals[s] = None
-                produced = step.post
-            for p in produced:
-                c = marks[p] + 1
-                marks[p] = c
-                if c == 1:
-                    for u in needers[p]:
-                        m = missing[u] - 1
-                        missing[u] = m
-                        if not m and armed[u]:
-                            pos[u] = len(sched)
-                            sched.append(u)
-                else:
-                    self._steps = base + fired
-                    raise self._unsafe(p, c, t)
-            if step is not None:
-                if record_all is not None:
-                    record_all(step.seq)
-                fired += step.size
-                continue  # a fused step runs no hook: its members have none
+                        raise self._unsafe(p, c, t)
             if record is not None:
                 record(t)
             fired += 1

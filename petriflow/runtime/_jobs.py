@@ -223,7 +223,10 @@ class Jobs(NodeCalls):
             t = self._to_variant(live, self._activity(pn), sent)
             if t >= 0:
                 live.armed, live.armed_value = t, sent
-                self._arm(t)
+                self._armed[t] = True  # _arm, written out: once per run of every node
+                if not self._missing[t] and self._pos[t] < 0:
+                    self._pos[t] = len(self._sched)
+                    self._sched.append(t)
 
     def _overdue(self) -> None:
         """Report each handler running past its node's deadline, once (watchdog thread)."""

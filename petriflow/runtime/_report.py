@@ -61,7 +61,8 @@ class HandlerTally:
         """One more run that took ``duration`` seconds."""
         self.count += 1
         self.total += duration
-        self.longest = max(self.longest, duration)
+        if duration > self.longest:
+            self.longest = duration
 
     def profile(self, handler: str) -> HandlerProfile:
         """The tally so far, as a value."""

@@ -20,6 +20,7 @@ from petriflow.errors import PetriflowError, RunError
 from petriflow.graph import Graph
 from petriflow.nets import Net
 from petriflow.runtime._clock import Clock
+from petriflow.runtime._compiled import CompiledStep
 from petriflow.runtime._handlers import Iteration, Job, Live, Worker
 from petriflow.runtime._plan import Fused, Plan
 from petriflow.runtime._record import Segment
@@ -61,6 +62,8 @@ class State:
     _steps_of: list[Fused | None]
     #: per transition, the places whose message its firing moved on (emptied at once)
     _clears: list[tuple[int, ...]]
+    #: per transition, its firing (its fused step's) compiled; ``None`` with ``fused=False``
+    _compiled: list[CompiledStep] | None
     # the token game: marking, messages and the enabled list
     _marks: list[int]
     _vals: list[Any]

@@ -7,6 +7,7 @@ example replays with ``nets.fire``, under both schedulers, fused or not.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -180,3 +181,25 @@ def test_a_message_is_let_go_once_the_last_node_took_it(scheduler: str, fused: b
     # every frame the sink took is gone: no place still holds a message whose token left
     # it (before, each connection kept its last message until the next overwrote it)
     assert all(ref() is None for ref in sent[:taken])
+
+
+@pytest.mark.parametrize("fused", [True, False])
+@pytest.mark.parametrize(("place", "held_by", "marked_by"), [
+    # the end of the connection's fused step, and a place inside it
+    ("src.out->n0.x/out[B]", "n0/ti[B]", "src.out->n0.x/o[B]"),
+    ("src.out->n0.x/buf[B]", "src.out->n0.x/o[B]", "src.out->n0.x/i[B]"),
+])
+def test_a_second_token_is_reported_with_its_place_and_transition(
+        fused: bool, place: str, held_by: str, marked_by: str) -> None:
+    from petriflow.errors import RunError
+
+    # a token put on a connection's place from outside, held there (the transition that
+    # would take it is disarmed), makes the next message the second one on it: the fused
+    # step and the firing one by one report the same place after the same transition
+    rt = Runtime(chain(1), fused=fused, record=False)
+    net = rt.net
+    rt._disarm(net.transition_index[held_by])
+    rt._set_tokens(net.place_index[place], 1)
+    with pytest.raises(RunError, match=rf"place '{re.escape(place)}' holds 2 tokens after "
+                                       rf"'{re.escape(marked_by)}'.*not 1-safe"):
+        rt.run(steps=200)
