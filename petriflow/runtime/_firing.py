@@ -6,7 +6,9 @@ waits for node code, a clock or the environment is armed when that happened), up
 the places each firing touched; markings are one mutable list, never copied per step.  The
 tables are cached in local variables for the loop's length: every attribute lookup there is
 paid per firing.  The bookkeeping that always follows a transition
-(:func:`~petriflow.runtime._plan.fused_steps`) fires with it as one step.
+(:func:`~petriflow.runtime._plan.fused_steps`) fires with it as one step, and each step's
+firing runs as the straight-line code :mod:`~petriflow.runtime._compiled` wrote for it;
+with ``fused=False`` the loop walks the places of one transition at a time instead.
 """
 
 from __future__ import annotations
