@@ -21,7 +21,7 @@ from typing import Any
 
 from petriflow.runtime._plan import Fused
 
-__all__ = ["CompiledStep", "compile_steps"]
+__all__ = ["CompiledStep", "compile_steps", "unlist"]
 
 CompiledStep = Callable[[list[int], list[int], list[int], list[int], list[bool], list[Any]],
                         tuple[int, int] | None]
@@ -34,8 +34,10 @@ _ARGS = "marks, missing, pos, sched, armed, vals"
 UNROLL = 2
 
 
-def _drop(u: int, pos: list[int], sched: list[int]) -> None:
-    """Take ``u`` out of the enabled list (rarely: when a firing disables it)."""
+def unlist(u: int, pos: list[int], sched: list[int]) -> None:
+    """Take ``u`` out of the enabled list ``sched`` (``pos``: each transition's index in
+    it, ``-1`` when not in it), moving its last entry into the gap: what a firing that
+    disables ``u`` does, rarely enough for a call."""
     i = pos[u]
     last = sched.pop()
     if last != u:
@@ -53,11 +55,11 @@ def _unmark(p: int, needers: Sequence[int], out: list[str]) -> None:
     if len(needers) > UNROLL:
         out.append(f"        for u in {tuple(needers)}:")
         out.append("            missing[u] += 1")
-        out.append("            if pos[u] >= 0: drop(u, pos, sched)")
+        out.append("            if pos[u] >= 0: unlist(u, pos, sched)")
         return
     for u in needers:
         out.append(f"        missing[{u}] += 1")
-        out.append(f"        if pos[{u}] >= 0: drop({u}, pos, sched)")
+        out.append(f"        if pos[{u}] >= 0: unlist({u}, pos, sched)")
 
 
 def _mark(p: int, by: int, needers: Sequence[int], out: list[str]) -> None:
@@ -129,7 +131,7 @@ def compile_steps(pre: Sequence[Sequence[int]], post: Sequence[Sequence[int]],
                 by = {p: u for u in step.seq for p in post[u]}  # in a 1-safe step, one each
                 source = _source(f"t{t}", pre[t], step.inner, step.moves, step.clears,
                                  step.post, needers, by)
-            namespace: dict[str, Any] = {"drop": _drop}
+            namespace: dict[str, Any] = {"unlist": unlist}
             exec(compile(source, f"<petriflow step {t}>", "exec"), namespace)
             compiled[t] = namespace[f"t{t}"]
             return compiled[t](*tables)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import heapq
 from typing import Literal
 
-from petriflow.runtime._compiled import compile_steps
+from petriflow.runtime._compiled import compile_steps, unlist
 from petriflow.runtime._jobs import Jobs
 from petriflow.runtime._plan import FREE, cleared, fused_steps
 
@@ -111,12 +111,7 @@ class Firing(Jobs):
                         for u in needers[p]:
                             missing[u] += 1
                             if pos[u] >= 0:
-                                i = pos[u]
-                                last = sched.pop()
-                                if last != u:
-                                    sched[i] = last
-                                    pos[last] = i
-                                pos[u] = -1
+                                unlist(u, pos, sched)
                 for s, d in moves[t]:
                     vals[d] = vals[s]
                 for s in clears[t]:

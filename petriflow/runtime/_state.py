@@ -20,7 +20,7 @@ from petriflow.errors import PetriflowError, RunError
 from petriflow.graph import Graph
 from petriflow.nets import Net
 from petriflow.runtime._clock import Clock
-from petriflow.runtime._compiled import CompiledStep
+from petriflow.runtime._compiled import CompiledStep, unlist
 from petriflow.runtime._handlers import Iteration, Job, Live, Worker
 from petriflow.runtime._plan import Fused, Plan
 from petriflow.runtime._record import Segment
@@ -107,12 +107,7 @@ class State:
         self._sched.append(t)
 
     def _remove(self, t: int) -> None:
-        i = self._pos[t]
-        last = self._sched.pop()
-        if last != t:
-            self._sched[i] = last
-            self._pos[last] = i
-        self._pos[t] = -1
+        unlist(t, self._pos, self._sched)
 
     def _arm(self, t: int) -> None:
         self._armed[t] = True
