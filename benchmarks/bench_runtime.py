@@ -483,6 +483,32 @@ def overhead_section(rounds: int, iterations: int) -> None:
     print(f"  overhead: median {statistics.median(over):+.2%} (range {min(over):+.2%} to "
           f"{max(over):+.2%}; best runtime against best direct "
           f"{min(runtime) / min(direct) - 1:+.2%}) (target < 3%: {judged})")
+    # what the runtime itself adds, apart from how its numpy calls fare in the cache: the
+    # same pipeline on arrays too small to take time, the difference per node run
+    own = _own_cost(rounds, iterations * 20)
+    share = statistics.median(own) / (statistics.median(direct) / nodes)
+    print(f"  the runtime's own cost (the same pipeline on {TINY}-element arrays, runtime minus "
+          f"direct): {spread([o * 1e6 for o in own], '{:.1f}', lower=True)} us a node run, "
+          f"{share:.2%} of a node's median time above")
+
+
+#: the array size at which the pipeline's numpy work takes next to nothing
+TINY = 16
+
+
+def _own_cost(rounds: int, iterations: int) -> list[float]:
+    """Seconds per node run the runtime adds to the pipeline's calls, on tiny arrays."""
+    global SIZE
+    size, SIZE = SIZE, TINY
+    try:
+        rt = Runtime(pipeline(), record=False)
+        _runtime_pipeline(rt, 50)
+        seconds = interleave({"direct": lambda: _direct_pipeline(iterations),
+                              "runtime": lambda: _runtime_pipeline(rt, iterations)}, rounds)
+    finally:
+        SIZE = size
+    return [(r - d) / (STAGES + 2)
+            for d, r in zip(seconds["direct"], seconds["runtime"], strict=True)]
 
 
 def speed_up_section(rounds: int, iterations: int) -> None:
