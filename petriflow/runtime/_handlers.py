@@ -27,7 +27,8 @@ if TYPE_CHECKING:
     from petriflow.runtime._jobs import Jobs
 
 __all__ = ["DEADLINE_FLOOR", "DEADLINE_PERIODS", "INLINE_BELOW", "MEASURED_RUNS",
-           "SETTLE_GRACE", "Context", "Iteration", "Job", "Live", "Watchdog", "Worker"]
+           "SETTLE_GRACE", "WATCHDOG_IDLE", "Context", "Iteration", "Job", "Live", "Watchdog",
+           "Worker"]
 
 #: Seconds of wall time a threaded run that ends by its duration (or by a Ctrl-C) still
 #: waits for the handlers under way; a handler that runs on past it is left running.
@@ -175,15 +176,66 @@ class Worker(threading.Thread):
             self.runtime._finished(job)
 
 
+#: Seconds a watchdog waits for the next run before its thread ends (a later run starts a
+#: new one): a program that runs a graph in many short calls keeps one thread, and runtimes
+#: that are dropped without :meth:`~petriflow.runtime.Runtime.close` leave none behind.
+WATCHDOG_IDLE = 1.0
+
+
 class Watchdog(threading.Thread):
     """Looks every ``interval`` seconds for handlers past their node's deadline while a run
-    goes on (on its own thread, so that a handler that never returns is reported too)."""
+    goes on (on its own thread, so that a handler that never returns is reported too).
 
-    def __init__(self, runtime: Jobs, interval: float) -> None:
+    One watchdog serves the runs of a runtime one after the other (starting a thread per
+    run cost more than half a millisecond a call).  :meth:`watch` and :meth:`rest` bracket
+    a run; once :meth:`rest` returned the watchdog reports nothing until the next
+    :meth:`watch`.  After :data:`WATCHDOG_IDLE` seconds without a run its thread ends, and
+    :meth:`watch` says so by returning ``False``: the caller starts a new watchdog.
+    """
+
+    def __init__(self, runtime: Jobs) -> None:
         super().__init__(name="petriflow-watchdog", daemon=True)
-        self.runtime, self.interval = runtime, interval
+        self.runtime = runtime
+        self.interval = 0.25
+        self.watching = threading.Event()
         self.halt = threading.Event()
+        #: held while the watchdog looks, and to start or end a run's watch
+        self.lock = threading.Lock()
+        self.ended = False
+
+    def watch(self, interval: float) -> bool:
+        """Watch the run that starts now, looking every ``interval`` seconds; ``False`` if
+        this watchdog's thread has ended (or is ending) and a new one is needed."""
+        with self.lock:
+            if self.ended:
+                return False
+            self.interval = interval
+            self.watching.set()
+            return True
+
+    def rest(self) -> None:
+        """The run is over: report nothing more until the next :meth:`watch`."""
+        with self.lock:
+            self.watching.clear()
+
+    def stop(self) -> None:
+        self.halt.set()
+        self.watching.set()  # wake it, so that it sees the halt
+        self.join()
 
     def run(self) -> None:
-        while not self.halt.wait(self.interval):
-            self.runtime._overdue()
+        while True:
+            if not self.watching.wait(WATCHDOG_IDLE):
+                with self.lock:
+                    if not self.watching.is_set():
+                        self.ended = True
+                        return
+            while not self.halt.wait(self.interval):
+                with self.lock:
+                    if not self.watching.is_set():
+                        break
+                    self.runtime._overdue()
+            if self.halt.is_set():
+                with self.lock:
+                    self.ended = True
+                return

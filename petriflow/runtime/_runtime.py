@@ -168,6 +168,7 @@ class Runtime(Control):
         self._sink = None
         self.fused = fused
         self._rng = random.Random(seed)
+        self._watchdog = None
         self._param_lock = threading.Lock()
         self._stop = False
         self._interrupted = False
@@ -235,8 +236,12 @@ class Runtime(Control):
         limits = [live.deadline for live in self._live.values() if live.deadline is not None]
         watchdog = None
         if limits:
-            watchdog = Watchdog(self, min(0.25, max(0.005, min(limits) / 4)))
-            watchdog.start()
+            watchdog = self._watchdog
+            interval = min(0.25, max(0.005, min(limits) / 4))
+            if watchdog is None or not watchdog.watch(interval):
+                watchdog = self._watchdog = Watchdog(self)
+                watchdog.start()
+                watchdog.watch(interval)
         try:
             with self._graceful_interrupt():
                 fired, reason = self._loop(limit, until)
@@ -246,8 +251,7 @@ class Runtime(Control):
         finally:
             self._running = False
             if watchdog is not None:
-                watchdog.halt.set()
-                watchdog.join()
+                watchdog.rest()
         if self._interrupted:
             self._interrupted = False
             raise KeyboardInterrupt
@@ -298,6 +302,9 @@ class Runtime(Control):
         A thread whose handler a run left running (see :meth:`run`) is not waited
         for: it ends once that handler returns, and what the handler produced is dropped.
         """
+        if self._watchdog is not None:
+            self._watchdog.stop()
+            self._watchdog = None
         for worker in self._workers.values():
             worker.submit(None)
         for worker in self._workers.values():

@@ -21,7 +21,7 @@ from petriflow.graph import Graph
 from petriflow.nets import Net
 from petriflow.runtime._clock import Clock
 from petriflow.runtime._compiled import CompiledStep, unlist
-from petriflow.runtime._handlers import Iteration, Job, Live, Worker
+from petriflow.runtime._handlers import Iteration, Job, Live, Watchdog, Worker
 from petriflow.runtime._plan import Fused, Plan
 from petriflow.runtime._record import Segment
 from petriflow.runtime._report import Incident, Tap
@@ -79,6 +79,8 @@ class State:
     _live: dict[str, Live]
     _iterations: dict[str, Iteration]
     _workers: dict[str, Worker]
+    #: reports handlers past their deadline during runs (started by the first run needing it)
+    _watchdog: Watchdog | None
     _done: deque[Job]
     _inbox: deque[tuple[str, str, Any]]
     _wake: threading.Condition

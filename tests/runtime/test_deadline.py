@@ -86,3 +86,27 @@ def test_a_rated_node_gets_a_deadline_of_periods_and_a_bad_deadline_is_refused()
         Runtime(chain(Lingers), deadlines={"mid": -1})
     with pytest.raises(RunError, match="has no node 'nope'"):
         Runtime(chain(Lingers), deadlines={"nope": 1.0})
+
+
+def test_runs_share_one_watchdog_which_still_reports_an_overrun_in_a_later_run(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from petriflow.runtime import _handlers
+
+    monkeypatch.setattr(_handlers, "WATCHDOG_IDLE", 0.2)
+    rt = Runtime(chain(Lingers), deadlines={"mid": 0.05})
+    WATCHED[:] = [rt]
+    rt.run(steps=3)  # no overrun yet: the first message has not reached the slow run
+    watchdog = rt._watchdog
+    assert watchdog is not None and watchdog.is_alive() and not rt.incidents
+    rt.run(steps=1)
+    assert rt._watchdog is watchdog  # a run soon after the last one: the same thread
+    rt.run(steps=200)
+    assert [(i.node, i.kind) for i in rt.node("mid").during] == [("mid", "overrun")]
+    # between runs it reports nothing, and once idle for WATCHDOG_IDLE its thread ends;
+    # the next run starts another
+    watchdog.join(2.0)
+    assert not watchdog.is_alive()
+    rt.run(steps=5)
+    assert rt._watchdog is not watchdog and rt._watchdog.is_alive()
+    rt.close()
+    assert rt._watchdog is None and not watchdog.is_alive()
