@@ -241,15 +241,17 @@ class SimError(PetriflowError, ValueError):
 
 class DeployError(PetriflowError, ValueError):
     """A graph cannot be deployed as given: a parts map that misses, repeats or invents a
-    node, or a split that would cut through a place.  ``node``, ``part`` and ``place`` name
-    the element at fault (or are ``None``)."""
+    node, a split that would cut through a place or put a mission's simulation in two
+    parts, or an option that cannot hold across parts.  ``node``, ``part``, ``place`` and
+    ``option`` name the element at fault (or are ``None``)."""
 
     def __init__(self, message: str, *, node: str | None = None, part: str | None = None,
-                 place: str | None = None) -> None:
+                 place: str | None = None, option: str | None = None) -> None:
         super().__init__(message)
         self.node = node
         self.part = part
         self.place = place
+        self.option = option
 
 
 class PartError(RunError):

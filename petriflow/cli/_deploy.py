@@ -5,7 +5,9 @@ module-level ``parts``) becomes one dora node running petriflow's runtime over i
 of the graph's one compiled net (:mod:`petriflow.deploy`); ``dora run dataflow.yml`` runs
 it.  ``--parts-template`` prints a starting map instead.  The split is checked before
 anything is written: every place of the net must be taken by one part (a part holds whole
-nodes; connections are cut at their buffers).
+nodes; connections are cut at their buffers), and the nodes bound to a mission's simulation
+must all be in one part (:mod:`petriflow.deploy._mission`).  The parts run on the wall
+clock; ``--sim-clock`` is refused for more than one part, where it cannot hold.
 """
 
 from __future__ import annotations
@@ -50,6 +52,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("--answer-timeout", type=positive_seconds, default=10.0, metavar="S",
                         help="a part silent this long counts as dead (default 10; must exceed "
                         "the longest handler)")
+    parser.add_argument("--sim-clock", action="store_true",
+                        help="simulated time; only for a deployment of one part (the clocks "
+                        "of several parts cannot agree)")
     parser.add_argument("--python", metavar="EXE",
                         help="the Python each part runs (default: this one)")
     parser.add_argument("--env", action="append", default=[], metavar="KEY=VALUE",
@@ -59,9 +64,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 def deploy(args: argparse.Namespace) -> int:
     """Run ``petriflow deploy``."""
+    from petriflow.cli._run import _mission_of
     from petriflow.deploy import dataflow_yaml, load_parts, partition, parts_template
+    from petriflow.deploy._mission import check_clock, simulation_part
 
-    graph = load_graph_file(args.file).graph(args.graph)
+    loaded = load_graph_file(args.file)
+    graph = loaded.graph(args.graph)
     if args.parts_template:
         sys.stdout.write(parts_template(graph))
         return 0
@@ -72,7 +80,7 @@ def deploy(args: argparse.Namespace) -> int:
     if args.parts is not None:
         parts = load_parts(args.parts)
     else:
-        parts = load_graph_file(args.file).namespace.get("parts")
+        parts = loaded.namespace.get("parts")
         if parts is None:
             raise DeployError(f"{args.file!r} has no module-level 'parts' map; give --parts "
                               f"MAP.toml (petriflow deploy {args.file} --parts-template "
@@ -84,6 +92,11 @@ def deploy(args: argparse.Namespace) -> int:
             raise DeployError(f"--env {item!r}: give KEY=VALUE")
         env[key] = value
     split = partition(graph, parts)
+    check_clock(split, args.sim_clock)
+    mission = _mission_of(loaded, args.file)
+    home = None
+    if mission is not None and mission.prepared is graph:
+        home = simulation_part(graph, split, mission.start()[1])
     out = Path(args.output)
     records = Path(args.records)
     if not records.is_absolute():
@@ -92,9 +105,11 @@ def deploy(args: argparse.Namespace) -> int:
                          parts={p: list(ks) for p, ks in split.parts.items()},
                          base=out.parent, python=args.python, records=records,
                          duration=args.duration, steps=args.steps,
-                         answer_timeout=args.answer_timeout, env=env)
+                         answer_timeout=args.answer_timeout, env=env,
+                         sim_clock=args.sim_clock)
     out.write_text(text, encoding="utf-8")
+    held = "" if home is None else f"; the mission's simulation is in part {home!r}"
     print(f"{out}: {len(split.parts)} parts, {len(split.links)} links "
-          f"({len(split.links) // 2 or len(split.links)} connections cut); run it with "
-          f"dora run {out}")
+          f"({len(split.links) // 2 or len(split.links)} connections cut{held}); run it "
+          f"with dora run {out}")
     return 0

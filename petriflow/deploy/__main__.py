@@ -1,10 +1,14 @@
 """``python -m petriflow.deploy FILE --part PART``: what each dora node of a deployment runs.
 
 The parts map comes from ``--parts MAP.toml`` or from the ``PETRIFLOW_PARTS`` environment
-variable (JSON) that ``petriflow deploy`` writes into the dataflow.  Exit status 0 when the
-run ended by its duration, its steps, dora's stop or another part's end; 1 when a node of
-this part failed or another part died or went silent (one line naming the part and the
-connection); 2 for bad input.
+variable (JSON) that ``petriflow deploy`` writes into the dataflow.  The part that holds a
+mission's simulation (:mod:`petriflow.deploy._mission`) runs until the mission is finished
+or its time (``--duration``, default the mission's) is up; the mission's other parts end
+with it.  Exit status 0 when the run ended by its duration, its steps, dora's stop,
+another part's end or the end of the mission; 1 when a node of this part failed, another
+part died or went silent (one line naming the part and the connection) or the mission
+this part holds did not finish; 2 for bad input (``--sim-clock`` for more than one part
+among it).
 """
 
 from __future__ import annotations
@@ -14,15 +18,22 @@ import json
 import os
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from petriflow.errors import PetriflowError, RunError
+
+if TYPE_CHECKING:
+    from petriflow.graph import Graph, GraphFile
+    from petriflow.robots import SimLink
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one part inside ``dora run``; returns the exit status."""
+    from petriflow.deploy._mission import check_clock, simulation_part
     from petriflow.deploy._part import run_part
     from petriflow.deploy._partition import load_parts, partition
     from petriflow.graph import load_graph_file
+    from petriflow.runtime import SimClock
 
     parser = argparse.ArgumentParser(prog="python -m petriflow.deploy")
     parser.add_argument("file")
@@ -34,10 +45,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--steps", type=int)
     parser.add_argument("--answer-timeout", type=float, default=10.0)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--sim-clock", action="store_true")
     args = parser.parse_args(argv)
     who = f"petriflow part {args.part!r}"
     try:
-        graph = load_graph_file(args.file).graph(args.graph)
+        loaded = load_graph_file(args.file)
+        graph = loaded.graph(args.graph)
+        link, limit = _mission(loaded, args.file, graph)
         if args.parts:
             parts = load_parts(args.parts)
         elif "PETRIFLOW_PARTS" in os.environ:
@@ -47,18 +61,44 @@ def main(argv: Sequence[str] | None = None) -> int:
                   file=sys.stderr)
             return 2
         split = partition(graph, parts)
+        check_clock(split, args.sim_clock)
+        # only the part with the mission's simulation sees it finish; the others follow
+        # that part's end
+        mission = None
+        if link is not None and simulation_part(graph, split, link) == args.part:
+            mission = link
     except PetriflowError as error:
         print(f"{who}: error: {error}", file=sys.stderr)
         return 2
+    # in a mission the part with the simulation says when the run is over (the mission
+    # finished, or its time is up); the others end with it, not on a clock of their own
+    duration = args.duration
+    if link is not None:
+        duration = None if mission is None else (limit if duration is None else duration)
     try:
         outcome = run_part(graph, split, args.part, record=args.record,
-                           duration=args.duration, steps=args.steps,
-                           answer_timeout=args.answer_timeout, seed=args.seed)
+                           duration=duration, steps=args.steps,
+                           answer_timeout=args.answer_timeout, seed=args.seed,
+                           clock=SimClock() if args.sim_clock else None, mission=mission)
     except RunError as error:
         print(f"{who}: error: {error}", file=sys.stderr, flush=True)
         return 1
     print(f"{who}: ended ({outcome.reason}) after {outcome.firings} firings", flush=True)
-    return 0
+    return 1 if outcome.finished is False else 0
+
+
+def _mission(loaded: GraphFile, file: str, graph: Graph) -> tuple[SimLink | None, float]:
+    """The link of the mission the file declares, when ``graph`` is the mission's graph
+    (``None`` otherwise), and the mission's time."""
+    if "MISSION" not in loaded.namespace and "MISSION_TIME" not in loaded.namespace:
+        return None, 0.0  # a plain graph: no need to import the simulator
+    from petriflow.robots.mission import find_mission
+
+    mission = find_mission(loaded.namespace, file)
+    if mission is None or mission.prepared is not graph:
+        return None, 0.0
+    built, link = mission.start()  # the graph and link the file's import built
+    return (link if built is graph else None), mission.time
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from petriflow.deploy._mission import check_clock
 from petriflow.deploy._partition import Partition
 
 __all__ = ["dataflow_yaml"]
@@ -34,10 +35,14 @@ def dataflow_yaml(split: Partition, graph_file: str | Path, *, graph: str | None
                   parts: Mapping[str, Sequence[str]], base: str | Path = ".",
                   python: str | None = None, records: str | Path | None = "records",
                   duration: float | None = None, steps: int | None = None,
-                  answer_timeout: float = 10.0, env: Mapping[str, str] | None = None) -> str:
+                  answer_timeout: float = 10.0, env: Mapping[str, str] | None = None,
+                  sim_clock: bool = False) -> str:
     """The dora dataflow (YAML text) that runs ``split``; paths are written relative to
     ``base``, the folder of the dataflow file (dora runs each node there); ``env`` adds
-    environment variables to every part (``PYTHONPATH`` for a checkout, say).
+    environment variables to every part (``PYTHONPATH`` for a checkout, say);
+    ``sim_clock`` runs the part on a simulated clock, which only one part may do
+    (:func:`~petriflow.deploy._mission.check_clock` raises the
+    :class:`~petriflow.errors.DeployError` otherwise).
 
     >>> from petriflow.graph import Graph, node
     >>> from petriflow.deploy import partition
@@ -55,6 +60,7 @@ def dataflow_yaml(split: Partition, graph_file: str | Path, *, graph: str | None
     def rel(path: str | Path) -> str:
         return os.path.relpath(Path(path).resolve(), Path(base).resolve())
 
+    check_clock(split, sim_clock)
     exe = python or sys.executable
     lines = [f"# petriflow deployment of graph {split.net.name!r} from {rel(graph_file)}: "
              f"{len(split.parts)} parts, {len(split.links)} links",
@@ -71,6 +77,8 @@ def dataflow_yaml(split: Partition, graph_file: str | Path, *, graph: str | None
             args += ["--duration", f"{duration:g}"]
         if steps is not None:
             args += ["--steps", str(steps)]
+        if sim_clock:
+            args.append("--sim-clock")
         lines += [f"  - id: {part}",
                   f"    # nodes: {', '.join(members)}",
                   f"    path: {_q(exe)}",

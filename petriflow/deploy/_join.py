@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from petriflow.errors import ReplayError
-from petriflow.nets import Marking, Net, fire, is_enabled
+from petriflow.nets import Net
 from petriflow.runtime import Record, Segment
 
 __all__ = ["join_records"]
@@ -42,17 +42,30 @@ def join_records(net: Net, records: Mapping[str, Record]) -> Record:
             if name not in net.transition_index:
                 raise ReplayError(f"part {part!r} fired {name!r}, which net {net.name!r} "
                                   f"lacks", transition=name, file=record.source)
+    # the token game of nets.fire on a list of counts: a Marking checked at every firing
+    # would cost the whole marking per firing, and the joined record is replayed anyway
+    index = net.transition_index
+    ids = {part: [index[name] for name in seq] for part, seq in seqs.items()}
+    pre, read, post = net.pre, net.read, net.post
+    counts = list(net.initial)
+
+    def enabled(t: int) -> bool:
+        return all(counts[p] >= w for p, w in pre[t]) and \
+            all(counts[p] >= w for p, w in read[t])
+
     at = dict.fromkeys(seqs, 0)
-    marking: Marking = net.initial
     joined: list[str] = []
     total = sum(len(s) for s in seqs.values())
     while len(joined) < total:
         moved = False
-        for part, seq in seqs.items():
+        for part, seq in ids.items():
             i = at[part]
-            while i < len(seq) and is_enabled(net, marking, seq[i]):
-                marking = fire(net, marking, seq[i])
-                joined.append(seq[i])
+            while i < len(seq) and enabled(t := seq[i]):
+                for p, w in pre[t]:
+                    counts[p] -= w
+                for p, w in post[t]:
+                    counts[p] += w
+                joined.append(seqs[part][i])
                 i += 1
                 moved = True
             at[part] = i

@@ -12,8 +12,9 @@ net, and each part's record is its own firing sequence of it.
 
 A control output ``ctl`` goes to every other part: ``end`` (this part ends, and why) and,
 while the part's token game runs, a beat every quarter of ``answer_timeout``.  A part ends
-when its ``duration`` (counted from when every other part has spoken) or ``steps`` is
-up, when dora stops the dataflow, or when another
+when its ``duration`` (counted on its clock from when every other part has spoken) or
+``steps`` is up, when the mission it holds is finished (the part with a mission's
+simulation, :mod:`petriflow.deploy._mission`), when dora stops the dataflow, or when another
 part ends; it fails with :class:`~petriflow.errors.PartError` when a node fails here, when
 dora reports another part failed (``NODE_FAILED``), when another part's control input
 closes and dora reports it failed, or when another part sends nothing for ``answer_timeout``
@@ -39,7 +40,7 @@ from petriflow.deploy._codec import decode, encode, message_types
 from petriflow.deploy._partition import Link, Partition
 from petriflow.errors import PartError, PetriflowError, RunError
 from petriflow.graph import Graph, conforms, type_name
-from petriflow.runtime import Record, Runtime, save_record
+from petriflow.runtime import Clock, Record, Runtime, save_record
 
 __all__ = ["PartOutcome", "Share", "run_part"]
 
@@ -60,11 +61,13 @@ CLOSE_GRACE = 0.5
 
 @dataclass(frozen=True, slots=True)
 class PartOutcome:
-    """How a part's run ended: ``reason`` and the part's own ``firings``."""
+    """How a part's run ended: ``reason`` and the part's own ``firings``; for the part
+    that holds a mission, whether the mission ``finished`` (``None`` in the others)."""
 
     part: str
     reason: str
     firings: int
+    finished: bool | None = None
 
 
 class _Elsewhere:
@@ -101,14 +104,15 @@ class Share:
     """
 
     def __init__(self, graph: Graph, split: Partition, part: str,
-                 send: Callable[[Link, int, Any], None], *, seed: int = 0) -> None:
+                 send: Callable[[Link, int, Any], None], *, seed: int = 0,
+                 clock: Clock | None = None) -> None:
         if part not in split.parts:
             raise PartError(f"graph {graph.name!r} has no part {part!r}; its parts are: "
                             f"{', '.join(split.parts)}", part=part)
         self.part = part
         self.split = split
         mine = frozenset(split.parts[part])
-        self.rt = rt = _PartRuntime(graph, mine, seed=seed)
+        self.rt = rt = _PartRuntime(graph, mine, seed=seed, clock=clock)
         net = rt.net
         if net.name != split.net.name or len(net.places) != len(split.net.places):
             raise AssertionError("the runtime compiled another net than the partition's")
@@ -233,18 +237,22 @@ class _Peers:
 
 def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | None = None,
              duration: float | None = None, steps: int | None = None,
-             answer_timeout: float = 10.0, seed: int = 0,
-             node: Any = None) -> PartOutcome:
+             answer_timeout: float = 10.0, seed: int = 0, clock: Clock | None = None,
+             mission: Any = None, node: Any = None) -> PartOutcome:
     """Run ``part`` of ``split`` as a dora node until the run ends; write its record.
 
-    ``node`` is the dora node (default: ``dora.Node()``, as inside ``dora run``).  Raises
+    ``clock`` is the runtime's clock (default: the wall clock; a simulated one only for a
+    deployment of one part, see :func:`~petriflow.deploy._mission.check_clock`);
+    ``mission`` is the :class:`~petriflow.robots.SimLink` of a mission whose simulation
+    this part holds: the run ends when the mission is finished.  ``node`` is the dora node
+    (default: ``dora.Node()``, as inside ``dora run``).  Raises
     :class:`~petriflow.errors.PartError` naming the part at fault and the connection when
     another part died or went silent, and the node's own error when one of this part's
     nodes failed.
     """
     # the graph is built and compiled before the dora node registers, so that dora's
     # start barrier covers it and no part waits for another one's imports
-    share = Share(graph, split, part, lambda *a: None, seed=seed)
+    share = Share(graph, split, part, lambda *a: None, seed=seed, clock=clock)
     if node is None:
         from dora import Node  # the extra: imported only where a part runs
 
@@ -254,6 +262,11 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     beat_every = answer_timeout / 4
     last_beat = 0.0
     rt = share.rt
+    runtime_clock = rt.clock
+
+    def finished() -> bool:
+        return mission is not None and bool(mission.finished)
+
     interrupted = threading.Event()
     previous: Any = None
     if threading.current_thread() is threading.main_thread():
@@ -274,11 +287,15 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
             if now - last_beat >= beat_every:
                 node.send_output("ctl", b"", {"kind": "beat"})
                 last_beat = now
+            if finished():
+                # the mission's own last word (finish() logs it) is the run's end
+                reason = f"mission finished: {mission.log[-1][1] if mission.log else ''}"
+                break
             if deadline is None and duration is not None and \
                     len(peers.spoke) == len(peers.heard):
-                deadline = now + duration
-            if deadline is not None and now >= deadline:
-                reason = "duration"
+                deadline = runtime_clock.now() + duration
+            if deadline is not None and runtime_clock.now() >= deadline:
+                reason = "duration" if mission is None else "mission unfinished: time is up"
                 break
             if interrupted.is_set():
                 reason = "interrupted"
@@ -289,12 +306,16 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
                 break
             chunk = _SLICE if left is None else min(_SLICE, left)
             report = rt.run(steps=chunk, duration=_TIMED_SLICE if share.timed else None)
+            if report.reason == "dead" and not peers.heard and not finished():
+                # a part alone: no token can come from anywhere, so nothing fires any more
+                reason = "dead"
+                break
             idle = report.reason == "dead" or (report.reason == "duration" and not report.steps)
             wait = 0.0
             if idle:
                 wait = min(beat_every, 0.05 if share.timed else beat_every)
                 if deadline is not None:
-                    wait = max(0.0, min(wait, deadline - time.monotonic()))
+                    wait = max(0.0, min(wait, deadline - runtime_clock.now()))
             ended = _events(node, share, peers, wait)
             if ended is not None:
                 reason = ended
@@ -329,7 +350,8 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
             save_record(kept if isinstance(kept, Record) else kept.to_record(), record)
     if error is not None:
         raise error
-    return PartOutcome(part, reason, rt.steps)
+    return PartOutcome(part, reason, rt.steps,
+                       None if mission is None else bool(mission.finished))
 
 
 def _send(node: Any, types: Mapping[str, type], link: Link, index: int, value: Any) -> None:

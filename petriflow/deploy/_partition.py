@@ -11,11 +11,12 @@ connection's buffer ``c/buf[...]`` (the message or ``⊥`` and its activity modi
 forward) and ``c/nback`` (the notification, coming back).  Those are the *links*, one per
 connection and direction, that a deployment carries between processes.
 
-A pipelined connection (SEMANTICS.md section 11) is cut the same way: its ``c/nin`` is made
-by the target's ``ti`` instead of its ``ni``, a transition of the target's part as well, so
-it crosses nothing more.  A place that another part would fill and that is no buffer or
-notification is refused (:class:`~petriflow.errors.DeployError` naming it) rather than
-carried.
+An activity graph's init port (``*init``) goes with the nodes it starts, which must be in
+one part.  A pipelined connection (SEMANTICS.md section 11) is cut the same way: its
+``c/nin`` is made by the target's ``ti`` instead of its ``ni``, a transition of the
+target's part as well, so it crosses nothing more.  A place that another part would fill
+and that is no buffer or notification is refused (:class:`~petriflow.errors.DeployError`
+naming it) rather than carried.
 """
 
 from __future__ import annotations
@@ -163,11 +164,24 @@ def _check_parts(graph: Graph, parts: Mapping[str, Any]) -> dict[str, str]:
     if missing:
         raise DeployError(f"graph {graph.name!r}: node {missing[0]!r} is in no part; every "
                           f"node needs one (missing: {', '.join(missing)})", node=missing[0])
-    if graph.ports:
-        port = next(iter(graph.ports))
-        raise DeployError(f"graph {graph.name!r} has graph port {port!r}: a deployed graph "
-                          f"is closed (its environment is nodes of its own, such as a bag "
-                          f"player); use it as a sub-graph of a closed graph", node=port)
+    for port, declared in graph.ports.items():
+        if not declared.init:
+            raise DeployError(f"graph {graph.name!r} has graph port {port!r}: a deployed "
+                              f"graph is closed (its environment is nodes of its own, such "
+                              f"as a bag player); use it as a sub-graph of a closed graph",
+                              node=port)
+        # an init port (it fires once, at the start) goes with the nodes it starts: its
+        # places are taken by its connections' transitions, which are theirs
+        label = f"*{port}"
+        started = [_top(c.dst.label) for c in graph.connections if c.src.label == label]
+        homes = list(dict.fromkeys(node_part[k] for k in started))
+        if len(homes) > 1:
+            raise DeployError(f"init port {port!r} of graph {graph.name!r} starts nodes of "
+                              f"parts {', '.join(map(repr, homes))} ({', '.join(started)}): "
+                              f"an init port goes with the nodes it starts, in one part; "
+                              f"give each part an init port of its own "
+                              f"(graph.add_init(name))", node=label, part=homes[1])
+        node_part[label] = homes[0] if homes else next(iter(parts))
     return node_part
 
 
