@@ -96,7 +96,7 @@ def deploy(args: argparse.Namespace) -> int:
     mission = _mission_of(loaded, args.file)
     home = None
     if mission is not None and mission.prepared is graph:
-        home = simulation_part(graph, split, mission.start()[1])
+        home = simulation_part(graph, split, mission.prepared_link)
     out = Path(args.output)
     records = Path(args.records)
     if not records.is_absolute():

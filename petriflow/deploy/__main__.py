@@ -83,7 +83,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RunError as error:
         print(f"{who}: error: {error}", file=sys.stderr, flush=True)
         return 1
-    print(f"{who}: ended ({outcome.reason}) after {outcome.firings} firings", flush=True)
+    print(f"{who}: ended ({outcome.reason}) after {outcome.firings} firings; tokens sent "
+          f"{outcome.sent}, received {outcome.received}", flush=True)
     return 1 if outcome.finished is False else 0
 
 
@@ -97,8 +98,7 @@ def _mission(loaded: GraphFile, file: str, graph: Graph) -> tuple[SimLink | None
     mission = find_mission(loaded.namespace, file)
     if mission is None or mission.prepared is not graph:
         return None, 0.0
-    built, link = mission.start()  # the graph and link the file's import built
-    return (link if built is graph else None), mission.time
+    return mission.prepared_link, mission.time
 
 
 if __name__ == "__main__":

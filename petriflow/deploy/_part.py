@@ -61,12 +61,15 @@ CLOSE_GRACE = 0.5
 
 @dataclass(frozen=True, slots=True)
 class PartOutcome:
-    """How a part's run ended: ``reason`` and the part's own ``firings``; for the part
-    that holds a mission, whether the mission ``finished`` (``None`` in the others)."""
+    """How a part's run ended: ``reason``, the part's own ``firings``, the tokens it
+    ``sent`` to other parts and ``received`` from them; for the part that holds a mission,
+    whether the mission ``finished`` (``None`` in the others)."""
 
     part: str
     reason: str
     firings: int
+    sent: int = 0
+    received: int = 0
     finished: bool | None = None
 
 
@@ -101,6 +104,7 @@ class Share:
 
     ``send(link, index, value)`` is called for each token that leaves for another part
     (``index`` into ``link.places``); :meth:`receive` puts an arriving token on its place.
+    ``sent`` and ``received`` count those tokens.
     """
 
     def __init__(self, graph: Graph, split: Partition, part: str,
@@ -111,6 +115,7 @@ class Share:
                             f"{', '.join(split.parts)}", part=part)
         self.part = part
         self.split = split
+        self.sent = self.received = 0
         mine = frozenset(split.parts[part])
         self.rt = rt = _PartRuntime(graph, mine, seed=seed, clock=clock)
         net = rt.net
@@ -154,6 +159,7 @@ class Share:
                 if rt._marks[p]:
                     value = None if places[p].colour in (None, "⊥") else vals[p]
                     rt._set_tokens(p, 0)
+                    self.sent += 1
                     self._send(link, i, value)
         return send
 
@@ -178,6 +184,7 @@ class Share:
                             part=link.source, connection=link.connection)
         self.rt._vals[p] = value
         self.rt._set_tokens(p, 1)
+        self.received += 1
 
     @property
     def timed(self) -> bool:
@@ -350,7 +357,7 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
             save_record(kept if isinstance(kept, Record) else kept.to_record(), record)
     if error is not None:
         raise error
-    return PartOutcome(part, reason, rt.steps,
+    return PartOutcome(part, reason, rt.steps, share.sent, share.received,
                        None if mission is None else bool(mission.finished))
 
 

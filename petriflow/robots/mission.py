@@ -77,6 +77,12 @@ class Mission:
         """The graph :meth:`prepare` built and no :meth:`start` has handed out, if any."""
         return None if self._fresh is None else self._fresh[0]
 
+    @property
+    def prepared_link(self) -> SimLink | None:
+        """The link of :attr:`prepared` (what a deployed part runs the graph file's own
+        graph with), if any."""
+        return None if self._fresh is None else self._fresh[1]
+
     def prepare(self, echo: Echo = print) -> tuple[Graph, SimLink]:
         """Build the mission's graph now and keep it for the next :meth:`start` with the
         same ``echo`` (what a mission file does at module level)."""
