@@ -84,7 +84,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{who}: error: {error}", file=sys.stderr, flush=True)
         return 1
     print(f"{who}: ended ({outcome.reason}) after {outcome.firings} firings; tokens sent "
-          f"{outcome.sent}, received {outcome.received}", flush=True)
+          f"{outcome.sent}, received {outcome.received}; {len(outcome.incidents)} incidents",
+          flush=True)
+    for incident in outcome.incidents:
+        print(f"  {incident}", flush=True)
     return 1 if outcome.finished is False else 0
 
 

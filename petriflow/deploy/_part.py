@@ -62,14 +62,16 @@ CLOSE_GRACE = 0.5
 @dataclass(frozen=True, slots=True)
 class PartOutcome:
     """How a part's run ended: ``reason``, the part's own ``firings``, the tokens it
-    ``sent`` to other parts and ``received`` from them; for the part that holds a mission,
-    whether the mission ``finished`` (``None`` in the others)."""
+    ``sent`` to other parts and ``received`` from them, the ``incidents`` of its nodes (as
+    the runtime's :attr:`~petriflow.runtime.Runtime.incidents` print); for the part that
+    holds a mission, whether the mission ``finished`` (``None`` in the others)."""
 
     part: str
     reason: str
     firings: int
     sent: int = 0
     received: int = 0
+    incidents: tuple[str, ...] = ()
     finished: bool | None = None
 
 
@@ -358,6 +360,7 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     if error is not None:
         raise error
     return PartOutcome(part, reason, rt.steps, share.sent, share.received,
+                       tuple(str(i) for i in rt.incidents),
                        None if mission is None else bool(mission.finished))
 
 
