@@ -40,7 +40,7 @@ from petriflow.deploy._codec import decode, encode, message_types
 from petriflow.deploy._partition import Link, Partition
 from petriflow.errors import PartError, PetriflowError, RunError
 from petriflow.graph import Graph, conforms, type_name
-from petriflow.runtime import Clock, Record, Runtime, save_record
+from petriflow.runtime import Clock, Record, Runtime, SimClock, save_record
 
 __all__ = ["PartOutcome", "Share", "run_part"]
 
@@ -272,6 +272,7 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     last_beat = 0.0
     rt = share.rt
     runtime_clock = rt.clock
+    simulated = isinstance(runtime_clock, SimClock)
 
     def finished() -> bool:
         return mission is not None and bool(mission.finished)
@@ -297,8 +298,7 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
                 node.send_output("ctl", b"", {"kind": "beat"})
                 last_beat = now
             if finished():
-                # the mission's own last word (finish() logs it) is the run's end
-                reason = f"mission finished: {mission.log[-1][1] if mission.log else ''}"
+                reason = f"mission finished: {mission.outcome}"
                 break
             if deadline is None and duration is not None and \
                     len(peers.spoke) == len(peers.heard):
@@ -314,12 +314,19 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
                 reason = "steps"
                 break
             chunk = _SLICE if left is None else min(_SLICE, left)
-            report = rt.run(steps=chunk, duration=_TIMED_SLICE if share.timed else None)
+            if simulated:
+                # a simulated clock jumps to the next timer: a slice of firings returns at
+                # once, and only the deadline bounds it on the clock
+                span = None if deadline is None else max(0.0, deadline - runtime_clock.now())
+            else:
+                span = _TIMED_SLICE if share.timed else None
+            report = rt.run(steps=chunk, duration=span)
             if report.reason == "dead" and not peers.heard and not finished():
                 # a part alone: no token can come from anywhere, so nothing fires any more
                 reason = "dead"
                 break
-            idle = report.reason == "dead" or (report.reason == "duration" and not report.steps)
+            idle = report.reason == "dead" or (report.reason == "duration" and not report.steps
+                                               and not simulated)
             wait = 0.0
             if idle:
                 wait = min(beat_every, 0.05 if share.timed else beat_every)

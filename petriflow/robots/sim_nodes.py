@@ -61,7 +61,8 @@ class SimLink:
     is the simulation's current time, so a real clock (large ``monotonic`` values) works as
     well as a :class:`~petriflow.runtime.SimClock`.  ``lift`` is the lift's stroke
     (metres), moved at :attr:`lift_speed` and held within ``[0, lift_max]``.  Progress
-    messages go to :attr:`log` and, when ``echo`` is given, to ``echo(text)``.
+    messages go to :attr:`log` and, when ``echo`` is given, to ``echo(text)``; the message
+    of :meth:`finish` is also kept as :attr:`outcome`.
 
     Examples
     --------
@@ -91,6 +92,7 @@ class SimLink:
         self.sensors: dict[tuple[str, str], Any] = {}
         self._mounts: dict[tuple[str, str], tuple[Pose, np.random.Generator]] = {}
         self.finished = False
+        self.outcome: str | None = None
         self._echo = echo
         self._origin: float | None = None
 
@@ -142,6 +144,7 @@ class SimLink:
         """Mark the mission as finished (the example's run loop stops on it)."""
         if not self.finished:
             self.finished = True
+            self.outcome = message
             self.report(message)
 
 

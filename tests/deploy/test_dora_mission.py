@@ -3,6 +3,7 @@ and its control), and a small mission whose end ends every part and the dataflow
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -10,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from petriflow.deploy import load_parts
 from petriflow.runtime import load_record
 from tests.conftest import REPO_ROOT
 from tests.deploy.conftest import HERE, deploy, requires_dora
@@ -17,19 +19,24 @@ from tests.deploy.conftest import HERE, deploy, requires_dora
 pytestmark = requires_dora
 
 PATSY = REPO_ROOT / "examples" / "patsy_mission.py"
-PATSY_PARTS = (REPO_ROOT / "examples" / "patsy_parts.toml").read_text()
+PATSY_MAP = REPO_ROOT / "examples" / "patsy_parts.toml"
+PATSY_PARTS = PATSY_MAP.read_text()
 TINY = HERE / "mission_graph.py"
 
 
 def _replay(graph_file: Path, folder: Path, parts: tuple[str, ...]):
     records = [folder / "records" / f"{p}.json" for p in parts]
     assert all(r.exists() for r in records), sorted((folder / "records").iterdir())
+    joined = folder / "joined.json"
+    out = ["-o", str(joined)] if len(parts) > 1 else []
     done = subprocess.run([sys.executable, "-m", "petriflow", "replay", str(graph_file),
-                           *map(str, records), "-o", str(folder / "joined.json")],
+                           *map(str, records), *out],
                           cwd=REPO_ROOT, capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
+    if len(parts) == 1:
+        return load_record(records[0])
     assert f"{len(parts)} parts' records joined" in done.stdout
-    return load_record(folder / "joined.json")
+    return load_record(joined)
 
 
 def _positions(log: str) -> list[tuple[float, float, float]]:
@@ -79,6 +86,20 @@ def test_a_finished_mission_ends_both_parts_and_the_dataflow(tmp_path, dora_run)
                      r"finished: out at x = 0\.4\d m\)\)", log), log[-3000:]
     joined = _replay(TINY, tmp_path, ("robot", "brain"))
     assert "ahead.command->drive.command/o[B]" in set(joined.firings)
+
+
+def test_patsy_in_one_part_on_a_simulated_clock_delivers_the_container(tmp_path, dora_run):
+    # one part is one process, where a simulated clock holds: the whole mission in seconds
+    nodes = [k for members in load_parts(PATSY_MAP).values() for k in members]
+    assert len(nodes) == 19
+    dataflow = deploy(PATSY, f"all = {json.dumps(nodes)}\n", tmp_path, "--sim-clock")
+    dora_run.start(dataflow)
+    assert dora_run.wait(timeout=60) == 0, dora_run.output()[-3000:]
+    log = dora_run.output()
+    assert re.search(r"petriflow part 'all': ended \(mission finished: container delivered, "
+                     r"lift at 0\.0\d\d m\)", log), log[-3000:]
+    assert _positions(log)[-1][0] >= 65.0
+    _replay(PATSY, tmp_path, ("all",))
 
 
 @pytest.mark.slow
