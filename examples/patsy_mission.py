@@ -20,7 +20,10 @@ the mission's progress; ``python examples/patsy_mission.py --plot run.png`` runs
 end and draws the trajectory.  ``petriflow check examples/patsy_mission.py --property
 deadlock`` proves it deadlock-free over 555,290 markings of the reduced search (about 8
 minutes; the tests' ``slow`` proof); ``examples/patsy.py`` stays the small design sketch
-the README checks.
+the README checks.  ``petriflow deploy examples/patsy_mission.py --parts
+examples/patsy_parts.toml -o patsy.yml`` and ``dora run patsy.yml`` run it as two processes,
+the AGV with its simulation and its control, on the wall clock (the README's section on
+deployment).
 """
 
 from __future__ import annotations

@@ -46,7 +46,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                         help="where each part writes its record (relative to the dataflow's "
                         "folder when relative; default: records)")
     parser.add_argument("--duration", type=seconds, metavar="S",
-                        help="each part ends after S seconds of wall time")
+                        help="each part ends after S seconds on its clock (for a mission: "
+                        "the part with its simulation, default the mission's time; the "
+                        "others end with it)")
     parser.add_argument("--steps", type=count, metavar="N",
                         help="a part ends after N firings of its own (the others follow)")
     parser.add_argument("--answer-timeout", type=positive_seconds, default=10.0, metavar="S",

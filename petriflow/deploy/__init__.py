@@ -5,7 +5,9 @@ its share of the one compiled net.
 between parts carries its buffer's token forward and its notification back),
 :func:`dataflow_yaml` writes the dora dataflow, :func:`run_part` is what each dora node
 runs, and :func:`join_records` interleaves the parts' records into one firing sequence of
-the net that :func:`petriflow.runtime.replay` checks.
+the net that :func:`petriflow.runtime.replay` checks.  A mission's simulation lives in one
+part, which ends the run for all when the mission ends; the parts run on the wall clock
+(:mod:`petriflow.deploy._mission`).
 """
 
 from petriflow.deploy._codec import decode, encode, message_types

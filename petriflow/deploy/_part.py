@@ -24,6 +24,7 @@ seconds.  Either way it writes its record before it exits.
 from __future__ import annotations
 
 import heapq
+import itertools
 import json
 import signal
 import sys
@@ -32,7 +33,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -42,13 +43,13 @@ from petriflow.errors import PartError, PetriflowError, RunError
 from petriflow.graph import Graph, conforms, type_name
 from petriflow.runtime import Clock, Record, Runtime, SimClock, save_record
 
+if TYPE_CHECKING:
+    from petriflow.robots import SimLink
+
 __all__ = ["PartOutcome", "Share", "run_part"]
 
 #: firings per slice of the token game between two looks at the dora event stream
 _SLICE = 256
-#: seconds of the runtime's clock a slice runs when the part has rated sources (their
-#: timers would otherwise keep the slice from returning to the event stream)
-_TIMED_SLICE = 0.01
 #: payloads up to this many bytes go by ``send_output``; larger ones are written once
 #: into dora's shared memory by ``send_output_raw``
 _RAW_FROM = 1 << 16
@@ -188,11 +189,6 @@ class Share:
         self.rt._set_tokens(p, 1)
         self.received += 1
 
-    @property
-    def timed(self) -> bool:
-        """Whether a rated source of this part waits for its clock."""
-        return bool(self.rt._timers)
-
 
 def _connections(graph: Graph) -> list[Any]:
     return list(graph.connections)
@@ -247,7 +243,7 @@ class _Peers:
 def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | None = None,
              duration: float | None = None, steps: int | None = None,
              answer_timeout: float = 10.0, seed: int = 0, clock: Clock | None = None,
-             mission: Any = None, node: Any = None) -> PartOutcome:
+             mission: SimLink | None = None, node: Any = None) -> PartOutcome:
     """Run ``part`` of ``split`` as a dora node until the run ends; write its record.
 
     ``clock`` is the runtime's clock (default: the wall clock; a simulated one only for a
@@ -272,10 +268,7 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     last_beat = 0.0
     rt = share.rt
     runtime_clock = rt.clock
-    simulated = isinstance(runtime_clock, SimClock)
-
-    def finished() -> bool:
-        return mission is not None and bool(mission.finished)
+    held = None if isinstance(runtime_clock, SimClock) else _HeldTimers(rt)
 
     interrupted = threading.Event()
     previous: Any = None
@@ -297,7 +290,7 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
             if now - last_beat >= beat_every:
                 node.send_output("ctl", b"", {"kind": "beat"})
                 last_beat = now
-            if finished():
+            if mission is not None and mission.finished:
                 reason = f"mission finished: {mission.outcome}"
                 break
             if deadline is None and duration is not None and \
@@ -314,22 +307,25 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
                 reason = "steps"
                 break
             chunk = _SLICE if left is None else min(_SLICE, left)
-            if simulated:
+            if held is None:
                 # a simulated clock jumps to the next timer: a slice of firings returns at
                 # once, and only the deadline bounds it on the clock
                 span = None if deadline is None else max(0.0, deadline - runtime_clock.now())
+                report = rt.run(steps=chunk, duration=span)
             else:
-                span = _TIMED_SLICE if share.timed else None
-            report = rt.run(steps=chunk, duration=span)
-            if report.reason == "dead" and not peers.heard and not finished():
+                held.arm_due()
+                report = rt.run(steps=chunk)
+            if report.reason == "dead" and not peers.heard and not (held and held.heap) and \
+                    not (mission is not None and mission.finished):
                 # a part alone: no token can come from anywhere, so nothing fires any more
                 reason = "dead"
                 break
-            idle = report.reason == "dead" or (report.reason == "duration" and not report.steps
-                                               and not simulated)
+            idle = report.reason == "dead"
             wait = 0.0
             if idle:
-                wait = min(beat_every, 0.05 if share.timed else beat_every)
+                # wake for the next timer: a rated source that fires late also starts its
+                # next period late
+                wait = beat_every if held is None else held.wait(beat_every)
                 if deadline is not None:
                     wait = max(0.0, min(wait, deadline - runtime_clock.now()))
             ended = _events(node, share, peers, wait)
@@ -368,7 +364,44 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
         raise error
     return PartOutcome(part, reason, rt.steps, share.sent, share.received,
                        tuple(str(i) for i in rt.incidents),
-                       None if mission is None else bool(mission.finished))
+                       None if mission is None else mission.finished)
+
+
+class _HeldTimers:
+    """The rated sources' timers of a part's runtime on the wall clock, held by the part.
+
+    A runtime with nothing to fire before its next timer sleeps until then (or to the end
+    of a slice's duration), deaf to the tokens of the other parts, and each tick of a
+    source sets its next timer inside the run.  So the part keeps the timers (the
+    runtime's ``_schedule`` puts them here), hands the runtime those that are due before
+    each slice, and waits on the event stream until the next one itself.
+    """
+
+    def __init__(self, rt: Runtime) -> None:
+        self.rt = rt
+        self.heap = list(rt._timers)
+        heapq.heapify(self.heap)
+        rt._timers.clear()
+        self._seq = itertools.count()
+        rt._schedule = self.schedule  # type: ignore[method-assign]
+
+    def schedule(self, k: str, when: float) -> None:
+        heapq.heappush(self.heap, (when, next(self._seq), k))
+
+    def arm_due(self) -> None:
+        """Hand the runtime the timers that are due (it arms their sources)."""
+        rt, now, due = self.rt, self.rt.clock.now(), False
+        while self.heap and self.heap[0][0] <= now:
+            heapq.heappush(rt._timers, heapq.heappop(self.heap))
+            due = True
+        if due:
+            rt._due()
+
+    def wait(self, longest: float) -> float:
+        """Seconds to wait for events, at most ``longest``: until the next timer."""
+        if not self.heap:
+            return longest
+        return max(0.0, min(longest, self.heap[0][0] - self.rt.clock.now()))
 
 
 def _send(node: Any, types: Mapping[str, type], link: Link, index: int, value: Any) -> None:
