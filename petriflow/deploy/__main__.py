@@ -18,13 +18,12 @@ import json
 import os
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from petriflow.errors import PetriflowError, RunError
 
 if TYPE_CHECKING:
     from petriflow.graph import Graph, GraphFile
-    from petriflow.robots import SimLink
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -51,7 +50,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         loaded = load_graph_file(args.file)
         graph = loaded.graph(args.graph)
-        link, limit = _mission(loaded, args.file, graph)
+        link, limit = _mission(loaded, graph)
         if args.parts:
             parts = load_parts(args.parts)
         elif "PETRIFLOW_PARTS" in os.environ:
@@ -91,17 +90,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 1 if outcome.finished is False else 0
 
 
-def _mission(loaded: GraphFile, file: str, graph: Graph) -> tuple[SimLink | None, float]:
-    """The link of the mission the file declares, when ``graph`` is the mission's graph
-    (``None`` otherwise), and the mission's time."""
-    if "MISSION" not in loaded.namespace and "MISSION_TIME" not in loaded.namespace:
-        return None, 0.0  # a plain graph: no need to import the simulator
-    from petriflow.robots.mission import find_mission
-
-    mission = find_mission(loaded.namespace, file)
-    if mission is None or mission.prepared is not graph:
+def _mission(loaded: GraphFile, graph: Graph) -> tuple[Any, float]:
+    """The link of the mission the file declares (``MISSION``, a
+    :class:`petriflow.robots.Mission`), when ``graph`` is the graph it prepared, and the
+    mission's time; ``(None, 0.0)`` otherwise."""
+    declared: Any = loaded.namespace.get("MISSION")
+    if declared is None or getattr(declared, "prepared", None) is not graph:
         return None, 0.0
-    return mission.prepared_link, mission.time
+    return declared.prepared_link, float(declared.time)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,10 @@ part ends; it fails with :class:`~petriflow.errors.PartError` when a node fails 
 dora reports another part failed (``NODE_FAILED``), when another part's control input
 closes and dora reports it failed, or when another part sends nothing for ``answer_timeout``
 seconds.  Either way it writes its record before it exits.
+
+A part runs on the wall clock (a simulated clock holds only in a deployment of one part);
+there it keeps its rated sources' timers itself and waits on dora's event stream until the
+next one is due, so that a tick never waits on a token that has arrived.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -43,8 +47,13 @@ from petriflow.errors import PartError, PetriflowError, RunError
 from petriflow.graph import Graph, conforms, type_name
 from petriflow.runtime import Clock, Record, Runtime, SimClock, save_record
 
-if TYPE_CHECKING:
-    from petriflow.robots import SimLink
+
+class MissionLink(Protocol):
+    """What a part asks of the link of a mission it holds (a
+    :class:`petriflow.robots.SimLink`: the deployment layer does not import the robots')."""
+
+    finished: bool
+    outcome: str | None
 
 __all__ = ["PartOutcome", "Share", "run_part"]
 
@@ -243,7 +252,7 @@ class _Peers:
 def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | None = None,
              duration: float | None = None, steps: int | None = None,
              answer_timeout: float = 10.0, seed: int = 0, clock: Clock | None = None,
-             mission: SimLink | None = None, node: Any = None) -> PartOutcome:
+             mission: MissionLink | None = None, node: Any = None) -> PartOutcome:
     """Run ``part`` of ``split`` as a dora node until the run ends; write its record.
 
     ``clock`` is the runtime's clock (default: the wall clock; a simulated one only for a
