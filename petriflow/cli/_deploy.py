@@ -66,9 +66,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 def deploy(args: argparse.Namespace) -> int:
     """Run ``petriflow deploy``."""
-    from petriflow.cli._run import _mission_of
     from petriflow.deploy import dataflow_yaml, load_parts, partition, parts_template
-    from petriflow.deploy._mission import check_clock, simulation_part
+    from petriflow.deploy._mission import check_clock, mission_of, simulation_part
 
     loaded = load_graph_file(args.file)
     graph = loaded.graph(args.graph)
@@ -95,10 +94,8 @@ def deploy(args: argparse.Namespace) -> int:
         env[key] = value
     split = partition(graph, parts)
     check_clock(split, args.sim_clock)
-    mission = _mission_of(loaded, args.file)
-    home = None
-    if mission is not None and mission.prepared is graph:
-        home = simulation_part(graph, split, mission.prepared_link)
+    link, _ = mission_of(loaded.namespace, graph)
+    home = None if link is None else simulation_part(graph, split, link)
     out = Path(args.output)
     records = Path(args.records)
     if not records.is_absolute():

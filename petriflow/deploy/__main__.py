@@ -18,17 +18,13 @@ import json
 import os
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
 
 from petriflow.errors import PetriflowError, RunError
-
-if TYPE_CHECKING:
-    from petriflow.graph import Graph, GraphFile
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one part inside ``dora run``; returns the exit status."""
-    from petriflow.deploy._mission import check_clock, simulation_part
+    from petriflow.deploy._mission import check_clock, mission_of, simulation_part
     from petriflow.deploy._part import run_part
     from petriflow.deploy._partition import load_parts, partition
     from petriflow.graph import load_graph_file
@@ -50,7 +46,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         loaded = load_graph_file(args.file)
         graph = loaded.graph(args.graph)
-        link, limit = _mission(loaded, graph)
+        link, limit = mission_of(loaded.namespace, graph)
         if args.parts:
             parts = load_parts(args.parts)
         elif "PETRIFLOW_PARTS" in os.environ:
@@ -88,16 +84,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     for incident in outcome.incidents:
         print(f"  {incident}", flush=True)
     return 1 if outcome.finished is False else 0
-
-
-def _mission(loaded: GraphFile, graph: Graph) -> tuple[Any, float]:
-    """The link of the mission the file declares (``MISSION``, a
-    :class:`petriflow.robots.Mission`), when ``graph`` is the graph it prepared, and the
-    mission's time; ``(None, 0.0)`` otherwise."""
-    declared: Any = loaded.namespace.get("MISSION")
-    if declared is None or getattr(declared, "prepared", None) is not graph:
-        return None, 0.0
-    return declared.prepared_link, float(declared.time)
 
 
 if __name__ == "__main__":

@@ -19,14 +19,14 @@ end goes to every other part as the end of the run.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 from petriflow.deploy._partition import Partition
 from petriflow.errors import DeployError
 from petriflow.graph import Graph
 
-__all__ = ["bound_nodes", "check_clock", "simulation_part"]
+__all__ = ["bound_nodes", "check_clock", "mission_of", "simulation_part"]
 
 
 def _holds(value: Any, targets: tuple[object, ...]) -> bool:
@@ -40,6 +40,21 @@ def _members(graph: Graph, top: str | None = None) -> Iterator[tuple[str, Any]]:
             yield from _members(inst.type, top or k)
         else:
             yield top or k, inst
+
+
+def mission_of(namespace: Mapping[str, Any], graph: Graph) -> tuple[Any, float]:
+    """The link and the time of the mission a graph file's ``namespace`` declares
+    (``MISSION``, a :class:`petriflow.robots.Mission`), when ``graph`` is the graph it
+    prepared; ``(None, 0.0)`` otherwise.  (Asked of the object, not imported: the
+    deployment layer stays below the robots'.)
+
+    >>> mission_of({"graph": Graph("plain")}, Graph("plain"))
+    (None, 0.0)
+    """
+    declared: Any = namespace.get("MISSION")
+    if declared is None or getattr(declared, "prepared", None) is not graph:
+        return None, 0.0
+    return declared.prepared_link, float(declared.time)
 
 
 def bound_nodes(graph: Graph, link: Any) -> list[str]:
@@ -56,6 +71,8 @@ def bound_nodes(graph: Graph, link: Any) -> list[str]:
     >>> bound_nodes(g, link)
     ['odom']
     """
+    if link is None:
+        return []
     targets = (link, getattr(link, "sim", link))
     found: dict[str, None] = {}
     for top, inst in _members(graph):
