@@ -12,17 +12,23 @@ net, and each part's record is its own firing sequence of it.
 
 A control output ``ctl`` goes to every other part: ``end`` (this part ends, and why) and,
 while the part's token game runs, a beat every quarter of ``answer_timeout``.  A part ends
-when its ``duration`` (counted from when every other part has spoken) or ``steps`` is
-up, when dora stops the dataflow, or when another
+when its ``duration`` (counted on its clock from when every other part has spoken) or
+``steps`` is up, when the mission it holds is finished (the part with a mission's
+simulation, :mod:`petriflow.deploy._mission`), when dora stops the dataflow, or when another
 part ends; it fails with :class:`~petriflow.errors.PartError` when a node fails here, when
 dora reports another part failed (``NODE_FAILED``), when another part's control input
 closes and dora reports it failed, or when another part sends nothing for ``answer_timeout``
 seconds.  Either way it writes its record before it exits.
+
+A part runs on the wall clock (a simulated clock holds only in a deployment of one part);
+there it keeps its rated sources' timers itself and waits on dora's event stream until the
+next one is due, so that a tick never waits on a token that has arrived.
 """
 
 from __future__ import annotations
 
 import heapq
+import itertools
 import json
 import signal
 import sys
@@ -31,7 +37,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -39,15 +45,20 @@ from petriflow.deploy._codec import decode, encode, message_types
 from petriflow.deploy._partition import Link, Partition
 from petriflow.errors import PartError, PetriflowError, RunError
 from petriflow.graph import Graph, conforms, type_name
-from petriflow.runtime import Record, Runtime, save_record
+from petriflow.runtime import Clock, Record, Runtime, SimClock, save_record
+
+
+class MissionLink(Protocol):
+    """What a part asks of the link of a mission it holds (a
+    :class:`petriflow.robots.SimLink`: the deployment layer does not import the robots')."""
+
+    finished: bool
+    outcome: str | None
 
 __all__ = ["PartOutcome", "Share", "run_part"]
 
 #: firings per slice of the token game between two looks at the dora event stream
 _SLICE = 256
-#: seconds of the runtime's clock a slice runs when the part has rated sources (their
-#: timers would otherwise keep the slice from returning to the event stream)
-_TIMED_SLICE = 0.01
 #: payloads up to this many bytes go by ``send_output``; larger ones are written once
 #: into dora's shared memory by ``send_output_raw``
 _RAW_FROM = 1 << 16
@@ -60,11 +71,18 @@ CLOSE_GRACE = 0.5
 
 @dataclass(frozen=True, slots=True)
 class PartOutcome:
-    """How a part's run ended: ``reason`` and the part's own ``firings``."""
+    """How a part's run ended: ``reason``, the part's own ``firings``, the tokens it
+    ``sent`` to other parts and ``received`` from them, the ``incidents`` of its nodes (as
+    the runtime's :attr:`~petriflow.runtime.Runtime.incidents` print); for the part that
+    holds a mission, whether the mission ``finished`` (``None`` in the others)."""
 
     part: str
     reason: str
     firings: int
+    sent: int = 0
+    received: int = 0
+    incidents: tuple[str, ...] = ()
+    finished: bool | None = None
 
 
 class _Elsewhere:
@@ -98,17 +116,20 @@ class Share:
 
     ``send(link, index, value)`` is called for each token that leaves for another part
     (``index`` into ``link.places``); :meth:`receive` puts an arriving token on its place.
+    ``sent`` and ``received`` count those tokens.
     """
 
     def __init__(self, graph: Graph, split: Partition, part: str,
-                 send: Callable[[Link, int, Any], None], *, seed: int = 0) -> None:
+                 send: Callable[[Link, int, Any], None], *, seed: int = 0,
+                 clock: Clock | None = None) -> None:
         if part not in split.parts:
             raise PartError(f"graph {graph.name!r} has no part {part!r}; its parts are: "
                             f"{', '.join(split.parts)}", part=part)
         self.part = part
         self.split = split
+        self.sent = self.received = 0
         mine = frozenset(split.parts[part])
-        self.rt = rt = _PartRuntime(graph, mine, seed=seed)
+        self.rt = rt = _PartRuntime(graph, mine, seed=seed, clock=clock)
         net = rt.net
         if net.name != split.net.name or len(net.places) != len(split.net.places):
             raise AssertionError("the runtime compiled another net than the partition's")
@@ -150,6 +171,7 @@ class Share:
                 if rt._marks[p]:
                     value = None if places[p].colour in (None, "⊥") else vals[p]
                     rt._set_tokens(p, 0)
+                    self.sent += 1
                     self._send(link, i, value)
         return send
 
@@ -174,11 +196,7 @@ class Share:
                             part=link.source, connection=link.connection)
         self.rt._vals[p] = value
         self.rt._set_tokens(p, 1)
-
-    @property
-    def timed(self) -> bool:
-        """Whether a rated source of this part waits for its clock."""
-        return bool(self.rt._timers)
+        self.received += 1
 
 
 def _connections(graph: Graph) -> list[Any]:
@@ -233,18 +251,22 @@ class _Peers:
 
 def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | None = None,
              duration: float | None = None, steps: int | None = None,
-             answer_timeout: float = 10.0, seed: int = 0,
-             node: Any = None) -> PartOutcome:
+             answer_timeout: float = 10.0, seed: int = 0, clock: Clock | None = None,
+             mission: MissionLink | None = None, node: Any = None) -> PartOutcome:
     """Run ``part`` of ``split`` as a dora node until the run ends; write its record.
 
-    ``node`` is the dora node (default: ``dora.Node()``, as inside ``dora run``).  Raises
+    ``clock`` is the runtime's clock (default: the wall clock; a simulated one only for a
+    deployment of one part, see :func:`~petriflow.deploy._mission.check_clock`);
+    ``mission`` is the :class:`~petriflow.robots.SimLink` of a mission whose simulation
+    this part holds: the run ends when the mission is finished.  ``node`` is the dora node
+    (default: ``dora.Node()``, as inside ``dora run``).  Raises
     :class:`~petriflow.errors.PartError` naming the part at fault and the connection when
     another part died or went silent, and the node's own error when one of this part's
     nodes failed.
     """
     # the graph is built and compiled before the dora node registers, so that dora's
     # start barrier covers it and no part waits for another one's imports
-    share = Share(graph, split, part, lambda *a: None, seed=seed)
+    share = Share(graph, split, part, lambda *a: None, seed=seed, clock=clock)
     if node is None:
         from dora import Node  # the extra: imported only where a part runs
 
@@ -254,6 +276,9 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     beat_every = answer_timeout / 4
     last_beat = 0.0
     rt = share.rt
+    runtime_clock = rt.clock
+    held = None if isinstance(runtime_clock, SimClock) else _HeldTimers(rt)
+
     interrupted = threading.Event()
     previous: Any = None
     if threading.current_thread() is threading.main_thread():
@@ -274,11 +299,14 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
             if now - last_beat >= beat_every:
                 node.send_output("ctl", b"", {"kind": "beat"})
                 last_beat = now
+            if mission is not None and mission.finished:
+                reason = f"mission finished: {mission.outcome}"
+                break
             if deadline is None and duration is not None and \
                     len(peers.spoke) == len(peers.heard):
-                deadline = now + duration
-            if deadline is not None and now >= deadline:
-                reason = "duration"
+                deadline = runtime_clock.now() + duration
+            if deadline is not None and runtime_clock.now() >= deadline:
+                reason = "duration" if mission is None else "mission unfinished: time is up"
                 break
             if interrupted.is_set():
                 reason = "interrupted"
@@ -288,13 +316,27 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
                 reason = "steps"
                 break
             chunk = _SLICE if left is None else min(_SLICE, left)
-            report = rt.run(steps=chunk, duration=_TIMED_SLICE if share.timed else None)
-            idle = report.reason == "dead" or (report.reason == "duration" and not report.steps)
+            if held is None:
+                # a simulated clock jumps to the next timer: a slice of firings returns at
+                # once, and only the deadline bounds it on the clock
+                span = None if deadline is None else max(0.0, deadline - runtime_clock.now())
+                report = rt.run(steps=chunk, duration=span)
+            else:
+                held.arm_due()
+                report = rt.run(steps=chunk)
+            if report.reason == "dead" and not peers.heard and not (held and held.heap) and \
+                    not (mission is not None and mission.finished):
+                # a part alone: no token can come from anywhere, so nothing fires any more
+                reason = "dead"
+                break
+            idle = report.reason == "dead"
             wait = 0.0
             if idle:
-                wait = min(beat_every, 0.05 if share.timed else beat_every)
+                # wake for the next timer: a rated source that fires late also starts its
+                # next period late
+                wait = beat_every if held is None else held.wait(beat_every)
                 if deadline is not None:
-                    wait = max(0.0, min(wait, deadline - time.monotonic()))
+                    wait = max(0.0, min(wait, deadline - runtime_clock.now()))
             ended = _events(node, share, peers, wait)
             if ended is not None:
                 reason = ended
@@ -329,7 +371,46 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
             save_record(kept if isinstance(kept, Record) else kept.to_record(), record)
     if error is not None:
         raise error
-    return PartOutcome(part, reason, rt.steps)
+    return PartOutcome(part, reason, rt.steps, share.sent, share.received,
+                       tuple(str(i) for i in rt.incidents),
+                       None if mission is None else mission.finished)
+
+
+class _HeldTimers:
+    """The rated sources' timers of a part's runtime on the wall clock, held by the part.
+
+    A runtime with nothing to fire before its next timer sleeps until then (or to the end
+    of a slice's duration), deaf to the tokens of the other parts, and each tick of a
+    source sets its next timer inside the run.  So the part keeps the timers (the
+    runtime's ``_schedule`` puts them here), hands the runtime those that are due before
+    each slice, and waits on the event stream until the next one itself.
+    """
+
+    def __init__(self, rt: Runtime) -> None:
+        self.rt = rt
+        self.heap = list(rt._timers)
+        heapq.heapify(self.heap)
+        rt._timers.clear()
+        self._seq = itertools.count()
+        rt._schedule = self.schedule  # type: ignore[method-assign]
+
+    def schedule(self, k: str, when: float) -> None:
+        heapq.heappush(self.heap, (when, next(self._seq), k))
+
+    def arm_due(self) -> None:
+        """Hand the runtime the timers that are due (it arms their sources)."""
+        rt, now, due = self.rt, self.rt.clock.now(), False
+        while self.heap and self.heap[0][0] <= now:
+            heapq.heappush(rt._timers, heapq.heappop(self.heap))
+            due = True
+        if due:
+            rt._due()
+
+    def wait(self, longest: float) -> float:
+        """Seconds to wait for events, at most ``longest``: until the next timer."""
+        if not self.heap:
+            return longest
+        return max(0.0, min(longest, self.heap[0][0] - self.rt.clock.now()))
 
 
 def _send(node: Any, types: Mapping[str, type], link: Link, index: int, value: Any) -> None:
