@@ -47,6 +47,8 @@ from petriflow.errors import PartError, PetriflowError, RunError
 from petriflow.graph import Graph, conforms, type_name
 from petriflow.runtime import Clock, Record, Runtime, SimClock, save_record
 
+__all__ = ["MissionLink", "PartOutcome", "Share", "run_part"]
+
 
 class MissionLink(Protocol):
     """What a part asks of the link of a mission it holds (a
@@ -54,8 +56,6 @@ class MissionLink(Protocol):
 
     finished: bool
     outcome: str | None
-
-__all__ = ["PartOutcome", "Share", "run_part"]
 
 #: firings per slice of the token game between two looks at the dora event stream
 _SLICE = 256
@@ -66,7 +66,7 @@ _RAW_FROM = 1 << 16
 STARTUP_GRACE = 5.0
 #: seconds a part waits, after another's control input closed without its end, for dora
 #: to say that it failed (else it ended cleanly)
-CLOSE_GRACE = 0.5
+CLOSE_GRACE = 2.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -293,6 +293,7 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     deadline = None
     reason = "stopped"
     error: PetriflowError | None = None
+    crash = ""
     try:
         while True:
             now = time.monotonic()
@@ -349,10 +350,16 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     except PetriflowError as failure:
         error = failure
         reason = "error"
+    except BaseException as failure:
+        # anything else (a bug, a failing dora call) goes on up; the others must hear that
+        # this part failed, not take its end for a clean one
+        crash = f"{type(failure).__name__}: {failure}"
+        reason = "error"
+        raise
     finally:
         if previous is not None:  # the caller's own Ctrl-C handling, as it was
             signal.signal(signal.SIGINT, previous)
-        message = "" if error is None else str(error)
+        message = str(error) if error is not None else crash
         # a part that has ended reads no more: a message to it would wait for its exit
         if any(q not in peers.ended for q in peers.heard):
             try:
@@ -497,6 +504,14 @@ def _events(node: Any, share: Share, peers: _Peers, wait: float) -> str | None:
             # a part that exits cleanly has ended (its end message may be lost with its
             # process); one that died is reported by dora as NODE_FAILED right after
             failed = _failure_within(node, CLOSE_GRACE)
+            if failed is None and peer not in peers.spoke:
+                # every part beats at once when its run starts: one that closed before
+                # saying anything never ran (its graph file or its set-up failed)
+                peers.ended[peer] = "died"
+                raise PartError(f"part {peer!r} closed its outputs before it ever spoke: it "
+                                f"failed before its run began (see its output in dora's "
+                                f"log); part {share.part!r} stops", part=peer,
+                                connection=peers.first_connection(peer))
             if failed is None:
                 peers.ended[peer] = "closed"
                 return f"part {peer!r} ended (its outputs closed)"
