@@ -11,9 +11,12 @@ seconds; ``--rounds N``: more rounds, at least 5).  Prints:
    functions (a peer that is missing is skipped with a note; none is a dependency);
    targets: sequential at least streamz's messages/s, threaded at least 0.9x sequential,
    at least 100,000 firings/s;
-2. the runtime's overhead over calling the same node functions directly, in the same order,
+2. the latency of a message through the same chain when its source runs at 100 Hz, as a
+   robot's control loop does (median per round and the 99th percentile of all messages),
+   against the same functions called one after the other;
+3. the runtime's overhead over calling the same node functions directly, in the same order,
    on a pipeline whose nodes each do about 1 ms of numpy work (target: under 3 %);
-3. the speed-up of the threaded scheduler over the sequential one on 4 parallel branches
+4. the speed-up of the threaded scheduler over the sequential one on 4 parallel branches
    whose numpy work releases the GIL (target: at least 1.7x; never more than the cores).
 
 **How the figures are made honest.**  Every contender runs once in every round, the order
@@ -41,6 +44,7 @@ from __future__ import annotations
 import argparse
 import ctypes
 import ctypes.util
+import math
 import os
 import resource
 import statistics
@@ -211,6 +215,86 @@ class _PetriflowChain:
         delivered = rt.profile()["sink"].count - messages
         self.firings = (rt.steps - steps) / max(delivered, 1)
         return delivered / report.wall
+
+
+# -- latency at a robot's rate -------------------------------------------------------
+
+#: the rate of the latency chain's source, Hz (a robot's control loop runs at 30-100 Hz)
+RATE = 100.0
+#: seconds the latency chain's sink took each message after its source made it
+LATENCIES: list[float] = []
+
+
+@node
+def stamp() -> float:
+    return time.perf_counter()
+
+
+@node
+def hop(x: float) -> float:
+    return x
+
+
+@node
+def arrived(x: float) -> None:
+    LATENCIES.append(time.perf_counter() - x)
+
+
+def latency_chain() -> Graph:
+    g = Graph("latency")
+    prev = g.add(stamp, "src").out
+    for i in range(CHAIN - 2):
+        h = g.add(hop, f"n{i}")
+        g.connect(prev, h.x)
+        prev = h.out
+    g.connect(prev, g.add(arrived, "sink").x)
+    return g
+
+
+def _latencies(rt: Runtime, seconds: float) -> list[float]:
+    LATENCIES.clear()
+    rt.run(duration=seconds)
+    return list(LATENCIES)
+
+
+def _direct_latency(messages: int) -> list[float]:
+    """The floor: the same functions called one after the other."""
+    out = []
+    for _ in range(messages):
+        x = time.perf_counter()
+        for _ in range(CHAIN - 2):
+            x = hop.function(x)
+        out.append(time.perf_counter() - x)
+    return out
+
+
+def latency_section(rounds: int, seconds: float) -> None:
+    runtimes = {s: Runtime(latency_chain(), scheduler=s, record=False,  # type: ignore[arg-type]
+                           rates={"src": RATE}) for s in ("sequential", "threaded")}
+    for rt in runtimes.values():
+        rt.run(duration=0.1)
+    taken: dict[str, list[float]] = {s: [] for s in runtimes}
+    taken["direct calls"] = []
+    medians = interleave({
+        **{s: (lambda s=s, rt=rt: _keep(taken[s], _latencies(rt, seconds)))  # type: ignore[misc]
+           for s, rt in runtimes.items()},
+        "direct calls": lambda: _keep(taken["direct calls"],
+                                      _direct_latency(int(RATE * seconds)))}, rounds)
+    for rt in runtimes.values():
+        rt.close()
+    print(f"latency of a {CHAIN}-node chain whose source runs at {RATE:g} Hz, source to sink, "
+          f"{rounds} interleaved rounds of {seconds:g} s, microseconds:")
+    for name, values in medians.items():
+        all_of = sorted(taken[name])
+        p99 = all_of[min(len(all_of) - 1, int(0.99 * len(all_of)))] if all_of else math.nan
+        per_round = spread([v * 1e6 for v in values], "{:.0f}", lower=True)
+        print(f"  {name.ljust(12)}  median per round {per_round}; p99 of all "
+              f"{len(all_of)} messages {p99 * 1e6:.0f}")
+
+
+def _keep(into: list[float], latencies: list[float]) -> float:
+    into.extend(latencies)
+    return statistics.median(latencies) if latencies else math.nan
 
 
 # -- the numpy pipeline ---------------------------------------------------------------
@@ -555,10 +639,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     SIZE = _calibrate()
     if args.quick:
         chain_section(rounds, 0.15)
+        latency_section(rounds, 0.3)
         overhead_section(rounds, 30)
         speed_up_section(rounds, 10)
     else:
         chain_section(rounds, 0.6)
+        latency_section(rounds, 1.0)
         overhead_section(rounds, 120)
         speed_up_section(rounds, 30)
 
