@@ -96,7 +96,10 @@ def _idle(engine: _Engine[Any], m: Any, enabled: int, invisible: int) -> int:
         dropped = 0
         for steps in loops:
             dropped |= steps
-        made = {p for t in _bits_of(dropped) for p, _ in net.post[t]}
+        made = 0
+        for t in _bits_of(dropped):
+            for p, _ in net.post[t]:
+                made |= 1 << p
         kept = []
         for steps in loops:
             changed = {p for t in _bits_of(steps) for p, _ in (*net.pre[t], *net.post[t])}
@@ -105,8 +108,7 @@ def _idle(engine: _Engine[Any], m: Any, enabled: int, invisible: int) -> int:
                 touching |= engine.touching[p]
             # the other loops' steps count as outsiders: two loops that share places may
             # stall each other half-way
-            if all(any(p not in made for p in engine.short(m, u))
-                   for u in _bits_of(touching & ~steps)):
+            if all(engine.short_mask(m, u) & ~made for u in _bits_of(touching & ~steps)):
                 kept.append(steps)
         if len(kept) == len(loops):
             return dropped

@@ -138,8 +138,8 @@ class _Engine(abc.ABC, Generic[S]):
         """The marking after ``t`` fires in ``m`` (``t`` is enabled)."""
 
     @abc.abstractmethod
-    def short(self, m: S, t: int) -> Iterator[int]:
-        """The places that hold too few tokens for ``t`` in ``m``."""
+    def short_mask(self, m: S, t: int) -> int:
+        """The places that hold too few tokens for ``t`` in ``m``, as a bitmask."""
 
     @abc.abstractmethod
     def marking(self, m: S) -> Marking:
@@ -159,16 +159,39 @@ class _Engine(abc.ABC, Generic[S]):
         better than a set already found); with ``limit=2``, whether ``seed`` is alone in
         its set (what :mod:`~petriflow.check._reduce` asks).
         """
-        dependent, producers = self.dependent, self.producers
+        dependent, producers, short = self.dependent, self.producers, self.short_mask
+        # A scapegoat's key as one int, (fewest enabled, then fewest in all) in that order.
+        weight = len(dependent) + 1
         members, count, layer = 1 << seed, 1, 1 << seed
         while layer:
             add = 0
-            for t in _bits_of(layer):
-                if enabled >> t & 1:
-                    add |= dependent[t]
-                else:
-                    add |= min((producers[p] & ~members for p in self.short(m, t)),
-                               key=lambda a: ((a & enabled).bit_count(), a.bit_count()))
+            # Bits are taken off by hand: a generator per layer costs more than the layer.
+            rest = layer & enabled
+            while rest:
+                low = rest & -rest
+                rest ^= low
+                add |= dependent[low.bit_length() - 1]
+            rest = layer & ~enabled
+            while rest:
+                low = rest & -rest
+                rest ^= low
+                places = short(m, low.bit_length() - 1)
+                if not places & (places - 1):  # one short place: the scapegoat
+                    add |= producers[places.bit_length() - 1]
+                    continue
+                # the first of the places whose producers add the fewest, as min() picks
+                low = places & -places
+                places ^= low
+                best = producers[low.bit_length() - 1] & ~members
+                best_key = (best & enabled).bit_count() * weight + best.bit_count()
+                while places:
+                    low = places & -places
+                    places ^= low
+                    a = producers[low.bit_length() - 1] & ~members
+                    key = (a & enabled).bit_count() * weight + a.bit_count()
+                    if key < best_key:
+                        best, best_key = a, key
+                add |= best
             add &= ~members
             count += (add & enabled).bit_count()
             if count >= limit:
@@ -186,6 +209,8 @@ class _Engine(abc.ABC, Generic[S]):
         consumes).
         """
         best, best_count = enabled, enabled.bit_count()
+        if best_count == 1:
+            return best
         seeds = (_bits_of(enabled) if tries is None
                  else sorted(_bits_of(enabled), key=self.rank.__getitem__)[:tries])
         for seed in seeds:
@@ -224,9 +249,12 @@ class _Bits(_Engine[int]):
     def enabled_among(self, m: int, candidates: int) -> int:
         need = self.need
         mask = 0
-        for t in _bits_of(candidates):
-            if m & need[t] == need[t]:
-                mask |= 1 << t
+        while candidates:  # by hand, as in closure()
+            low = candidates & -candidates
+            candidates ^= low
+            wanted = need[low.bit_length() - 1]
+            if m & wanted == wanted:
+                mask |= low
         return mask
 
     def fire(self, m: int, t: int) -> int:
@@ -235,8 +263,8 @@ class _Bits(_Engine[int]):
             raise _Unsafe
         return kept | self.post[t]
 
-    def short(self, m: int, t: int) -> Iterator[int]:
-        return _bits_of(self.need[t] & ~m)
+    def short_mask(self, m: int, t: int) -> int:
+        return self.need[t] & ~m
 
     def marking(self, m: int) -> Marking:
         return Marking((m >> p) & 1 for p in range(len(self.net.places)))
@@ -272,9 +300,14 @@ class _Counts(_Engine[tuple[int, ...]]):
     def enabled_among(self, m: tuple[int, ...], candidates: int) -> int:
         need = self.need
         mask = 0
-        for t in _bits_of(candidates):
-            if all(m[p] >= w for p, w in need[t]):
-                mask |= 1 << t
+        while candidates:  # by hand, as in closure()
+            low = candidates & -candidates
+            candidates ^= low
+            for p, w in need[low.bit_length() - 1]:
+                if m[p] < w:
+                    break
+            else:
+                mask |= low
         return mask
 
     def fire(self, m: tuple[int, ...], t: int) -> tuple[int, ...]:
@@ -283,8 +316,12 @@ class _Counts(_Engine[tuple[int, ...]]):
             counts[p] += d
         return tuple(counts)
 
-    def short(self, m: tuple[int, ...], t: int) -> Iterator[int]:
-        return (p for p, w in self.need[t] if m[p] < w)
+    def short_mask(self, m: tuple[int, ...], t: int) -> int:
+        mask = 0
+        for p, w in self.need[t]:
+            if m[p] < w:
+                mask |= 1 << p
+        return mask
 
     def marking(self, m: tuple[int, ...]) -> Marking:
         return Marking(m)

@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import math
 from collections import deque
+from collections.abc import Callable, Iterable
+from typing import Any
 
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from petriflow.check import Verdict
-from petriflow.check._stubborn import find_deadlock_por
+from petriflow.check._stubborn import _Bits, _Counts, find_deadlock_por
 from petriflow.errors import CheckError
 from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
+from petriflow.nets.pnml import read_pnml
 
 CAP = 400
 
@@ -201,3 +205,119 @@ def test_budgets_give_inconclusive_answers_with_the_reason() -> None:
 def test_bad_arguments_are_refused(bad: dict[str, object]) -> None:
     with pytest.raises(CheckError, match=next(iter(bad))):
         find_deadlock_por(components(2, cyclic=False), **bad)  # type: ignore[arg-type]
+
+
+# -- the engine's stubborn sets against a plain computation of the same rules ----------
+
+
+def plain_dependent(net: Net, t: int) -> frozenset[int]:
+    """(D1): the consumers of ``pre(t) ∪ read(t)`` and the readers of ``pre(t)``."""
+    deps: set[int] = set()
+    for p, _ in net.pre[t]:
+        deps |= set(net.consumers[p]) | set(net.readers[p])
+    for p, _ in net.read[t]:
+        deps |= set(net.consumers[p])
+    return frozenset(deps - {t})
+
+
+def plain_closure(net: Net, m: Marking, on: frozenset[int], seed: int,
+                  limit: float) -> frozenset[int] | None:
+    """The closure rules of the module docstring over sets: layer by layer, the scapegoat
+    the first insufficient place (by index) whose producers add the fewest enabled, then
+    the fewest in all; ``None`` once ``limit`` enabled members are in."""
+    need = net.need_matrix
+    members, layer = {seed}, {seed}
+    while layer:
+        add: set[int] = set()
+        for t in layer:
+            if t in on:
+                add |= plain_dependent(net, t)
+                continue
+            short = [p for p in range(len(net.places)) if m[p] < need[t][p]]
+            add |= min((set(net.producers[p]) - members for p in short),
+                       key=lambda a: (len(a & on), len(a)))
+        add -= members
+        if len((members | add) & on) >= limit:
+            return None
+        members |= add
+        layer = add
+    return frozenset(members & on)
+
+
+def plain_stubborn(net: Net, m: Marking, on: frozenset[int], tries: int | None,
+                   ) -> frozenset[int]:
+    seeds = sorted(on) if tries is None else sorted(
+        on, key=lambda t: (len(plain_dependent(net, t)), t))[:tries]
+    best = on
+    for seed in seeds:
+        if len(best) == 1:
+            break
+        found = plain_closure(net, m, on, seed, len(best))
+        if found is not None:
+            best = found
+    return best
+
+
+def _members(mask: int) -> frozenset[int]:
+    return frozenset(t for t in range(mask.bit_length()) if mask >> t & 1)
+
+
+def _engines(net: Net) -> list[tuple[Any, Callable[[Marking], Any]]]:
+    """Both engines where the bitset one applies (on the 1-safe markings), else counts."""
+    out: list[tuple[Any, Callable[[Marking], Any]]] = [(_Counts(net), tuple)]
+    if net.is_ordinary and net.initial.is_safe():
+        out.append((_Bits(net), lambda m: sum(1 << p for p, n in enumerate(m) if n)))
+    return out
+
+
+def assert_engine_agrees(net: Net, markings: Iterable[Marking]) -> None:
+    engines = _engines(net)
+    for m in markings:
+        on = frozenset(t for t in range(len(net.transitions))
+                       if all(m[p] >= w for p, w in enumerate(net.need_matrix[t])))
+        if not on:
+            continue
+        for engine, encode in engines:
+            if isinstance(engine, _Bits) and not m.is_safe():
+                continue
+            state, mask = encode(m), sum(1 << t for t in on)
+            assert engine.enabled(state) == mask
+            for tries in (None, 1, 3):
+                assert _members(engine.stubborn(state, mask, tries)) == plain_stubborn(
+                    net, m, on, tries), (net, m, tries)
+            sets = [_members(s) for s in engine.stubborn_sets(state, mask)]
+            assert set(sets) == {plain_closure(net, m, on, s, math.inf) for s in on}
+            assert [len(s) for s in sets] == sorted(len(s) for s in sets)
+            for seed in on:
+                alone = plain_closure(net, m, on, seed, 2)
+                found = engine.closure(state, mask, seed, 2)
+                assert (None if found is None else _members(found)) == alone
+
+
+def reachable(net: Net, cap: int) -> list[Marking]:
+    """Up to ``cap`` reachable markings, breadth first."""
+    seen = {net.initial}
+    queue = deque([net.initial])
+    out = []
+    while queue and len(out) < cap:
+        m = queue.popleft()
+        out.append(m)
+        for t in enabled(net, m):
+            n = fire(net, m, t)
+            if n not in seen:
+                seen.add(n)
+                queue.append(n)
+    return out
+
+
+@settings(max_examples=150, deadline=None)
+@given(nets())
+def test_engine_stubborn_sets_equal_the_plain_computation(net: Net) -> None:
+    assert_engine_agrees(net, reachable(net, 60))
+
+
+@pytest.mark.parametrize("name", ["Raft-PT-02", "Angiogenesis-PT-01", "ShieldRVt-PT-001A"])
+def test_engine_stubborn_sets_equal_the_plain_computation_on_contest_nets(
+        name: str, mcc_models: dict[str, Any]) -> None:
+    net = read_pnml(mcc_models[name].path)
+    assert_engine_agrees(net, reachable(net, 150))
