@@ -62,8 +62,11 @@ import abc
 import math
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from typing import Generic, TypeVar
+
+import numpy as np
+import numpy.typing as npt
 
 from petriflow.check._bounds import UNBOUNDED, may_grow_without_bound
 from petriflow.check._result import Result, Stats, Trace, Verdict
@@ -91,18 +94,25 @@ def _bits_of(mask: int) -> Iterator[int]:
         mask ^= low
 
 
+def _mask(indices: Iterable[int]) -> int:
+    mask = 0
+    for i in indices:
+        mask |= 1 << i
+    return mask
+
+
 class _Engine(abc.ABC, Generic[S]):
     """What the search needs of a marking representation ``S``, precomputed per net."""
 
     def __init__(self, net: Net) -> None:
-        producers = [sum(1 << t for t in ts) for ts in net.producers]
-        consumers = [sum(1 << t for t in ts) for ts in net.consumers]
-        readers = [sum(1 << t for t in ts) for ts in net.readers]
+        n_t = len(net.transitions)
+        consumers = tuple(map(_mask, net.consumers))
+        touching = tuple(c | _mask(r) for c, r in zip(consumers, net.readers, strict=True))
         dependent = []
-        for t in range(len(net.transitions)):
+        for t in range(n_t):
             mask = 0
             for p, _ in net.pre[t]:
-                mask |= consumers[p] | readers[p]
+                mask |= touching[p]
             for p, _ in net.read[t]:
                 mask |= consumers[p]
             dependent.append(mask & ~(1 << t))
@@ -110,16 +120,12 @@ class _Engine(abc.ABC, Generic[S]):
         #: Per transition: what (D1) adds when it is enabled.
         self.dependent: tuple[int, ...] = tuple(dependent)
         #: Per place: its producers, what (D2) adds when it is the scapegoat.
-        self.producers: tuple[int, ...] = tuple(producers)
-        #: Per transition, its place when ordered by how many dependents (then by index).
-        by_rank = sorted(range(len(net.transitions)), key=lambda t: (dependent[t].bit_count(), t))
-        rank = [0] * len(by_rank)
-        for i, t in enumerate(by_rank):
-            rank[t] = i
-        self.rank: tuple[int, ...] = tuple(rank)
+        self.producers: tuple[int, ...] = tuple(map(_mask, net.producers))
+        #: Per transition, its key when ordered by how many dependents, then by index.
+        self.rank: tuple[int, ...] = tuple(d.bit_count() * n_t + t
+                                           for t, d in enumerate(dependent))
         #: Per place: the transitions that consume or read it.
-        self.touching: tuple[int, ...] = tuple(c | r for c, r in zip(consumers, readers,
-                                                                     strict=True))
+        self.touching: tuple[int, ...] = touching
 
     @abc.abstractmethod
     def initial(self) -> S:
@@ -273,19 +279,23 @@ class _Bits(_Engine[int]):
         return sys.getsizeof(m)
 
 
+def _nonzero_rows(matrix: npt.NDArray[np.int64]) -> tuple[tuple[tuple[int, int], ...], ...]:
+    """Per row of ``matrix``, its ``(column, entry)`` pairs that are not 0, by column."""
+    rows, columns = np.nonzero(matrix)
+    out: list[list[tuple[int, int]]] = [[] for _ in range(matrix.shape[0])]
+    for r, c, v in zip(rows.tolist(), columns.tolist(), matrix[rows, columns].tolist(),
+                       strict=True):
+        out[r].append((c, v))
+    return tuple(map(tuple, out))
+
+
 class _Counts(_Engine[tuple[int, ...]]):
     """Markings as token counts, for nets with arc weights or more than one token a place."""
 
     def __init__(self, net: Net) -> None:
         super().__init__(net)
-        n_p = len(net.places)
-        self.need = tuple(
-            tuple((p, int(row[p])) for p in range(n_p) if row[p]) for row in net.need_matrix
-        )
-        self.delta = tuple(
-            tuple((p, int(column[p])) for p in range(n_p) if column[p])
-            for column in net.incidence.T
-        )
+        self.need = _nonzero_rows(net.need_matrix)
+        self.delta = _nonzero_rows(net.incidence.T)
 
     def initial(self) -> tuple[int, ...]:
         return tuple(self.net.initial)

@@ -312,6 +312,26 @@ def reachable(net: Net, cap: int) -> list[Marking]:
 
 @settings(max_examples=150, deadline=None)
 @given(nets())
+def test_engine_tables_equal_the_plain_computation(net: Net) -> None:
+    n_p, n_t = len(net.places), len(net.transitions)
+    need, incidence = net.need_matrix, net.incidence
+    for engine, _ in _engines(net):
+        assert [_members(d) for d in engine.dependent] == [plain_dependent(net, t)
+                                                           for t in range(n_t)]
+        assert [_members(m) for m in engine.producers] == [set(ts) for ts in net.producers]
+        assert [_members(m) for m in engine.touching] == [
+            set(net.consumers[p]) | set(net.readers[p]) for p in range(n_p)]
+        assert sorted(range(n_t), key=engine.rank.__getitem__) == sorted(
+            range(n_t), key=lambda t: (len(plain_dependent(net, t)), t))
+        if isinstance(engine, _Counts):
+            assert engine.need == tuple(tuple((p, int(need[t][p])) for p in range(n_p)
+                                              if need[t][p]) for t in range(n_t))
+            assert engine.delta == tuple(tuple((p, int(incidence[p][t])) for p in range(n_p)
+                                               if incidence[p][t]) for t in range(n_t))
+
+
+@settings(max_examples=150, deadline=None)
+@given(nets())
 def test_engine_stubborn_sets_equal_the_plain_computation(net: Net) -> None:
     assert_engine_agrees(net, reachable(net, 60))
 
