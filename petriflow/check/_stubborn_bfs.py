@@ -105,10 +105,12 @@ class _Tables:
         self.indptr, self.flat = _csr(dependent + [list(ts) for ts in net.producers])
         need = np.asarray(net.need_matrix, dtype=np.int64).reshape(n_t, n_p) if n_t else \
             np.zeros((0, n_p), dtype=np.int64)
-        order = []
-        for t in range(n_t):
-            places = [p for p in range(n_p) if need[t, p]]
-            order.append(sorted(places, key=lambda p: (len(net.producers[p]), p)))
+        # the places each transition needs, by index, read off the nonzero entries at once
+        # (indexing the matrix place by place costs a numpy call each)
+        needed: list[list[int]] = [[] for _ in range(n_t)]
+        for t, p in zip(*(a.tolist() for a in np.nonzero(need)), strict=True):
+            needed[t].append(p)
+        order = [sorted(places, key=lambda p: (len(net.producers[p]), p)) for places in needed]
         width = max((len(o) for o in order), default=0)
         #: Seeds are tried fewest dependents first (then by index).
         self.by_rank = np.asarray(sorted(range(n_t), key=lambda t: (len(dependent[t]), t)),

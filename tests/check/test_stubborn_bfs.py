@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petriflow.check import Verdict, check_deadlock, find_deadlock_por
-from petriflow.check._stubborn_bfs import reduced_search
+from petriflow.check._stubborn_bfs import _Tables, reduced_search
 from petriflow.nets import Net, enabled, fire_sequence
 from tests.properties.strategies import nets, safe_nets
 from tests.properties.test_explore import LIMIT, naive
@@ -76,3 +76,17 @@ def test_verdicts_equal_the_full_search(net: Net) -> None:
     dead = any(not enabled(net, m) for m in truth)
     assert result.violated is dead and result.holds is not dead
     assert full.violated is dead
+
+
+@settings(max_examples=100, deadline=None)
+@given(nets())
+def test_scapegoat_tables_list_each_needed_place_fewest_producers_first(net: Net) -> None:
+    tables = _Tables(net)
+    need = net.need_matrix
+    for t in range(len(net.transitions)):
+        places = sorted((p for p in range(len(net.places)) if need[t][p]),
+                        key=lambda p: (len(net.producers[p]), p))
+        width = len(places)
+        assert tables.scape_place[t, :width].tolist() == places
+        assert (tables.scape_place[t, width:] == -1).all()
+        assert tables.scape_need[t, :width].tolist() == [int(need[t][p]) for p in places]
