@@ -62,8 +62,11 @@ import abc
 import math
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from typing import Generic, TypeVar
+
+import numpy as np
+import numpy.typing as npt
 
 from petriflow.check._bounds import UNBOUNDED, may_grow_without_bound
 from petriflow.check._result import Result, Stats, Trace, Verdict
@@ -91,18 +94,25 @@ def _bits_of(mask: int) -> Iterator[int]:
         mask ^= low
 
 
+def _mask(indices: Iterable[int]) -> int:
+    mask = 0
+    for i in indices:
+        mask |= 1 << i
+    return mask
+
+
 class _Engine(abc.ABC, Generic[S]):
     """What the search needs of a marking representation ``S``, precomputed per net."""
 
     def __init__(self, net: Net) -> None:
-        producers = [sum(1 << t for t in ts) for ts in net.producers]
-        consumers = [sum(1 << t for t in ts) for ts in net.consumers]
-        readers = [sum(1 << t for t in ts) for ts in net.readers]
+        n_t = len(net.transitions)
+        consumers = tuple(map(_mask, net.consumers))
+        touching = tuple(c | _mask(r) for c, r in zip(consumers, net.readers, strict=True))
         dependent = []
-        for t in range(len(net.transitions)):
+        for t in range(n_t):
             mask = 0
             for p, _ in net.pre[t]:
-                mask |= consumers[p] | readers[p]
+                mask |= touching[p]
             for p, _ in net.read[t]:
                 mask |= consumers[p]
             dependent.append(mask & ~(1 << t))
@@ -110,16 +120,12 @@ class _Engine(abc.ABC, Generic[S]):
         #: Per transition: what (D1) adds when it is enabled.
         self.dependent: tuple[int, ...] = tuple(dependent)
         #: Per place: its producers, what (D2) adds when it is the scapegoat.
-        self.producers: tuple[int, ...] = tuple(producers)
-        #: Per transition, its place when ordered by how many dependents (then by index).
-        by_rank = sorted(range(len(net.transitions)), key=lambda t: (dependent[t].bit_count(), t))
-        rank = [0] * len(by_rank)
-        for i, t in enumerate(by_rank):
-            rank[t] = i
-        self.rank: tuple[int, ...] = tuple(rank)
+        self.producers: tuple[int, ...] = tuple(map(_mask, net.producers))
+        #: Per transition, its key when ordered by how many dependents, then by index.
+        self.rank: tuple[int, ...] = tuple(d.bit_count() * n_t + t
+                                           for t, d in enumerate(dependent))
         #: Per place: the transitions that consume or read it.
-        self.touching: tuple[int, ...] = tuple(c | r for c, r in zip(consumers, readers,
-                                                                     strict=True))
+        self.touching: tuple[int, ...] = touching
 
     @abc.abstractmethod
     def initial(self) -> S:
@@ -138,8 +144,8 @@ class _Engine(abc.ABC, Generic[S]):
         """The marking after ``t`` fires in ``m`` (``t`` is enabled)."""
 
     @abc.abstractmethod
-    def short(self, m: S, t: int) -> Iterator[int]:
-        """The places that hold too few tokens for ``t`` in ``m``."""
+    def short_mask(self, m: S, t: int) -> int:
+        """The places that hold too few tokens for ``t`` in ``m``, as a bitmask."""
 
     @abc.abstractmethod
     def marking(self, m: S) -> Marking:
@@ -159,16 +165,39 @@ class _Engine(abc.ABC, Generic[S]):
         better than a set already found); with ``limit=2``, whether ``seed`` is alone in
         its set (what :mod:`~petriflow.check._reduce` asks).
         """
-        dependent, producers = self.dependent, self.producers
+        dependent, producers, short = self.dependent, self.producers, self.short_mask
+        # A scapegoat's key as one int, (fewest enabled, then fewest in all) in that order.
+        weight = len(dependent) + 1
         members, count, layer = 1 << seed, 1, 1 << seed
         while layer:
             add = 0
-            for t in _bits_of(layer):
-                if enabled >> t & 1:
-                    add |= dependent[t]
-                else:
-                    add |= min((producers[p] & ~members for p in self.short(m, t)),
-                               key=lambda a: ((a & enabled).bit_count(), a.bit_count()))
+            # Bits are taken off by hand: a generator per layer costs more than the layer.
+            rest = layer & enabled
+            while rest:
+                low = rest & -rest
+                rest ^= low
+                add |= dependent[low.bit_length() - 1]
+            rest = layer & ~enabled
+            while rest:
+                low = rest & -rest
+                rest ^= low
+                places = short(m, low.bit_length() - 1)
+                if not places & (places - 1):  # one short place: the scapegoat
+                    add |= producers[places.bit_length() - 1]
+                    continue
+                # the first of the places whose producers add the fewest, as min() picks
+                low = places & -places
+                places ^= low
+                best = producers[low.bit_length() - 1] & ~members
+                best_key = (best & enabled).bit_count() * weight + best.bit_count()
+                while places:
+                    low = places & -places
+                    places ^= low
+                    a = producers[low.bit_length() - 1] & ~members
+                    key = (a & enabled).bit_count() * weight + a.bit_count()
+                    if key < best_key:
+                        best, best_key = a, key
+                add |= best
             add &= ~members
             count += (add & enabled).bit_count()
             if count >= limit:
@@ -186,6 +215,8 @@ class _Engine(abc.ABC, Generic[S]):
         consumes).
         """
         best, best_count = enabled, enabled.bit_count()
+        if best_count == 1:
+            return best
         seeds = (_bits_of(enabled) if tries is None
                  else sorted(_bits_of(enabled), key=self.rank.__getitem__)[:tries])
         for seed in seeds:
@@ -224,9 +255,12 @@ class _Bits(_Engine[int]):
     def enabled_among(self, m: int, candidates: int) -> int:
         need = self.need
         mask = 0
-        for t in _bits_of(candidates):
-            if m & need[t] == need[t]:
-                mask |= 1 << t
+        while candidates:  # by hand, as in closure()
+            low = candidates & -candidates
+            candidates ^= low
+            wanted = need[low.bit_length() - 1]
+            if m & wanted == wanted:
+                mask |= low
         return mask
 
     def fire(self, m: int, t: int) -> int:
@@ -235,8 +269,8 @@ class _Bits(_Engine[int]):
             raise _Unsafe
         return kept | self.post[t]
 
-    def short(self, m: int, t: int) -> Iterator[int]:
-        return _bits_of(self.need[t] & ~m)
+    def short_mask(self, m: int, t: int) -> int:
+        return self.need[t] & ~m
 
     def marking(self, m: int) -> Marking:
         return Marking((m >> p) & 1 for p in range(len(self.net.places)))
@@ -245,19 +279,23 @@ class _Bits(_Engine[int]):
         return sys.getsizeof(m)
 
 
+def _nonzero_rows(matrix: npt.NDArray[np.int64]) -> tuple[tuple[tuple[int, int], ...], ...]:
+    """Per row of ``matrix``, its ``(column, entry)`` pairs that are not 0, by column."""
+    rows, columns = np.nonzero(matrix)
+    out: list[list[tuple[int, int]]] = [[] for _ in range(matrix.shape[0])]
+    for r, c, v in zip(rows.tolist(), columns.tolist(), matrix[rows, columns].tolist(),
+                       strict=True):
+        out[r].append((c, v))
+    return tuple(map(tuple, out))
+
+
 class _Counts(_Engine[tuple[int, ...]]):
     """Markings as token counts, for nets with arc weights or more than one token a place."""
 
     def __init__(self, net: Net) -> None:
         super().__init__(net)
-        n_p = len(net.places)
-        self.need = tuple(
-            tuple((p, int(row[p])) for p in range(n_p) if row[p]) for row in net.need_matrix
-        )
-        self.delta = tuple(
-            tuple((p, int(column[p])) for p in range(n_p) if column[p])
-            for column in net.incidence.T
-        )
+        self.need = _nonzero_rows(net.need_matrix)
+        self.delta = _nonzero_rows(net.incidence.T)
 
     def initial(self) -> tuple[int, ...]:
         return tuple(self.net.initial)
@@ -272,9 +310,14 @@ class _Counts(_Engine[tuple[int, ...]]):
     def enabled_among(self, m: tuple[int, ...], candidates: int) -> int:
         need = self.need
         mask = 0
-        for t in _bits_of(candidates):
-            if all(m[p] >= w for p, w in need[t]):
-                mask |= 1 << t
+        while candidates:  # by hand, as in closure()
+            low = candidates & -candidates
+            candidates ^= low
+            for p, w in need[low.bit_length() - 1]:
+                if m[p] < w:
+                    break
+            else:
+                mask |= low
         return mask
 
     def fire(self, m: tuple[int, ...], t: int) -> tuple[int, ...]:
@@ -283,8 +326,12 @@ class _Counts(_Engine[tuple[int, ...]]):
             counts[p] += d
         return tuple(counts)
 
-    def short(self, m: tuple[int, ...], t: int) -> Iterator[int]:
-        return (p for p, w in self.need[t] if m[p] < w)
+    def short_mask(self, m: tuple[int, ...], t: int) -> int:
+        mask = 0
+        for p, w in self.need[t]:
+            if m[p] < w:
+                mask |= 1 << p
+        return mask
 
     def marking(self, m: tuple[int, ...]) -> Marking:
         return Marking(m)
