@@ -92,15 +92,20 @@ def drop(x: int) -> None:
     return last(x)
 
 
-def trivial_chain() -> Graph:
-    g = Graph("trivial")
-    prev = g.add(tick, "src").out
+def chain_of(name: str, source: Any, stage: Any, sink: Any) -> Graph:
+    """A chain of ``CHAIN`` nodes: ``source``, ``CHAIN - 2`` times ``stage``, and ``sink``."""
+    g = Graph(name)
+    prev = g.add(source, "src").out
     for i in range(CHAIN - 2):
-        h = g.add(same, f"n{i}")
+        h = g.add(stage, f"n{i}")
         g.connect(prev, h.x)
         prev = h.out
-    g.connect(prev, g.add(drop, "sink").x)
+    g.connect(prev, g.add(sink, "sink").x)
     return g
+
+
+def trivial_chain() -> Graph:
+    return chain_of("trivial", tick, same, drop)
 
 
 # -- contenders of the trivial chain: each makes a callable that pushes ``n`` messages ----
@@ -244,14 +249,7 @@ def arrived(x: float) -> None:
 
 
 def latency_chain() -> Graph:
-    g = Graph("latency")
-    prev = g.add(stamp, "src").out
-    for i in range(CHAIN - 2):
-        h = g.add(hop, f"n{i}")
-        g.connect(prev, h.x)
-        prev = h.out
-    g.connect(prev, g.add(arrived, "sink").x)
-    return g
+    return chain_of("latency", stamp, hop, arrived)
 
 
 def _latencies(rt: Runtime, seconds: float) -> list[float]:

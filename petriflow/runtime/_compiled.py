@@ -46,36 +46,33 @@ def unlist(u: int, pos: list[int], sched: list[int]) -> None:
     pos[u] = -1
 
 
+def _each(needers: Sequence[int], body: Sequence[str], indent: str, out: list[str]) -> None:
+    """``body`` (lines over ``{u}``) for each of ``needers``: written out for a few, a loop
+    over the constant tuple for more."""
+    if len(needers) > UNROLL:
+        out.append(f"{indent}for u in {tuple(needers)}:")
+        out.extend(f"{indent}    {line.format(u='u')}" for line in body)
+        return
+    for u in needers:
+        out.extend(f"{indent}{line.format(u=u)}" for line in body)
+
+
 def _unmark(p: int, needers: Sequence[int], out: list[str]) -> None:
     out.append(f"    c = marks[{p}] - 1")
     out.append(f"    marks[{p}] = c")
-    if not needers:
-        return
-    out.append("    if not c:")
-    if len(needers) > UNROLL:
-        out.append(f"        for u in {tuple(needers)}:")
-        out.append("            missing[u] += 1")
-        out.append("            if pos[u] >= 0: unlist(u, pos, sched)")
-        return
-    for u in needers:
-        out.append(f"        missing[{u}] += 1")
-        out.append(f"        if pos[{u}] >= 0: unlist({u}, pos, sched)")
+    if needers:
+        out.append("    if not c:")
+        _each(needers, ("missing[{u}] += 1", "if pos[{u}] >= 0: unlist({u}, pos, sched)"),
+              "        ", out)
 
 
 def _mark(p: int, by: int, needers: Sequence[int], out: list[str]) -> None:
     out.append(f"    c = marks[{p}] + 1")
     out.append(f"    marks[{p}] = c")
     out.append(f"    if c != 1: return ({p}, {by})")
-    if len(needers) > UNROLL:
-        out.append(f"    for u in {tuple(needers)}:")
-        out.append("        m = missing[u] - 1")
-        out.append("        missing[u] = m")
-        out.append("        if not m and armed[u]: pos[u] = len(sched); sched.append(u)")
-        return
-    for u in needers:
-        out.append(f"    m = missing[{u}] - 1")
-        out.append(f"    missing[{u}] = m")
-        out.append(f"    if not m and armed[{u}]: pos[{u}] = len(sched); sched.append({u})")
+    _each(needers, ("m = missing[{u}] - 1", "missing[{u}] = m",
+                    "if not m and armed[{u}]: pos[{u}] = len(sched); sched.append({u})"),
+          "    ", out)
 
 
 def _source(name: str, pre: Sequence[int], inner: Sequence[int],
