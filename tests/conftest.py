@@ -87,18 +87,20 @@ def requires_dot() -> str:
 
 # -- the ``slow`` tier: proofs and explorations of millions of states -------------------------
 # ``python -m pytest`` skips them, saying so; ``python -m pytest -m slow tests/check
-# tests/examples`` (what .ci/run does after the quick suite) runs them.
+# tests/examples tests/deploy`` (what .ci/run does after the quick suite) runs them.
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line("markers", "slow: explores millions of states; select with -m slow")
+    config.addinivalue_line("markers", "slow: explores millions of states, or runs a whole "
+                            "mission in real time; select with -m slow")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     if "slow" in (config.getoption("markexpr") or ""):
         return
-    skip = pytest.mark.skip(reason="slow (millions of states, minutes); run with: "
-                            "pytest -m slow tests/check tests/examples")
+    skip = pytest.mark.skip(reason="slow (millions of states, or a mission in real time; "
+                            "minutes); run with: pytest -m slow tests/check tests/examples "
+                            "tests/deploy")
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
