@@ -68,6 +68,14 @@ def _check_emits(k: str, output: Output, value: Any) -> None:
                             port=output.name)
 
 
+def _check_output(k: str, output: Output, value: Any) -> None:
+    """The message ``value`` (``None``: ``⊥``) of ``output`` against its ``emits`` and type."""
+    if value is None or output.emits == "never":
+        _check_emits(k, output, value)
+    if value is not None and type(value) is not output.type:  # exactly its class: fits
+        check_type(k, "output", output.name, output.type, value)
+
+
 def check_type(k: str, kind: str, port: str, tp: Any, value: Any) -> None:
     """A message must be of its port's declared type; ``None`` is ``⊥`` (or an event
     without a value) and always fits."""
@@ -121,13 +129,9 @@ def outputs(live: Live, job: Job) -> dict[str, Any]:
         return {port.name: job.result} if port is not None and port.kind == "*O" else {}
     data = live.data_outputs
     if len(data) == 1 and not job.published and not live.param_outputs:
-        # the common shape, one output and nothing published: what the loop below does
-        o, value = data[0], job.result
-        if value is None or o.emits == "never":
-            _check_emits(pn.id, o, value)
-        elif type(value) is not o.type:  # exactly its class: fits
-            check_type(pn.id, "output", o.name, o.type, value)
-        return {o.name: value}
+        # the common shape, one output and nothing published: no mapping to read
+        _check_output(pn.id, data[0], job.result)
+        return {data[0].name: job.result}
     try:
         outputs = _returned(pn.id, data, job.result, job.published)
     except ContractError:
@@ -138,11 +142,7 @@ def outputs(live: Live, job: Job) -> dict[str, Any]:
                             f"outputs {', '.join(o.name for o in data)}",
                             node=pn.id) from error
     for o in data:
-        value = outputs.get(o.name)
-        if value is None or o.emits == "never":
-            _check_emits(pn.id, o, value)
-        if value is not None and type(value) is not o.type:  # exactly its class: fits
-            check_type(pn.id, "output", o.name, o.type, value)
+        _check_output(pn.id, o, outputs.get(o.name))
     for out_port, name in live.param_outputs:
         outputs[out_port] = live.obj.params.get(name) if live.obj is not None else None
     return outputs

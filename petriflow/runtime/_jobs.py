@@ -220,13 +220,7 @@ class Jobs(NodeCalls):
             self._advance(live)
         else:  # a run that owes only its to: what _advance does for it, without the queue
             live.armed_item = end
-            t = self._to_variant(live, self._activity(pn), sent)
-            if t >= 0:
-                live.armed, live.armed_value = t, sent
-                self._armed[t] = True  # _arm, written out: once per run of every node
-                if not self._missing[t] and self._pos[t] < 0:
-                    self._pos[t] = len(self._sched)
-                    self._sched.append(t)
+            self._arm_to(live, self._activity(pn), sent)
 
     def _overdue(self) -> None:
         """Report each handler running past its node's deadline, once (watchdog thread)."""

@@ -90,10 +90,8 @@ class Owed(Recording):
                     continue  # no member of the group is connected: nothing to close
                 live.armed, live.armed_value = t, None
             elif what == "to":
-                t = self._to_variant(live, act, value)
-                if t < 0:
-                    return
-                live.armed, live.armed_value = t, value
+                self._arm_to(live, act, value)
+                return
             else:
                 t = pn.slot_done.get(value, -1)
                 if t < 0:
@@ -103,6 +101,13 @@ class Owed(Recording):
             return
         live.armed_item = None
         live.job = None
+
+    def _arm_to(self, live: Live, act: int, outputs: dict[str, Any]) -> None:
+        """Arm the ``to`` variant of the run's messages (the node fails if there is none)."""
+        t = self._to_variant(live, act, outputs)
+        if t >= 0:
+            live.armed, live.armed_value = t, outputs
+            self._arm(t)
 
     def _of_this_run(self, variants: Iterable[int]) -> int | None:
         """The variant whose busy place is the marked one: a run remembers in its busy
