@@ -21,14 +21,14 @@ closes and dora reports it failed, or when another part sends nothing for ``answ
 seconds.  Either way it writes its record before it exits.
 
 A part runs on the wall clock (a simulated clock holds only in a deployment of one part);
-there it keeps its rated sources' timers itself and waits on dora's event stream until the
-next one is due, so that a tick never waits on a token that has arrived.
+there its runtime returns where it would sleep to its next timer (``run(wait=False)``) and
+the part waits on dora's event stream until that timer is due, so that a tick never waits
+on a token that has arrived.
 """
 
 from __future__ import annotations
 
 import heapq
-import itertools
 import json
 import signal
 import sys
@@ -277,7 +277,7 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     last_beat = 0.0
     rt = share.rt
     runtime_clock = rt.clock
-    held = None if isinstance(runtime_clock, SimClock) else _HeldTimers(rt)
+    simulated = isinstance(runtime_clock, SimClock)
 
     interrupted = threading.Event()
     previous: Any = None
@@ -317,25 +317,28 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
                 reason = "steps"
                 break
             chunk = _SLICE if left is None else min(_SLICE, left)
-            if held is None:
+            if simulated:
                 # a simulated clock jumps to the next timer: a slice of firings returns at
                 # once, and only the deadline bounds it on the clock
                 span = None if deadline is None else max(0.0, deadline - runtime_clock.now())
                 report = rt.run(steps=chunk, duration=span)
             else:
-                held.arm_due()
-                report = rt.run(steps=chunk)
-            if report.reason == "dead" and not peers.heard and not (held and held.heap) and \
+                # on the wall clock the runtime would sleep to its next timer, deaf to the
+                # other parts' tokens: it returns instead, and the part waits on dora
+                report = rt.run(steps=chunk, wait=False)
+            if report.reason == "dead" and not peers.heard and \
                     not (mission is not None and mission.finished):
                 # a part alone: no token can come from anywhere, so nothing fires any more
                 reason = "dead"
                 break
-            idle = report.reason == "dead"
             wait = 0.0
-            if idle:
-                # wake for the next timer: a rated source that fires late also starts its
-                # next period late
-                wait = beat_every if held is None else held.wait(beat_every)
+            if report.reason in ("dead", "waiting"):
+                wait = beat_every
+                due = rt.next_timer
+                if report.reason == "waiting" and due is not None:
+                    # wake for the next timer: a rated source that fires late also starts
+                    # its next period late
+                    wait = max(0.0, min(wait, due - runtime_clock.now()))
                 if deadline is not None:
                     wait = max(0.0, min(wait, deadline - runtime_clock.now()))
             ended = _events(node, share, peers, wait)
@@ -381,43 +384,6 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
     return PartOutcome(part, reason, rt.steps, share.sent, share.received,
                        tuple(str(i) for i in rt.incidents),
                        None if mission is None else mission.finished)
-
-
-class _HeldTimers:
-    """The rated sources' timers of a part's runtime on the wall clock, held by the part.
-
-    A runtime with nothing to fire before its next timer sleeps until then (or to the end
-    of a slice's duration), deaf to the tokens of the other parts, and each tick of a
-    source sets its next timer inside the run.  So the part keeps the timers (the
-    runtime's ``_schedule`` puts them here), hands the runtime those that are due before
-    each slice, and waits on the event stream until the next one itself.
-    """
-
-    def __init__(self, rt: Runtime) -> None:
-        self.rt = rt
-        self.heap = list(rt._timers)
-        heapq.heapify(self.heap)
-        rt._timers.clear()
-        self._seq = itertools.count()
-        rt._schedule = self.schedule  # type: ignore[method-assign]
-
-    def schedule(self, k: str, when: float) -> None:
-        heapq.heappush(self.heap, (when, next(self._seq), k))
-
-    def arm_due(self) -> None:
-        """Hand the runtime the timers that are due (it arms their sources)."""
-        rt, now, due = self.rt, self.rt.clock.now(), False
-        while self.heap and self.heap[0][0] <= now:
-            heapq.heappush(rt._timers, heapq.heappop(self.heap))
-            due = True
-        if due:
-            rt._due()
-
-    def wait(self, longest: float) -> float:
-        """Seconds to wait for events, at most ``longest``: until the next timer."""
-        if not self.heap:
-            return longest
-        return max(0.0, min(longest, self.heap[0][0] - self.rt.clock.now()))
 
 
 def _send(node: Any, types: Mapping[str, type], link: Link, index: int, value: Any) -> None:

@@ -40,7 +40,8 @@ class Firing(Jobs):
                                        self._clears, self._steps_of) if self.fused else None
 
     def _loop(self, limit: int, until: float | None,
-              ) -> tuple[int, Literal["steps", "duration", "dead", "stopped", "error"]]:
+              ) -> tuple[int, Literal["steps", "duration", "dead", "stopped", "error",
+                                      "waiting"]]:
         marks, missing, armed, pos, sched = (self._marks, self._missing, self._armed,
                                              self._pos, self._sched)
         pre, post, needers, moves, hooks, vals = (self._pre, self._post, self._needers,
@@ -144,8 +145,9 @@ class Firing(Jobs):
                     expired = True
 
     def _idle(self, until: float | None,
-              ) -> Literal["duration", "dead", "stopped"] | None:
-        """Nothing is enabled: wait for node code, a timer or the environment."""
+              ) -> Literal["duration", "dead", "stopped", "waiting"] | None:
+        """Nothing is enabled: wait for node code, a timer or the environment (for a timer
+        only if the run waits: ``run(wait=False)`` returns ``"waiting"`` instead)."""
         clock = self.clock
         now = clock.now()
         if until is not None and now >= until:
@@ -164,6 +166,8 @@ class Firing(Jobs):
             return None
         if self._timers:
             due = self._timers[0][0]
+            if not self._waits and due > now:
+                return "waiting"
             self._safe = True
             try:
                 if until is not None and due > until:

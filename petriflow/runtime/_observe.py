@@ -93,6 +93,11 @@ class Observing(Firing):
         for tap in taps:
             tap._see(message)
 
+    @property
+    def next_timer(self) -> float | None:
+        """When, on the runtime's clock, the next rated node is due (``None``: none is)."""
+        return self._timers[0][0] if self._timers else None
+
     def snapshot(self) -> Snapshot:
         """The marking in graph terms: each node's state and each connection's token."""
         marks, net = self._marks, self.net

@@ -193,13 +193,14 @@ class Snapshot:
 @dataclass(frozen=True, slots=True)
 class RunReport:
     """What one call of :meth:`Runtime.run` did: ``steps`` firings, why it ended
-    (``reason``: ``steps``, ``duration``, ``dead``, ``stopped``, ``error``), how long it
+    (``reason``: ``steps``, ``duration``, ``dead``, ``stopped``, ``error``, and ``waiting``
+    when ``run(wait=False)`` would have slept to a timer), how long it
     took on the runtime's clock (``duration``) and on the wall clock (``wall``), and the
     nodes whose handler was still running on its thread when it returned (``running``:
     the threaded scheduler does not wait for a handler past its duration)."""
 
     steps: int
-    reason: Literal["steps", "duration", "dead", "stopped", "error"]
+    reason: Literal["steps", "duration", "dead", "stopped", "error", "waiting"]
     duration: float
     wall: float
     running: tuple[str, ...] = ()

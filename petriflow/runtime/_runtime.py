@@ -186,7 +186,7 @@ class Runtime(Control):
         self._inbox = deque()
         self._wake = threading.Condition()
         self._inflight = 0
-        self._running = False
+        self._running, self._waits = False, True
         self._steps = 0
         self._received = {}
         self._iterations = {}
@@ -204,9 +204,14 @@ class Runtime(Control):
                 self._sink.discard()
             raise
 
-    def run(self, steps: int | None = None, duration: float | None = None) -> RunReport:
+    def run(self, steps: int | None = None, duration: float | None = None, *,
+            wait: bool = True) -> RunReport:
         """Fire transitions until ``steps`` firings, ``duration`` seconds of the clock,
         :meth:`stop`, a stopping failure, or a marking where nothing can happen any more.
+
+        With ``wait=False`` it also returns (reason ``"waiting"``) where it would sleep
+        until a rated node is due (:attr:`next_timer`): for a caller that waits on
+        something else meanwhile, as a deployed part waits on the other parts' tokens.
 
         With the threaded scheduler it returns once the handlers still running have
         finished, so that between runs no node code runs; after its ``duration`` or a
@@ -226,6 +231,7 @@ class Runtime(Control):
         if self._running:
             raise RunError(f"the graph {self.graph.name!r} is running already")
         self._running, self._stop, self._interrupted = True, False, False
+        self._waits = wait
         if self.scheduler == "threaded":
             self._start_workers()
         clock = self.clock

@@ -88,6 +88,8 @@ class State:
     _param_lock: threading.Lock
     # how the run goes and ends
     _running: bool
+    #: the run under way sleeps to its next timer when nothing else can happen
+    _waits: bool
     _stop: bool
     _interrupted: bool
     _safe: bool

@@ -110,3 +110,29 @@ def test_runs_share_one_watchdog_which_still_reports_an_overrun_in_a_later_run(
     assert rt._watchdog is not watchdog and rt._watchdog.is_alive()
     rt.close()
     assert rt._watchdog is None and not watchdog.is_alive()
+
+
+class Passes(Node):
+    """Passes its message on."""
+
+    x = Input(int)
+    out = Output(int)
+
+    def process(self, x: int) -> int:
+        return x
+
+
+def test_a_run_that_may_not_wait_returns_where_it_would_sleep_to_a_timer() -> None:
+    rt = Runtime(chain(Passes), rates={"src": 20.0})
+    first = rt.run(steps=200, wait=False)
+    # the first tick went through at once; the next one is 50 ms away: no sleeping
+    assert first.reason == "waiting" and first.wall < 0.04
+    due = rt.next_timer
+    assert due is not None and due > rt.clock.now()
+    assert rt.node("col").seen == [1]
+    time.sleep(max(0.0, due - rt.clock.now()))
+    again = rt.run(steps=200, wait=False)  # due now: the tick fires, then it waits again
+    assert again.reason == "waiting" and rt.node("col").seen == [1, 2]
+    # waiting is the default: with a duration it sleeps through the ticks
+    assert rt.run(duration=0.12).reason == "duration" and len(rt.node("col").seen) >= 3
+    assert Runtime(chain(Passes)).next_timer is None
