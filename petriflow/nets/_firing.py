@@ -88,33 +88,43 @@ def fire(net: Net, marking: Sequence[int], transition: TransitionRef) -> Marking
 it needs 1
     """
     _check_marking(net, marking)
-    t = net.transition_id(transition)
-    missing = _missing_place(net, marking, t)
+    counts = list(marking)
+    _fire_into(net, counts, net.transition_id(transition))
+    return Marking(counts)
+
+
+def _fire_into(net: Net, counts: list[int], t: int) -> None:
+    """Fire transition ``t`` on ``counts`` in place (the error of :func:`fire`)."""
+    missing = _missing_place(net, counts, t)
     if missing is not None:
         need = max(w for arcs in (net.pre[t], net.read[t]) for p, w in arcs if p == missing)
         name, place = net.transitions[t].name, net.places[missing].name
         raise FiringError(
             f"transition {name!r} is not enabled: place {place!r} holds "
-            f"{marking[missing]} tokens, it needs {need}",
+            f"{counts[missing]} tokens, it needs {need}",
             transition=name,
             place=place,
         )
-    counts = list(marking)
     for p, w in net.pre[t]:
         counts[p] -= w
     for p, w in net.post[t]:
         counts[p] += w
-    return Marking(counts)
 
 
 def fire_sequence(
     net: Net, sequence: Iterable[TransitionRef], marking: Sequence[int] | None = None
 ) -> Marking:
-    """The marking after firing ``sequence`` from ``marking`` (default: the initial one)."""
-    m = Marking(net.initial if marking is None else marking)
+    """The marking after firing ``sequence`` from ``marking`` (default: the initial one).
+
+    The counts are checked once and fired in place: a witness hundreds of steps long on
+    a net of hundreds of places is confirmed in milliseconds, not one checked
+    :class:`Marking` a step."""
+    start = Marking(net.initial if marking is None else marking)
+    _check_marking(net, start)
+    counts = list(start)
     for t in sequence:
-        m = fire(net, m, t)
-    return m
+        _fire_into(net, counts, net.transition_id(t))
+    return Marking(counts)
 
 
 def incidence_matrix(net: Net) -> npt.NDArray[np.int64]:

@@ -109,10 +109,14 @@ class Marking(tuple[int, ...]):
 
     def __new__(cls, counts: Iterable[int] = ()) -> Marking:
         values = tuple(counts)
+        exact = True  # plain ints (the common case) are kept as they are
         for n in values:
+            if type(n) is int and n >= 0:
+                continue
             if not _is_count(n):
                 raise NetError(f"a marking holds token counts (ints >= 0), not {n!r}")
-        return super().__new__(cls, (int(n) for n in values))
+            exact = False
+        return super().__new__(cls, values if exact else (int(n) for n in values))
 
     def __repr__(self) -> str:
         return f"Marking({tuple(self)!r})"
