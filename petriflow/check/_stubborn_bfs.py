@@ -242,7 +242,8 @@ def _fire(rep: _Rep, rows: Array, source: IntArray, transition: IntArray) -> Arr
             raise _LeftSafeWorld
         return kept_rows | post_rows
     if isinstance(rep, _Counts):
-        return np.take(rows, source, axis=0) + np.take(rep.delta, transition, axis=0)
+        moved: Array = np.take(rows, source, axis=0) + np.take(rep.delta, transition, axis=0)
+        return moved
     raise AssertionError(f"unknown representation {rep!r}")
 
 
