@@ -102,6 +102,9 @@ _PENDING_KEYS = 1 << 22
 #: this-many-th level only: that keeps it complete (see the module's docstring) at a
 #: fraction of the cost of walking every ancestor.
 _COVER_STRIDE = 8
+#: Arrays' growth in bytes, or seconds, after which the resident size is read again.
+_READ_GROWN = 4 << 20
+_READ_EVERY = 0.005
 #: Bits first given to a place's count when no invariant bounds the net (it doubles on
 #: overflow), and the widest field before the search falls back to int64 counts.
 _GUESS_BITS = 6
@@ -203,6 +206,10 @@ class Search:
         self.hit: Hit | None = None
         self.peak_bytes = 0
         self.resident_at_start = resident_bytes()
+        #: The resident growth last read, and the arrays' bytes and the time it was read at.
+        self._grown = 0
+        self._held_when_read = 0
+        self._read_at = self.start
         self.seconds = 0.0
 
     # -- bookkeeping -------------------------------------------------------------------
@@ -212,10 +219,20 @@ class Search:
         held += sum(a.nbytes for a in self.skips.values())
         return held + sum(a.nbytes for a in self.parents) + sum(a.nbytes for a in self.via)
 
-    def _memory(self, extra: int = 0) -> int:
-        """Bytes this search holds: resident growth, or its arrays where those say more."""
-        grown = resident_bytes() - self.resident_at_start
-        return max(grown, self._held() + extra)
+    def _memory(self, extra: int = 0, read: bool = False) -> int:
+        """Bytes this search holds: resident growth, or its arrays where those say more.
+
+        The resident size is read once the arrays grew by ``_READ_GROWN`` bytes or
+        ``_READ_EVERY`` seconds passed since it was last read (or when ``read``); in
+        between, the growth last read plus the arrays' growth since (a read costs as much
+        as a small level's expansion)."""
+        held = self._held() + extra
+        now = time.monotonic()
+        if read or held - self._held_when_read >= _READ_GROWN \
+                or now - self._read_at >= _READ_EVERY:
+            self._grown = resident_bytes() - self.resident_at_start
+            self._held_when_read, self._read_at = held, now
+        return max(self._grown + max(0, held - self._held_when_read), held)
 
     def _over_budget(self, extra: int) -> str | None:
         held = self._memory(extra)
@@ -422,7 +439,7 @@ class Search:
 
     def _finish(self) -> Search:
         self.seconds = time.monotonic() - self.start
-        self.peak_bytes = max(self.peak_bytes, self._memory())
+        self.peak_bytes = max(self.peak_bytes, self._memory(read=True))
         frontier = len(self.levels[-1]) if self.levels else 0
         self.progress.update(self.states, frontier, len(self.levels) - 1, final=True)
         return self

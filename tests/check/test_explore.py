@@ -241,12 +241,35 @@ def test_memory_ceiling_is_inconclusive() -> None:
 def test_memory_is_measured_from_the_resident_size(monkeypatch: pytest.MonkeyPatch) -> None:
     # The arrays of a 2**12-state search are a few kilobytes; a process whose resident size
     # grows by 64 MiB per look must still stop at a 100 MiB budget.
+    # (Every look reads it here; see the next test for how often a search reads it.)
     grown = iter(range(0, 1 << 40, 64 << 20))
     monkeypatch.setattr(_explore, "resident_bytes", lambda: next(grown))
+    monkeypatch.setattr(_explore, "_READ_EVERY", 0.0)
     space = explore(toggles(12), max_memory=100 << 20)
     assert not space.complete
     assert space.reason is not None and "max_memory=104857600 bytes reached" in space.reason
     assert space.peak_bytes > 100 << 20
+
+
+def test_the_resident_size_is_read_as_the_arrays_grow(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Reading it cost as much as expanding a small level (Raft-PT-02: 21 reads, 7% of its
+    # search).  Now it is read at the start, when the arrays grew by _READ_GROWN bytes
+    # since the last read, and at the end; in between the last growth read counts on top.
+    reads: list[int] = []
+
+    def resident() -> int:
+        reads.append(len(reads))
+        return (8 << 20) * len(reads)  # 8 MiB more at each read
+
+    monkeypatch.setattr(_explore, "resident_bytes", resident)
+    monkeypatch.setattr(_explore, "_READ_EVERY", 1e9)
+    small = explore(toggles(12))  # a few kilobytes of arrays, 13 levels
+    assert small.complete and len(reads) == 2  # the start and the end
+    assert small.peak_bytes == 8 << 20
+    reads.clear()
+    monkeypatch.setattr(_explore, "_READ_GROWN", 1)
+    again = explore(toggles(12))
+    assert again.complete and len(reads) > 2  # at each look the arrays grew
 
 
 def test_a_tiny_memory_budget_leaves_a_deadlock_check_inconclusive() -> None:
