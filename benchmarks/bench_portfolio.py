@@ -5,18 +5,22 @@ machine's load hits all modes alike):
 
 * ``default``: ``check_deadlock(net, structural=True)``, what ``petriflow check --property
   deadlock`` runs (the portfolio under one budget, shortening included);
-* ``full``: the full breadth-first search alone (``por=False, dfs=False``; what
-  ``--no-por --no-structural`` was before the portfolio);
+* ``full``: the full breadth-first search alone (``por=False, dfs=False,
+  symbolic=False, reduce=False``);
 * ``stubborn``: the vectorised stubborn-set breadth-first search alone;
 * ``dfs``: the depth-first search along stubborn sets alone.
 
-Each mode gets the same ``--timeout``.  The table gives per mode the best and median wall
-time over the rounds (with the spread, max - min) and its verdict; then the ratio of the
-default's median to the best single mode's median (``ratio``; the target is <= 1.2), and
-whether the default was inconclusive where a single mode answered.  ``time to verdict``
-is when the default knew the verdict (a violation found depth-first is known before its
-trace is shortened).  Last, states/s of the stubborn-set search against the full one on
-nets both complete.
+Each mode gets the same ``--timeout``, and is timed by the wall clock around the call (its
+set-up included).  The table gives per mode the best and median wall time over the rounds
+(with the spread, max - min) and its verdict; then the ratio of the default's median to
+the best single mode's median (``ratio``; the target is <= 1.2) with their difference in
+milliseconds (where the best mode takes a millisecond, the ratio is the check's fixed
+cost: its budget, its tables, its records), and whether the default was inconclusive
+where a single mode answered.  ``time to verdict`` is when the default
+knew the verdict: a violation found depth-first is known before its trace is shortened,
+and the check says when (``details["found_after"]``; the sum of its runs' seconds would
+not do, since the depth-first search's slices make one run).  Last, states/s of the
+stubborn-set search against the full one on nets both complete.
 
     python benchmarks/bench_portfolio.py [--rounds 3] [--timeout 10] [--quick]
 """
@@ -52,36 +56,35 @@ def _verdict(r: Result) -> str:
 
 
 def default(net: Net, timeout: float) -> tuple[str, float, int]:
-    found: list[float] = []
     started = time.monotonic()
-    r = check_deadlock(net, structural=True, timeout=timeout, progress=False,
-                       on_found=lambda _: found.append(time.monotonic()))
-    # The verdict was known when the deciding method finished: the first run whose
-    # outcome decided.
-    known = started
-    for run in r.runs:
-        known += run.seconds
-        if run.outcome in ("holds", "violated"):
-            break
-    return _verdict(r), known - started, r.stats.states
+    r = check_deadlock(net, structural=True, timeout=timeout, progress=False)
+    # A violation was known when it was found (before its trace was shortened): the
+    # check says when, in details["found_after"]; anything else at the end.
+    found = r.details.get("found_after") if r.violated else None
+    known = found if isinstance(found, float) else time.monotonic() - started
+    return _verdict(r), known, r.stats.states
 
 
 def full(net: Net, timeout: float) -> tuple[str, float, int]:
-    r = check_deadlock(net, por=False, dfs=False, timeout=timeout, progress=False)
-    return _verdict(r), r.stats.seconds, r.stats.states
+    started = time.monotonic()
+    r = check_deadlock(net, por=False, dfs=False, symbolic=False, reduce=False,
+                       timeout=timeout, progress=False)
+    return _verdict(r), time.monotonic() - started, r.stats.states
 
 
 def stubborn(net: Net, timeout: float) -> tuple[str, float, int]:
+    started = time.monotonic()
     r = reduced_search(net, timeout=timeout)
-    return _verdict(r), r.stats.seconds, r.stats.states
+    return _verdict(r), time.monotonic() - started, r.stats.states
 
 
 def dfs(net: Net, timeout: float) -> tuple[str, float, int]:
+    started = time.monotonic()
     search = DepthFirst(net, "deadlock", reduced=True)
     search.run(time.monotonic() + timeout)
     verdict = ("violated" if search.trace is not None else "holds" if search.complete
                else "inconclusive")
-    return verdict, search.seconds, search.states
+    return verdict, time.monotonic() - started, search.states
 
 
 MODES: dict[str, Mode] = {"full": full, "stubborn": stubborn, "dfs": dfs}
@@ -128,8 +131,9 @@ def main() -> None:
                                                                1e-9)
             total = statistics.median(totals) / max(statistics.median(times[best]), 1e-9)
             starved = verdicts["default"] == "inconclusive"
-            print(f"{net.name:<22} ratio default/{best} = {ratio:.2f} (time to verdict), "
-                  f"{total:.2f} (whole check, shortening included)"
+            extra = 1e3 * (statistics.median(times["default"]) - statistics.median(times[best]))
+            print(f"{net.name:<22} ratio default/{best} = {ratio:.2f} (time to verdict, "
+                  f"{extra:+.1f} ms), {total:.2f} (whole check, shortening included)"
                   f"{'  INCONCLUSIVE where ' + best + ' answered' if starved else ''}")
         if verdicts["full"] == verdicts["stubborn"] == "holds" or (
                 verdicts["full"] != "inconclusive" and verdicts["stubborn"] != "inconclusive"):

@@ -9,18 +9,25 @@ would answer.  So they share **one** deadline and memory budget (the depth-first
 may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
 
 1. A depth-first probe, along stubborn sets (full successor sets without ``por``), runs
-   to ``_DFS_PROBE_STATES`` markings and ``_DFS_PROBE`` seconds: it finds a shallow
-   violation, or sees a small reduced space whole, in a millisecond.  On a net to be
-   reduced (:mod:`petriflow.check.reductions`) it runs before the reduction, which then
-   need not be computed.  Then a full breadth-first search runs to ``_PROBE_STATES``
-   markings and ``_PROBE`` seconds: it settles small spaces, with shortest traces.
+   to ``_DFS_PROBE_STATES`` markings: it finds a shallow violation, or sees a small
+   reduced space whole, in a millisecond.  Where the sets are thin (they keep at most
+   ``_THIN_SETS`` of the enabled transitions) it goes on to ``_DFS_PROBE`` seconds: a
+   deadlock hundreds of steps deep is then found in tens of milliseconds (see
+   :func:`_dfs_probe`).  On a net to be reduced (:mod:`petriflow.check.reductions`) it
+   runs before the reduction, which then need not be computed.  Then a full
+   breadth-first search runs to ``_PROBE_STATES`` markings and ``_PROBE`` seconds: it
+   settles small spaces, with shortest traces.
 2. Where the probes did not decide, the structural proofs run: on a small net (up to
    ``_SMALL`` places and transitions) with a short slice of the budget (z3 answers them
    in milliseconds there), on a larger one, after the reduced probe of step 3, with the
    z3 budgets they had before they were put in a portfolio (``_LARGE_DEADLOCK_PROOF``,
    ``_LARGE_SAFE_PROOF``; at most half the time left): on a compiled robot graph the
-   state space is astronomic and a proof is what answers.  (A 1-safety check has no
-   full probe: its breadth-first search is the main one.)
+   state space is astronomic and a proof is what answers.  They take turns with z3
+   timeouts from ``_FIRST_ROUND`` seconds up, doubled each round, so that a query z3
+   cannot finish does not hold back one it finishes at once.  Before the reduced probe,
+   each proof round and the symbolic search's first slice, the depth-first search
+   catches up on its share of the time (as in step 3).  (A 1-safety check has no full
+   probe: its breadth-first search is the main one.)
 3. The main search is breadth-first: reduced when stubborn sets thin the space enough to
    pay for their cost per marking, full otherwise (:func:`_probe_reduction`).  After each
    of its chunks the other methods get their share of the time spent so far.  The
@@ -30,21 +37,20 @@ may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
    few hundred steps deep is then found in well under a second).  The structural proofs
    get ``_STRUCTURAL_SHARE`` (retried with a doubled z3 timeout each time).
 4. A violation found by a method whose witnesses need not be shortest is reported at once
-   (``on_found``, after ``_NOTIFY_AFTER`` seconds of shortening) and then shortened by the
-   full breadth-first search, bounded by the witness's length, in the time left (without
-   a timeout: ``_SHORTEN`` seconds or ``_SHORTEN_FACTOR`` times as long as the check took
-   until then, whichever is longer); the result says whether the trace is the shortest
-   (:attr:`Result.shortest`).
+   (``on_found``, after ``_NOTIFY_AFTER`` seconds of shortening; ``details["found_after"]``
+   says when it was found) and then shortened by the full breadth-first search, bounded
+   by the witness's length, in the time left (without a timeout: ``_SHORTEN`` seconds or
+   ``_SHORTEN_FACTOR`` times as long as the check took until then, whichever is longer);
+   the result says whether the trace is the shortest (:attr:`Result.shortest`).
 5. Where the main search stops on a budget other than time (states, memory, an unbounded
    net) the symbolic and then the depth-first search go on with the time left.
 6. The symbolic search (:mod:`petriflow.check.symbolic`, on nets whose initial marking
    is 1-safe, where CUDD is installed) gets ``_SYMBOLIC_FIRST`` seconds after the probes
    and ``_SYMBOLIC_SHARE`` of the time after that, ``_SYMBOLIC_MOST`` while it finds
    markings ``_SYMBOLIC_LEAD`` times as fast as the other searches, resumed where it
-   paused.  It
-   decides 1-safety either way, deadlock freedom once it has every marking (a net that
-   proves not 1-safe leaves it to the others); its traces are shortened like the
-   depth-first search's.
+   paused.  It decides 1-safety either way, deadlock freedom once it has every marking
+   (a net that proves not 1-safe leaves it to the others); its traces are shortened like
+   the depth-first search's.
 
 Answers stay exact: ``holds`` only from a proof or a complete (reduced) exploration,
 ``violated`` only with a trace that fires on the net, otherwise ``inconclusive``.
@@ -88,12 +94,16 @@ _PROBE_SHARE = 0.02
 #: ``_PROBE_LONGEST`` in all: a net whose states are that slow gets no more).
 _PROBE_STATES = 4096
 #: The depth-first probe along stubborn sets, first of all: its markings whatever the
-#: clock says, and its seconds beyond (it computes a stubborn set per marking in pure
-#: Python, slower by the marking than the full search, so it gets less: a space it does
-#: not see at once goes to the full probe).  Without stubborn sets (a 1-safety check,
-#: ``por=False``) it gets ``_PROBE_STATES`` markings and ``_PROBE`` seconds.
+#: clock says, and its seconds beyond where the sets are thin (it computes a stubborn set
+#: per marking in pure Python, slower by the marking than the full search, so a space it
+#: does not see at once goes to the full probe unless the sets promise a narrow one; see
+#: _dfs_probe).  Without stubborn sets (a 1-safety check, ``por=False``) it gets
+#: ``_PROBE_STATES`` markings and ``_PROBE`` seconds.
 _DFS_PROBE_STATES = 32
-_DFS_PROBE = 0.002
+_DFS_PROBE = 0.05
+#: The share of the enabled transitions (summed over the markings the probe expanded)
+#: under which stubborn sets count as thin (see _dfs_probe).
+_THIN_SETS = 1 / 3
 #: The markings the reduced search's probe stores (it is slower by the marking).
 _REDUCED_PROBE_STATES = 1024
 _PROBE_LONGEST = 0.5
@@ -108,6 +118,9 @@ _LARGE_DEADLOCK_PROOF = 10.0
 _LARGE_SAFE_PROOF = 30.0
 #: The first z3 timeout of a structural proof run from the main search.
 _FIRST_PROOF = 0.05
+#: The z3 timeout of the first round of proofs before the main search (doubled each round
+#: up to the limit above; see _Structural.escalate).
+_FIRST_ROUND = 0.5
 #: How many times deeper the reduced probe must get to be chosen.
 _THINNER = 2
 #: Without a timeout, a violation found is shortened for at most this many seconds, or
@@ -117,6 +130,8 @@ _SHORTEN_FACTOR = 1.0
 #: Seconds of the main search during which the depth-first search may take as much time
 #: again as the main search (its share comes on top).
 _DFS_GRACE = 0.25
+#: The least slice worth giving a method beside the main search.
+_LEAST_SLICE = 2e-3
 #: Seconds of shortening after which a violation already found is reported.
 _NOTIFY_AFTER = 1.0
 #: Seconds the depth-first search at least goes on after the main search stopped short.
@@ -171,6 +186,9 @@ class Methods:
     symbolic: bool = True
     progress: bool | None = None
     on_found: Callable[[Result], None] | None = None
+    #: Told, without an argument, the moment a violation is found, before it is
+    #: shortened (the time to the verdict, ``details["found_after"]``).
+    seen: Callable[[], None] | None = None
 
 
 class _Clock:
@@ -220,22 +238,49 @@ class _Structural:
     def attempt(self, net: Net, limit: float | None, runs: list[Run]) -> Result | None:
         """Try each remaining proof once (z3 bounded by ``limit``, else its own timeout)."""
         for name, proof in list(self.todo):
-            timeout = self.timeouts[name] if limit is None else limit
-            started = time.monotonic()
-            answer = proof(net, timeout)
-            took = time.monotonic() - started
-            self.spent += took
-            self.costs[name] = took
+            answer = self._try(net, name, proof,
+                               self.timeouts[name] if limit is None else limit, runs)
             if answer is not None:
-                runs.append(Run(answer.stats.method, took, "holds"))
                 return answer
-            # z3 keeps to its timeout, so a quicker "no" is a definite one.
-            timed_out = took >= 0.9 * timeout
-            runs.append(Run(f"structural:{name}", took, "stopped" if timed_out else "no proof"))
-            if timed_out:
-                self.timeouts[name] = 2 * timeout
-            else:
-                self.todo.remove((name, proof))
+        return None
+
+    def escalate(self, net: Net, limit: float, runs: list[Run]) -> Result | None:
+        """Try the remaining proofs in rounds, z3 bounded by ``_FIRST_ROUND`` seconds in the
+        first and twice as long in each next, up to ``limit``; a proof left alone gets
+        ``limit`` at once.  One proof that z3 cannot finish then does not starve one it
+        would finish in milliseconds (person following: the siphon-trap query runs out at
+        any timeout, the state equation answers in 0.05 s)."""
+        timeout = min(_FIRST_ROUND, limit)
+        while self.todo:
+            given: dict[str, float] = {}
+            for name, proof in list(self.todo):
+                given[name] = limit if len(self.todo) == 1 else timeout
+                answer = self._try(net, name, proof, given[name], runs)
+                if answer is not None:
+                    return answer
+            if all(given.get(name, 0.0) >= limit for name, _ in self.todo):
+                return None  # each left ran out its limit
+            timeout = min(2 * timeout, limit)
+        return None
+
+    def _try(self, net: Net, name: str, proof: Proof, timeout: float,
+             runs: list[Run]) -> Result | None:
+        """One attempt of one proof under a z3 ``timeout``, recorded in ``runs``."""
+        started = time.monotonic()
+        answer = proof(net, timeout)
+        took = time.monotonic() - started
+        self.spent += took
+        self.costs[name] = took
+        if answer is not None:
+            runs.append(Run(answer.stats.method, took, "holds"))
+            return answer
+        # z3 keeps to its timeout, so a quicker "no" is a definite one.
+        timed_out = took >= 0.9 * timeout
+        runs.append(Run(f"structural:{name}", took, "stopped" if timed_out else "no proof"))
+        if timed_out:
+            self.timeouts[name] = max(self.timeouts[name], 2 * timeout)
+        else:
+            self.todo.remove((name, proof))
         return None
 
 
@@ -252,8 +297,10 @@ class _Portfolio:
         structural: _Structural | None,
         on_found: Callable[[Result], None] | None,
         symbolic: SymbolicSearch | None = None,
+        seen: Callable[[], None] | None = None,
     ) -> None:
         self.net = net
+        self.seen = seen
         self.symbolic = symbolic
         self.name = name
         self.budget = budget
@@ -296,6 +343,18 @@ class _Portfolio:
             dfs.run(self.clock.deadline(seconds))
         self.dfs_seconds += dfs.seconds - before
         return self.dfs_answer()
+
+    def catch_up(self) -> Result | None:
+        """Before a method of the probes' sequence (the reduced probe, the structural
+        proofs, the symbolic search's first slice): the depth-first search's share of the
+        time the check took so far, as the main search's ticks give it (``_DFS_SHARE``
+        and its first ``_DFS_GRACE`` seconds on top), and its answer.  Without it a deep
+        violation waited for every proof to run out first."""
+        if self.dfs is None or self.dfs.done:
+            return None
+        spent = self.clock.elapsed()
+        owed = _DFS_SHARE * spent + min(spent, _DFS_GRACE) - self.dfs_seconds
+        return self.run_dfs(owed) if owed > _LEAST_SLICE else None
 
     def dfs_answer(self) -> Result | None:
         dfs = self.dfs
@@ -392,7 +451,7 @@ class _Portfolio:
             return None
         limit = (self.clock.slice(2.0, 0.25) if self.small
                  else self.clock.slice(seconds, 0.5))
-        proof = self.structural.attempt(self.net, limit, self.runs)
+        proof = self.structural.escalate(self.net, limit, self.runs)
         if proof is not None:
             self.dfs_stopped()
         return proof
@@ -458,13 +517,13 @@ class _Portfolio:
         if self.dfs is not None and not self.dfs.done:
             share = self.share(main_states, spent)
             owed = share * spent + min(spent, _DFS_GRACE) - self.dfs_seconds
-            if owed > 2e-3:
+            if owed > _LEAST_SLICE:
                 answer = self.run_dfs(owed)
                 if answer is not None:
                     self.decided(answer)
         if self.symbolic is not None and not self.symbolic.done:
             owed = self.symbolic_share(main_states, spent) * spent - self.symbolic.seconds
-            if owed > 2e-3:
+            if owed > _LEAST_SLICE:
                 answer = self.run_symbolic(owed)
                 if answer is not None:
                     self.decided(answer)
@@ -475,13 +534,19 @@ class _Portfolio:
                 if proof is not None:
                     raise _Decided(proof)
 
+    def hold(self, found: Result) -> None:
+        """A violation was found whose trace is to be shortened."""
+        self.found = found
+        self.found_at = time.monotonic()
+        if self.seen is not None:
+            self.seen()
+
     def decided(self, answer: Result) -> None:
         """Another method decided during the main search."""
         if answer.holds or not self.main_is_full:
             raise _Decided(answer)
         # The main search is the full breadth-first one: it goes on, as the shortening.
-        self.found = answer
-        self.found_at = time.monotonic()
+        self.hold(answer)
         self.shorten_limit = max(_SHORTEN, _SHORTEN_FACTOR * self.clock.elapsed())
 
 
@@ -511,8 +576,7 @@ def _shorten(
     """Replace ``found``'s trace by a shortest one, within the time left."""
     if found.trace is None:
         raise AssertionError("only a violation with a trace is shortened")
-    p.found = found
-    p.found_at = time.monotonic()
+    p.hold(found)
     p.shorten_limit = max(_SHORTEN, _SHORTEN_FACTOR * p.clock.elapsed())
     left = p.clock.left()
     if left is not None and left <= 0:
@@ -632,14 +696,27 @@ def depth_first_probe(net: Net, terminal: Callable[[Marking], bool] | None, budg
 
 
 def _dfs_probe(dfs: DepthFirst, clock: _Clock) -> None:
-    """Run the depth-first probe: ``_DFS_PROBE_STATES`` markings whatever the clock says
-    (at most ``_PROBE_LONGEST`` seconds) and ``_DFS_PROBE`` seconds beyond along stubborn
-    sets; without them ``_PROBE_STATES`` and ``_PROBE``."""
-    states, seconds = ((_DFS_PROBE_STATES, _DFS_PROBE) if dfs.reduced
-                       else (_PROBE_STATES, _PROBE))
+    """Run the depth-first probe.  Along stubborn sets: ``_DFS_PROBE_STATES`` markings
+    whatever the clock says (at most ``_PROBE_LONGEST`` seconds), then, while the sets
+    keep at most ``_THIN_SETS`` of the transitions enabled, ``_DFS_PROBE`` seconds more:
+    a search whose sets reduce little is a slower copy of the full one, and the full
+    probe that follows settles its space sooner (Raft-PT-02: 7,381 markings in 6 ms,
+    against 25 us a marking along its sets); one whose sets are thin is walking a far
+    narrower space, where a deadlock a few hundred steps deep is in reach (DeepDeadlock:
+    522 markings).  The choice counts markings and transitions, not seconds, so a loaded
+    machine makes the same one.  Without stubborn sets ``_PROBE_STATES`` markings and
+    ``_PROBE`` seconds."""
     latest = clock.deadline(_PROBE_LONGEST)
-    dfs.run(clock.deadline(clock.slice(seconds, _PROBE_SHARE)),
-            (states, latest if latest is not None else 0.0))
+    if not dfs.reduced:
+        dfs.run(clock.deadline(clock.slice(_PROBE, _PROBE_SHARE)),
+                (_PROBE_STATES, latest if latest is not None else 0.0))
+        return
+    started = time.monotonic()
+    dfs.run(started, (_DFS_PROBE_STATES, latest if latest is not None else 0.0))
+    if not dfs.done and dfs.followed_sum <= _THIN_SETS * dfs.enabled_sum:
+        left = clock.slice(_DFS_PROBE, _PROBE_SHARE) - (time.monotonic() - started)
+        if left > 0:
+            dfs.run(clock.deadline(left))
 
 
 def check_deadlock_portfolio(
@@ -667,7 +744,7 @@ def check_deadlock_portfolio(
                    _Structural(proofs) if structural else None, on_found,
                    _symbolic(net, budget, methods.symbolic,
                              mask if terminal is not None else None,
-                             True))
+                             True), methods.seen)
 
     def full(b: Budget, tick: Callable[[int], None] | None) -> Search:
         return search(net, b, progress=progress, deadlock=mask, cover=True, tick=tick)
@@ -701,11 +778,14 @@ def check_deadlock_portfolio(
     # A depth-first probe finds a deadlock of a small space first (or sees the whole
     # space); then a full search of a few milliseconds settles small spaces, with a
     # shortest trace.
+    def dfs_decided(answer: Result) -> Result:
+        p.record_dfs(answer.verdict.value)
+        return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
+
     if p.dfs is not None:
         answer = p.run_dfs(probe=True)
         if answer is not None:
-            p.record_dfs(answer.verdict.value)
-            return _merge_runs(answer, p.runs) if answer.holds else violated(answer)
+            return dfs_decided(answer)
     started = time.monotonic()
     first = full(Budget(budget.max_states, clock.slice(_PROBE_LONGEST, _PROBE_SHARE),
                         budget.max_memory, settle_states=_PROBE_STATES,
@@ -720,10 +800,15 @@ def check_deadlock_portfolio(
         return _merge_runs(Result("deadlock", verdict, _stats(first), trace=trace,
                                   shortest=None if trace is None else True), p.runs)
     p.runs.append(Run("explicit", took, "stopped", first.states))
+    # Before each method that follows, the depth-first search catches up on its share.
+    if (answer := p.catch_up()) is not None:
+        return dfs_decided(answer)
     if p.small:  # before the reduced probe: on a small net z3 answers in milliseconds
         proof = p.structural_proof(_LARGE_DEADLOCK_PROOF)
         if proof is not None:
             return _merge_runs(proof, p.runs)
+        if (answer := p.catch_up()) is not None:
+            return dfs_decided(answer)
     reduces = False
     if por:
         probe = _probe_reduction(net, terminal, clock, budget, first, p.runs)
@@ -731,9 +816,14 @@ def check_deadlock_portfolio(
             p.dfs_stopped()
             return _merge_runs(probe, p.runs) if probe.holds else violated(probe)
         reduces = probe
-    proof = None if p.small else p.structural_proof(_LARGE_DEADLOCK_PROOF)
-    if proof is not None:
-        return _merge_runs(proof, p.runs)
+        if (answer := p.catch_up()) is not None:
+            return dfs_decided(answer)
+    if not p.small:
+        proof = p.structural_proof(_LARGE_DEADLOCK_PROOF)
+        if proof is not None:
+            return _merge_runs(proof, p.runs)
+        if (answer := p.catch_up()) is not None:
+            return dfs_decided(answer)
     answer = p.run_symbolic(clock.slice(_SYMBOLIC_FIRST, _PROBE_SHARE))
     if answer is not None:
         p.dfs_stopped()

@@ -254,7 +254,8 @@ def check_deadlock(
         ``max_memory`` bound the whole check, ``max_states`` each search.
     on_found : callable, optional
         Called with the first violation found when shortening it takes a while (the
-        answer, reported at once).
+        answer, reported at once).  Either way a violation's ``details["found_after"]``
+        says how many seconds into the check the first one was found.
     symbolic : bool
         Let the symbolic search (:mod:`petriflow.check.symbolic`: every marking at once
         as a BDD, for 1-safe nets) take part, where CUDD (the ``dd`` package) is
@@ -290,8 +291,14 @@ def check_deadlock(
             row = np.asarray([list(marking)], dtype=np.int64)
             return bool(mask(row)[0])
 
-    methods = Methods(por, dfs, structural, symbolic, progress, on_found)
     started = time.monotonic()
+    found_at: list[float] = []
+
+    def seen() -> None:
+        if not found_at:
+            found_at.append(time.monotonic())
+
+    methods = Methods(por, dfs, structural, symbolic, progress, on_found, seen)
     probed = None
     if _reduces(net, reduce):
         from petriflow.check._portfolio import depth_first_probe, reduced_deadlock
@@ -306,10 +313,24 @@ def check_deadlock(
                                       budget=_rest(budget, started), methods=methods,
                                       keep=named, delay=not callable(terminal))
             if answer is not None:
-                return in_whole_budget(answer, budget)
-    return in_whole_budget(check_deadlock_portfolio(
+                if probed is not None:  # the probe on the original net ran first
+                    answer = replace(answer, runs=(Run(probed.method, probed.seconds,
+                                                       "stopped", probed.states),
+                                                   *answer.runs))
+                return _found_after(in_whole_budget(answer, budget), started, found_at)
+    return _found_after(in_whole_budget(check_deadlock_portfolio(
         net, mask=mask, terminal=is_terminal, budget=_rest(budget, started),
-        methods=methods, probed=probed), budget)
+        methods=methods, probed=probed), budget), started, found_at)
+
+
+def _found_after(result: Result, started: float, found_at: list[float]) -> Result:
+    """``result``, a violation's ``details["found_after"]`` set: the seconds from
+    ``started`` until the first violation was found (``found_at``, before its trace was
+    shortened), or until now."""
+    if not result.violated:
+        return result
+    at = found_at[0] if found_at else time.monotonic()
+    return replace(result, details=dict(result.details, found_after=at - started))
 
 
 def _rest(budget: Budget, started: float) -> Budget:

@@ -183,3 +183,133 @@ def test_a_search_that_finds_markings_faster_gets_more_of_the_time() -> None:
     # time (it was, and made its rate look endless: the symbolic share stayed least)
     early = portfolio(_Ran(1.0, 2e6), _Ran(0.0, 0))
     assert early.symbolic_share(100_000, 0.5) > _SYMBOLIC_SHARE
+
+
+def test_a_proof_z3_cannot_finish_does_not_starve_one_it_would(monkeypatch) -> None:
+    # Person following: the siphon-trap query ran out its whole 10 s, then the state
+    # equation answered in 0.05 s.  Now the proofs take rounds of growing z3 timeouts.
+    import time
+
+    import petriflow.check._portfolio as portfolio
+    from petriflow.check._result import Stats, Verdict
+
+    monkeypatch.setattr(portfolio, "_FIRST_ROUND", 0.01)
+    asked: list[tuple[str, float]] = []
+
+    def never(net: Net, timeout: float | None) -> None:
+        asked.append(("never", timeout or 0.0))
+        time.sleep(timeout or 0.0)  # as z3 keeps to its timeout, and finds nothing
+
+    def quick(net: Net, timeout: float | None) -> portfolio.Result | None:
+        asked.append(("quick", timeout or 0.0))
+        return portfolio.Result("deadlock", Verdict.HOLDS, Stats(method="structural:quick"))
+
+    proofs = portfolio._Structural([("never", never), ("quick", quick)])
+    runs: list[Run] = []
+    answer = proofs.escalate(philosophers(3), 10.0, runs)
+    assert answer is not None and answer.holds
+    assert asked == [("never", 0.01), ("quick", 0.01)]
+    assert [(r.method, r.outcome) for r in runs] == [("structural:never", "stopped"),
+                                                      ("structural:quick", "holds")]
+    # Both running out, the timeouts double up to the limit; one left alone gets the
+    # limit at once; a definite "no" (sooner than the timeout) is not asked again.
+    asked.clear()
+    both = portfolio._Structural([("never", never), ("again", never)])
+    assert both.escalate(philosophers(3), 0.04, []) is None
+    assert [t for _, t in asked] == [0.01, 0.01, 0.02, 0.02, 0.04, 0.04]
+
+    def no(net: Net, timeout: float | None) -> None:
+        asked.append(("no", timeout or 0.0))
+
+    asked.clear()
+    alone = portfolio._Structural([("no", no), ("never", never)])
+    assert alone.escalate(philosophers(3), 0.04, []) is None
+    assert asked == [("no", 0.01), ("never", 0.04)]
+    assert [name for name, _ in alone.todo] == ["never"]
+
+
+def _chain_beside_toggles(toggles: int, steps: int) -> Net:
+    """``toggles`` places flipping back and forth beside a chain of ``steps`` that ends
+    dead: the toggles multiply the full space, stubborn sets follow the chain alone."""
+    pre = {f"go{i}": [f"a{i}"] for i in range(toggles)}
+    pre |= {f"back{i}": [f"b{i}"] for i in range(toggles)}
+    post = {f"go{i}": [f"b{i}"] for i in range(toggles)}
+    post |= {f"back{i}": [f"a{i}"] for i in range(toggles)}
+    pre |= {f"s{j}": [f"t{j}"] for j in range(steps)}
+    post |= {f"s{j}": [f"t{j + 1}"] for j in range(steps)}
+    # the chain's end stops the toggles: its place is read by each (a self-loop)
+    pre |= {f"go{i}": [f"a{i}", "run"] for i in range(toggles)}
+    post |= {f"go{i}": [f"b{i}", "run"] for i in range(toggles)}
+    pre[f"s{steps - 1}"] = [f"t{steps - 1}", "run"]
+    return Net.from_arcs(pre=pre, post=post,
+                         initial={"t0": 1, "run": 1} | {f"a{i}": 1 for i in range(toggles)})
+
+
+def test_the_depth_first_probe_goes_on_only_where_stubborn_sets_are_thin() -> None:
+    from petriflow.check._dfs import DepthFirst
+    from petriflow.check._portfolio import _DFS_PROBE_STATES, _THIN_SETS, _Clock, _dfs_probe
+
+    # Philosophers: each set keeps most of the transitions enabled; the probe stops at its
+    # markings (the full probe settles such a space sooner), whatever the clock.
+    wide = DepthFirst(philosophers(40), "deadlock", terminal=lambda m: True, reduced=True)
+    _dfs_probe(wide, _Clock(None))
+    assert wide.followed_sum > _THIN_SETS * wide.enabled_sum
+    assert wide.states == _DFS_PROBE_STATES + 1 or wide.states < _DFS_PROBE_STATES + 8
+    # Twenty toggles beside a 600-step chain: the sets follow one transition of many.
+    net = _chain_beside_toggles(20, 600)
+    thin = DepthFirst(net, "deadlock", reduced=True)
+    _dfs_probe(thin, _Clock(None))
+    assert thin.followed_sum <= _THIN_SETS * thin.enabled_sum
+    assert thin.states > 2 * _DFS_PROBE_STATES
+
+
+def test_the_depth_first_search_catches_up_before_each_proof(monkeypatch) -> None:
+    # Its probe cut short, a deep deadlock is found by the depth-first search's share of
+    # the time before the structural proofs, not after them all and the symbolic search.
+    import petriflow.check._portfolio as portfolio
+
+    monkeypatch.setattr(portfolio, "_DFS_PROBE", 1e-6)
+    # 1,500 steps: deeper than the reduced probe's 1,024 markings reach.
+    net = _chain_beside_toggles(12, 1500)
+    # (max_states keeps the shortening short: 2**12 * 1,500 markings.)
+    result = check_deadlock(net, structural=True, reduce=False, timeout=30, max_states=50_000,
+                            progress=False)
+    assert result.violated and ("dfs+por", "violated") in [(r.method, r.outcome)
+                                                           for r in result.runs]
+    methods = [r.method for r in result.runs]
+    assert "symbolic" not in methods and not any(m.startswith("structural:")
+                                                 for m in methods)
+    found_after = result.details["found_after"]
+    assert isinstance(found_after, float) and found_after > 0
+
+
+def test_a_violation_says_when_it_was_found() -> None:
+    # Found depth-first at once, shortened breadth-first through 3**12 markings after.
+    import time
+
+    started = time.monotonic()
+    result = check_deadlock(philosophers(12), progress=False)
+    took = time.monotonic() - started
+    found_after = result.details["found_after"]
+    assert result.violated and result.shortest is True
+    assert isinstance(found_after, float) and 0 < found_after < took
+    assert result.runs[-1].outcome == "shortened" and found_after < took - result.runs[-1].seconds
+    # Found by the full probe, shortest at once: when the check ended.
+    small = check_deadlock(philosophers(4), dfs=False, progress=False)
+    assert small.violated and small.details["found_after"] > 0  # type: ignore[operator]
+    assert "found_after" not in check_deadlock(philosophers(4), terminal=lambda m: True,
+                                               progress=False).details
+
+
+def test_the_probe_on_the_original_net_is_among_the_runs_of_a_reduced_check(
+        monkeypatch) -> None:
+    # The probe did not decide, so the net was reduced; the probe's run used to be lost.
+    import petriflow.check._portfolio as portfolio
+    from petriflow.check._portfolio import _DFS_PROBE_STATES
+
+    monkeypatch.setattr(portfolio, "_DFS_PROBE", 1e-6)
+    result = check_deadlock(deep_deadlock(0), max_states=200_000, progress=False)
+    assert "reduction" in result.details
+    first, second = result.runs[:2]
+    assert (first.method, first.outcome, second.method) == ("dfs+por", "stopped", "reduce")
+    assert _DFS_PROBE_STATES <= first.states < 2 * _DFS_PROBE_STATES and first.seconds > 0
