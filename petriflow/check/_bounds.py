@@ -93,8 +93,11 @@ def _bounds_from(weights: list[Fraction], initial: list[int]) -> list[int]:
 def _positive_subinvariant(incidence: np.ndarray) -> list[Fraction] | None:
     import z3
 
+    from petriflow.check._linear import weights_of
+
     n_places, n_transitions = incidence.shape
-    y = [z3.Real(f"y{p}") for p in range(n_places)]
+    names = [f"y{p}" for p in range(n_places)]
+    y = [z3.Real(name) for name in names]
     solver = z3.Solver()
     solver.add(*(v >= 1 for v in y))
     for t in range(n_transitions):
@@ -104,7 +107,7 @@ def _positive_subinvariant(incidence: np.ndarray) -> list[Fraction] | None:
     if solver.check() != z3.sat:
         return None
     model = solver.model()
-    return [_fraction(model.eval(v, model_completion=True)) for v in y]
+    return weights_of(model, names)
 
 
 def _tightened(incidence: np.ndarray, initial: list[int], bounds: list[int]) -> list[int]:
@@ -113,9 +116,12 @@ def _tightened(incidence: np.ndarray, initial: list[int], bounds: list[int]) -> 
     already bounded by one token is not asked (stops after ``_TIGHTEN_SECONDS``)."""
     import z3
 
+    from petriflow.check._linear import weights_of
+
     n_places, n_transitions = incidence.shape
     started = time.monotonic()
-    y = [z3.Real(f"y{p}") for p in range(n_places)]
+    names = [f"y{p}" for p in range(n_places)]
+    y = [z3.Real(name) for name in names]
     opt = z3.Optimize()
     opt.add(*(v >= 0 for v in y))
     for t in range(n_transitions):
@@ -139,7 +145,7 @@ def _tightened(incidence: np.ndarray, initial: list[int], bounds: list[int]) -> 
         opt.pop()
         if model is None:
             continue
-        weights = [_fraction(model.eval(v, model_completion=True)) for v in y]
+        weights = weights_of(model, names)
         # The model is exact, but check it anyway: a bound is only as good as its proof.
         if any(w < 0 for w in weights) or weights[p] != 1 or any(
             sum(int(incidence[q, t]) * weights[q] for q in range(n_places)) > 0
@@ -153,10 +159,3 @@ def _tightened(incidence: np.ndarray, initial: list[int], bounds: list[int]) -> 
                 out[q] = min(out[q], int(total // w))
     return out
 
-
-def _fraction(value: object) -> Fraction:
-    import z3
-
-    if not isinstance(value, z3.RatNumRef):
-        raise AssertionError(f"z3 gave {value!r} for a real weight")
-    return Fraction(value.numerator_as_long(), value.denominator_as_long())

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from fractions import Fraction
 
 import z3
@@ -180,7 +181,8 @@ def _cover(net: Net, timeout: float | None, started: float,
     if solver is None:
         return None
     places = range(len(net.places))
-    y = [z3.Real(f"y{p}") for p in places]
+    names = [f"y{p}" for p in places]
+    y = [z3.Real(name) for name in names]
     solver.add(*(v >= 0 for v in y))
     for column in net.incidence.T.tolist():
         terms = [c * v for c, v in zip(column, y, strict=True) if c]
@@ -209,7 +211,7 @@ def _cover(net: Net, timeout: float | None, started: float,
         if model is None:
             uncovered.append(p)
             continue
-        weights = [_fraction(model.eval(v, model_completion=True)) for v in y]
+        weights = weights_of(model, names)
         scale = math.lcm(*(w.denominator for w in weights))
         invariant = tuple(int(w * scale) for w in weights)
         total = sum(a * b for a, b in zip(invariant, net.initial, strict=True))
@@ -222,7 +224,19 @@ def _cover(net: Net, timeout: float | None, started: float,
     return tuple(found), tuple(uncovered)
 
 
-def _fraction(value: z3.ExprRef) -> Fraction:
-    if not isinstance(value, z3.RatNumRef):
-        raise AssertionError(f"z3 gave {value!r} for a rational weight")
-    return Fraction(value.numerator_as_long(), value.denominator_as_long())
+def weights_of(model: z3.ModelRef, names: Sequence[str]) -> list[Fraction]:
+    """The rationals ``model`` gives the real variables ``names`` (0 for one it leaves
+    free, as model completion would).  Read from the model's assignments in one pass and
+    parsed from their numerals: evaluating each variable and asking for numerator and
+    denominator took 12 z3 calls a weight, most of PATSY's 1-safety proof."""
+    given = {d.name(): model[d] for d in model.decls()}
+    weights = []
+    for name in names:
+        value = given.get(name)
+        if value is None:
+            weights.append(Fraction(0))
+            continue
+        if not isinstance(value, z3.RatNumRef):
+            raise AssertionError(f"z3 gave {value!r} for the rational weight {name}")
+        weights.append(Fraction(value.as_string()))
+    return weights

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
 from typing import TYPE_CHECKING
 
 from hypothesis import given, settings
@@ -151,3 +152,15 @@ def test_a_net_without_candidates_is_safe(net: Net) -> None:
     if markings is None:
         return
     assert all(max(m, default=0) <= 1 for m in markings)
+
+
+def test_weights_are_read_exactly_from_the_model() -> None:
+    import z3
+
+    from petriflow.check._linear import weights_of
+
+    a, b, _ = z3.Reals("a b c")
+    solver = z3.Solver()
+    solver.add(3 * a == 1, b == 2)  # c is left free: model completion would give it 0
+    assert solver.check() == z3.sat
+    assert weights_of(solver.model(), ["a", "b", "c"]) == [Fraction(1, 3), Fraction(2), 0]
