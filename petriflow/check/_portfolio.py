@@ -577,6 +577,9 @@ def _shorten(
     if found.trace is None:
         raise AssertionError("only a violation with a trace is shortened")
     p.hold(found)
+    if not found.trace.transitions:  # the initial marking: no trace is shorter
+        return _merge_runs(replace(found, shortest=True,
+                                   details=dict(found.details, shortest=True)), p.runs)
     p.shorten_limit = max(_SHORTEN, _SHORTEN_FACTOR * p.clock.elapsed())
     left = p.clock.left()
     if left is not None and left <= 0:

@@ -313,3 +313,12 @@ def test_the_probe_on_the_original_net_is_among_the_runs_of_a_reduced_check(
     first, second = result.runs[:2]
     assert (first.method, first.outcome, second.method) == ("dfs+por", "stopped", "reduce")
     assert _DFS_PROBE_STATES <= first.states < 2 * _DFS_PROBE_STATES and first.seconds > 0
+
+
+def test_a_dead_initial_marking_is_a_shortest_trace_at_once() -> None:
+    # The probe's empty trace was "shortened" by a breadth-first search all the same.
+    net = Net.from_arcs(pre={"t": ["p"]}, initial={"q": 1})
+    result = check_deadlock(net, progress=False)
+    assert result.violated and result.trace is not None and not result.trace.transitions
+    assert result.shortest is True and result.details["shortest"] is True
+    assert [(r.method, r.outcome) for r in result.runs] == [("dfs+por", "violated")]
