@@ -317,25 +317,26 @@ def run_part(graph: Graph, split: Partition, part: str, *, record: str | Path | 
                 reason = "steps"
                 break
             chunk = _SLICE if left is None else min(_SLICE, left)
+            # a slice is most often the few firings one token enables: the runtime's
+            # core, without run()'s report and Ctrl-C set-up (this part handles Ctrl-C)
             if simulated:
                 # a simulated clock jumps to the next timer: a slice of firings returns at
                 # once, and only the deadline bounds it on the clock
-                span = None if deadline is None else max(0.0, deadline - runtime_clock.now())
-                report = rt.run(steps=chunk, duration=span)
+                _, ran = rt._slice(chunk, deadline, True)
             else:
                 # on the wall clock the runtime would sleep to its next timer, deaf to the
                 # other parts' tokens: it returns instead, and the part waits on dora
-                report = rt.run(steps=chunk, wait=False)
-            if report.reason == "dead" and not peers.heard and \
+                _, ran = rt._slice(chunk, None, False)
+            if ran == "dead" and not peers.heard and \
                     not (mission is not None and mission.finished):
                 # a part alone: no token can come from anywhere, so nothing fires any more
                 reason = "dead"
                 break
             wait = 0.0
-            if report.reason in ("dead", "waiting"):
+            if ran in ("dead", "waiting"):
                 wait = beat_every
                 due = rt.next_timer
-                if report.reason == "waiting" and due is not None:
+                if ran == "waiting" and due is not None:
                     # wake for the next timer: a rated source that fires late also starts
                     # its next period late
                     wait = max(0.0, min(wait, due - runtime_clock.now()))

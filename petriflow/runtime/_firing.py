@@ -19,6 +19,7 @@ from typing import Literal
 from petriflow.runtime._compiled import compile_steps, unlist
 from petriflow.runtime._jobs import Jobs
 from petriflow.runtime._plan import FREE, cleared, fused_steps
+from petriflow.runtime._report import Reason
 
 __all__ = ["Firing"]
 
@@ -40,8 +41,7 @@ class Firing(Jobs):
                                        self._clears, self._steps_of) if self.fused else None
 
     def _loop(self, limit: int, until: float | None,
-              ) -> tuple[int, Literal["steps", "duration", "dead", "stopped", "error",
-                                      "waiting"]]:
+              ) -> tuple[int, Reason]:
         marks, missing, armed, pos, sched = (self._marks, self._missing, self._armed,
                                              self._pos, self._sched)
         pre, post, needers, moves, hooks, vals = (self._pre, self._post, self._needers,

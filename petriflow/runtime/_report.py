@@ -190,6 +190,10 @@ class Snapshot:
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
 
 
+#: why a run returned (see :class:`RunReport`)
+Reason = Literal["steps", "duration", "dead", "stopped", "error", "waiting"]
+
+
 @dataclass(frozen=True, slots=True)
 class RunReport:
     """What one call of :meth:`Runtime.run` did: ``steps`` firings, why it ended
@@ -200,7 +204,7 @@ class RunReport:
     the threaded scheduler does not wait for a handler past its duration)."""
 
     steps: int
-    reason: Literal["steps", "duration", "dead", "stopped", "error", "waiting"]
+    reason: Reason
     duration: float
     wall: float
     running: tuple[str, ...] = ()

@@ -49,7 +49,7 @@ from petriflow.graph import Graph
 from petriflow.runtime._clock import Clock, RealClock
 from petriflow.runtime._control import Control
 from petriflow.runtime._handlers import SETTLE_GRACE, Watchdog
-from petriflow.runtime._report import RunReport
+from petriflow.runtime._report import Reason, RunReport
 from petriflow.runtime._state import Policy, Scheduler
 from petriflow.runtime._stream import RecordWriter
 
@@ -225,35 +225,46 @@ class Runtime(Control):
             raise RunError(f"steps={steps!r}: give a count >= 0")
         if duration is not None and not duration >= 0:
             raise RunError(f"duration={duration!r}: give seconds >= 0")
-        if self._error is not None:
-            raise RunError(f"the run of {self.graph.name!r} stopped after an error: "
-                           f"{self._error}")
-        if self._running:
-            raise RunError(f"the graph {self.graph.name!r} is running already")
-        self._running, self._stop, self._interrupted = True, False, False
-        self._waits = wait
-        if self.scheduler == "threaded":
-            self._start_workers()
+        self._ready()
         clock = self.clock
         began, wall = clock.now(), time.perf_counter()
-        until = None if duration is None else began + duration
-        limit = -1 if steps is None else steps
+        with self._graceful_interrupt():
+            fired, reason = self._slice(-1 if steps is None else steps,
+                                        None if duration is None else began + duration, wait)
+        running = tuple(k for k, live in self._live.items()
+                        if live.job is not None and live.job.running) if self._threaded else ()
+        return RunReport(fired, reason, clock.now() - began, time.perf_counter() - wall,
+                         running)
+
+    def _slice(self, limit: int, until: float | None, wait: bool,
+               ) -> tuple[int, Reason]:
+        """:meth:`run` below its argument checks, its Ctrl-C handling and its report: fire
+        up to ``limit`` transitions (``-1``: no limit) until ``until`` on the clock; the
+        count fired and the reason.
+
+        A deployed part calls it once per slice of its token game, most often for the few
+        firings one arriving token enables: it handles Ctrl-C itself, reads only the
+        reason, and would pay the report and the signal look-up of ``run`` on every token.
+        """
+        self._ready()
+        self._running, self._stop, self._interrupted = True, False, False
+        self._waits = wait
+        if self._threaded:
+            self._start_workers()
         base = self._steps
-        limits = [live.deadline for live in self._live.values() if live.deadline is not None]
         watchdog = None
-        if limits:
+        if self._limits:
             watchdog = self._watchdog
-            interval = min(0.25, max(0.005, min(limits) / 4))
+            interval = min(0.25, max(0.005, min(self._limits) / 4))
             if watchdog is None or not watchdog.watch(interval):
                 watchdog = self._watchdog = Watchdog(self)
                 watchdog.start()
                 watchdog.watch(interval)
         try:
-            with self._graceful_interrupt():
-                fired, reason = self._loop(limit, until)
-                self._steps = base + fired
-                bounded = reason == "duration" or self._interrupted
-                self._settle(time.perf_counter() + SETTLE_GRACE if bounded else None)
+            fired, reason = self._loop(limit, until)
+            self._steps = base + fired
+            bounded = reason == "duration" or self._interrupted
+            self._settle(time.perf_counter() + SETTLE_GRACE if bounded else None)
         finally:
             self._running = False
             if watchdog is not None:
@@ -263,10 +274,15 @@ class Runtime(Control):
             raise KeyboardInterrupt
         if self._error is not None:
             raise self._error
-        running = tuple(k for k, live in self._live.items()
-                        if live.job is not None and live.job.running)
-        return RunReport(fired, reason, clock.now() - began, time.perf_counter() - wall,
-                         running)
+        return fired, reason
+
+    def _ready(self) -> None:
+        """Raise the ``RunError`` of a runtime that cannot run now (failed, or running)."""
+        if self._error is not None:
+            raise RunError(f"the run of {self.graph.name!r} stopped after an error: "
+                           f"{self._error}")
+        if self._running:
+            raise RunError(f"the graph {self.graph.name!r} is running already")
 
     @contextlib.contextmanager
     def _graceful_interrupt(self) -> Iterator[None]:

@@ -81,6 +81,8 @@ class Setup(Observing):
                     live.deadline = max(DEADLINE_PERIODS / live.rate, DEADLINE_FLOOR)
             self._live[k] = live
             self._prepare(live, net)
+        #: the handlers' deadlines, which a run's watchdog watches
+        self._limits = [live.deadline for live in self._live.values() if live.deadline is not None]
         n_t, n_p = len(net.transitions), len(net.places)
         self._marks = list(net.initial if marking is None else marking)
         self._vals = [None] * (n_p + 1) if vals is None else vals

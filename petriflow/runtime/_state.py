@@ -77,6 +77,7 @@ class State:
     _timer_seq: int
     # the nodes, their handlers and the threads
     _live: dict[str, Live]
+    _limits: list[float]
     _iterations: dict[str, Iteration]
     _workers: dict[str, Worker]
     #: reports handlers past their deadline during runs (started by the first run needing it)

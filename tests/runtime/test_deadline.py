@@ -136,3 +136,7 @@ def test_a_run_that_may_not_wait_returns_where_it_would_sleep_to_a_timer() -> No
     # waiting is the default: with a duration it sleeps through the ticks
     assert rt.run(duration=0.12).reason == "duration" and len(rt.node("col").seen) >= 3
     assert Runtime(chain(Passes)).next_timer is None
+    # a deployed part's slice returns there as well
+    part = Runtime(chain(Passes), rates={"src": 20.0})
+    fired, reason = part._slice(200, None, False)
+    assert reason == "waiting" and part.steps == fired > 0 and part.node("col").seen == [1]

@@ -922,3 +922,18 @@ def test_set_param_refuses_a_value_of_the_wrong_type_and_changes_nothing() -> No
     assert rt.get_param("gate", "threshold") == 0.5
     rt.set_param("gate", "threshold", 0.9)
     assert rt.run(steps=50).reason == "steps" and rt.get_param("gate", "threshold") == 0.9
+
+
+def test_a_slice_fires_what_run_fires_and_stops_as_run_does() -> None:
+    # the deployed parts' entry: run's core, without its report and its Ctrl-C handling
+    by_run, by_slice = Runtime(_pipeline(Halve), seed=3), Runtime(_pipeline(Halve), seed=3)
+    reasons = [by_run.run(steps=n).reason for n in (7, 0, 40)]
+    assert [by_slice._slice(n, None, True) for n in (7, 0, 40)] == \
+        [(7, reasons[0]), (0, reasons[1]), (40, reasons[2])]
+    assert by_slice.record == by_run.record and by_slice.marking == by_run.marking
+    assert by_slice.steps == by_run.steps == 47
+    done = Runtime(_pipeline(Liar), seed=0)
+    with pytest.raises(ContractError):
+        done._slice(-1, None, True)
+    with pytest.raises(RunError, match="stopped after an error"):
+        done._slice(1, None, True)
