@@ -33,6 +33,8 @@ __all__ = ["decode", "encode", "message_types"]
 _ALIGN = 64
 _HEADER = struct.Struct("<I")
 _SCALARS = (bool, int, float, str, type(None))
+#: ``json.dumps(tree, separators=...)`` builds an encoder on every call: one, made once
+_JSON = json.JSONEncoder(separators=(",", ":"), allow_nan=True).encode
 
 
 def _walk_type(tp: Any, found: dict[str, type], seen: set[int]) -> None:
@@ -160,9 +162,9 @@ def encode(value: Any, types: Mapping[str, type]) -> tuple[int, list[tuple[int, 
     """
     enc = _Encoder(types)
     tree = enc.tree(value)
-    header = json.dumps(tree, separators=(",", ":"), allow_nan=True).encode()
-    pieces: list[tuple[int, memoryview]] = [(0, memoryview(_HEADER.pack(len(header)))),
-                                            (_HEADER.size, memoryview(header))]
+    header = _JSON(tree).encode()
+    # a message of no array and no bytes (most of them) is this one piece
+    pieces = [(0, memoryview(_HEADER.pack(len(header)) + header))]
     at = _HEADER.size + len(header)
     for data in enc.buffers:
         at = -(-at // _ALIGN) * _ALIGN
@@ -227,7 +229,10 @@ def decode(data: memoryview, types: Mapping[str, type]) -> Any:
     views of ``data``.  A message that does not parse raises :class:`RunError`."""
     try:
         (length,) = _HEADER.unpack_from(data, 0)
-        tree = json.loads(bytes(data[_HEADER.size:_HEADER.size + length]))
+        # the header is ASCII JSON (a bad byte is a UnicodeDecodeError, a ValueError)
+        tree = json.loads(str(data[_HEADER.size:_HEADER.size + length], "utf-8"))
     except (struct.error, ValueError) as error:
         raise RunError(f"a message does not parse: {error}") from None
+    if not isinstance(tree, list | dict):  # a scalar: no tags, no blocks
+        return tree
     return _Decoder(data, _HEADER.size + length, types).tree(tree)

@@ -393,6 +393,9 @@ def _send(node: Any, types: Mapping[str, type], link: Link, index: int, value: A
         node.send_output(link.id, b"", meta)
         return
     total, pieces = encode(value, types)
+    if len(pieces) == 1:  # the header alone: no array, no bytes
+        node.send_output(link.id, pieces[0][1].tobytes(), meta)
+        return
     if total < _RAW_FROM:
         buf = bytearray(total)
         for at, piece in pieces:

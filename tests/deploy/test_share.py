@@ -98,6 +98,24 @@ def test_arrays_cross_without_a_copy_and_classes_must_be_declared():
         decode(memoryview(buf), {})
 
 
+
+def test_a_message_of_scalars_is_its_header_alone_and_a_broken_one_is_refused():
+    from petriflow.deploy import decode, encode
+    from petriflow.errors import RunError
+
+    for value in (12345, -7, 2.5, float("inf"), True, None, "für", [1, "x", None],
+                  {"$not": 1}):
+        total, pieces = encode(value, {})
+        assert len(pieces) == 1 and total == pieces[0][1].nbytes
+        assert decode(pieces[0][1], {}) == value
+    nan = decode(encode(float("nan"), {})[1][0][1], {})
+    assert nan != nan
+    head = bytearray(encode("abc", {})[1][0][1])
+    for broken in (head[:-2], head[:2], head[:4] + b"\xff\xfe\"", b""):
+        with pytest.raises(RunError, match="does not parse"):
+            decode(memoryview(bytes(broken)), {})
+
+
 def test_a_part_builds_only_its_own_nodes():
     graph = load_graph_file(HERE / "chain_graph.py").graph()
     split = partition(graph, {"a": ["source", "double"], "b": ["as_array", "sink"]})
