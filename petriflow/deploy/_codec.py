@@ -10,6 +10,11 @@ read-only views of the buffer it received (no copy) and objects only of the clas
 its ``types`` table, built from the port types the graph declares: nothing is imported or
 unpickled, so a message can carry no code.  An object of another class is refused when it
 is sent.
+
+A message that is one ``int`` (in the range of an ``int64``) or one ``float``, the most
+common and the one whose crossing costs most relative to its size, skips JSON: its length
+word is ``0xFFFFFFFF`` (no header is that long), then a byte ``q`` or ``d`` and the number
+as a little-endian ``int64`` or ``float64``, 13 bytes in all.
 """
 
 from __future__ import annotations
@@ -35,6 +40,12 @@ _HEADER = struct.Struct("<I")
 _SCALARS = (bool, int, float, str, type(None))
 #: ``json.dumps(tree, separators=...)`` builds an encoder on every call: one, made once
 _JSON = json.JSONEncoder(separators=(",", ":"), allow_nan=True).encode
+#: the length word of a message that is one number, and its layouts (kind byte, number)
+_NUMBER = 0xFFFFFFFF
+_INT = struct.Struct("<IBq")
+_FLOAT = struct.Struct("<IBd")
+_INT_KIND, _FLOAT_KIND = ord("q"), ord("d")
+_INT_RANGE = range(-(1 << 63), 1 << 63)
 
 
 def _walk_type(tp: Any, found: dict[str, type], seen: set[int]) -> None:
@@ -160,6 +171,11 @@ def encode(value: Any, types: Mapping[str, type]) -> tuple[int, list[tuple[int, 
     >>> decode(memoryview(buf), {})
     {'a': 1}
     """
+    kind = type(value)
+    if kind is int and value in _INT_RANGE:
+        return _INT.size, [(0, memoryview(_INT.pack(_NUMBER, _INT_KIND, value)))]
+    if kind is float:
+        return _FLOAT.size, [(0, memoryview(_FLOAT.pack(_NUMBER, _FLOAT_KIND, value)))]
     enc = _Encoder(types)
     tree = enc.tree(value)
     header = _JSON(tree).encode()
@@ -229,6 +245,12 @@ def decode(data: memoryview, types: Mapping[str, type]) -> Any:
     views of ``data``.  A message that does not parse raises :class:`RunError`."""
     try:
         (length,) = _HEADER.unpack_from(data, 0)
+        if length == _NUMBER:
+            layout = _INT if len(data) > 4 and data[4] == _INT_KIND else _FLOAT
+            _, kind, number = layout.unpack(data)
+            if kind not in (_INT_KIND, _FLOAT_KIND):
+                raise ValueError(f"no number of kind {kind}")
+            return number
         # the header is ASCII JSON (a bad byte is a UnicodeDecodeError, a ValueError)
         tree = json.loads(str(data[_HEADER.size:_HEADER.size + length], "utf-8"))
     except (struct.error, ValueError) as error:

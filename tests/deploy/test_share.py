@@ -103,15 +103,20 @@ def test_a_message_of_scalars_is_its_header_alone_and_a_broken_one_is_refused():
     from petriflow.deploy import decode, encode
     from petriflow.errors import RunError
 
-    for value in (12345, -7, 2.5, float("inf"), True, None, "für", [1, "x", None],
-                  {"$not": 1}):
+    for value in (12345, -7, 1 << 63, -(1 << 63), 2.5, float("inf"), True, None, "für",
+                  [1, "x", None], {"$not": 1}, np.int64(3)):
         total, pieces = encode(value, {})
         assert len(pieces) == 1 and total == pieces[0][1].nbytes
-        assert decode(pieces[0][1], {}) == value
+        out = decode(pieces[0][1], {})
+        assert out == value and type(out) is type(value)
+    # an int64 or a float is 13 bytes, no JSON; a bool or a wider int is JSON
+    assert [encode(v, {})[0] for v in (-(1 << 63), 2.5, True, 1 << 63)] == [13, 13, 8, 23]
     nan = decode(encode(float("nan"), {})[1][0][1], {})
     assert nan != nan
     head = bytearray(encode("abc", {})[1][0][1])
-    for broken in (head[:-2], head[:2], head[:4] + b"\xff\xfe\"", b""):
+    number = bytearray(encode(7, {})[1][0][1])
+    for broken in (head[:-2], head[:2], head[:4] + b"\xff\xfe\"", b"", number[:-1],
+                   number[:4], number[:4] + b"x" + number[5:], number + b"\0"):
         with pytest.raises(RunError, match="does not parse"):
             decode(memoryview(bytes(broken)), {})
 
