@@ -141,3 +141,20 @@ def test_a_part_whose_outputs_close_before_it_ever_spoke_failed(monkeypatch):
             as info:
         run_part(graph, split, "b", node=bus.node("b"), answer_timeout=5.0)
     assert info.value.part == "a"
+
+
+def test_a_part_alone_on_a_simulated_clock_runs_its_duration_of_that_clock():
+    from petriflow.runtime import SimClock
+
+    graph = Graph("alone")
+    graph.connect(graph.add(Rated, "src").out, graph.add(Take, "sink").x)
+    split = partition(graph, {"all": ["src", "sink"]})
+    Take.got = []
+    clock = SimClock()
+    began = time.monotonic()
+    outcome = run_part(graph, split, "all", node=Bus(split).node("all"), duration=2.0,
+                       clock=clock)
+    # 2 s of the simulated clock at 100 Hz, in much less than 2 s of the wall clock
+    assert outcome.reason == "duration" and time.monotonic() - began < 1.5
+    assert clock.now() >= 2.0 and 195 <= len(Take.got) <= 201
+    assert Take.got == list(range(len(Take.got)))
