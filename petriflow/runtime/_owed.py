@@ -151,7 +151,9 @@ class Owed(Recording):
             vals = self._vals
             for p, port in places:
                 vals[p] = outputs[port]
-        live.armed, live.armed_item = -1, None
+        # the messages are on the connections now: the node holds none of them (it kept
+        # its last output until its next run, a frame per node on a camera's chain)
+        live.armed, live.armed_item, live.armed_value = -1, None, None
         live.job = None
 
     def _event_fired(self, live: Live, t: int) -> None:
@@ -167,7 +169,7 @@ class Owed(Recording):
         self._armed[t] = False
         for p in pn.event_places[t]:
             vals[p] = live.armed_value
-        live.armed, live.armed_item = -1, None
+        live.armed, live.armed_item, live.armed_value = -1, None, None
         self._advance(live)
 
     def _none_fired(self, live: Live, t: int) -> None:

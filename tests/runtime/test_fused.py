@@ -203,3 +203,50 @@ def test_a_second_token_is_reported_with_its_place_and_transition(
     with pytest.raises(RunError, match=rf"place '{re.escape(place)}' holds 2 tokens after "
                                        rf"'{re.escape(marked_by)}'.*not 1-safe"):
         rt.run(steps=200)
+
+
+@node
+def renew(x: Frame) -> Frame:
+    return Frame()
+
+
+@pytest.mark.parametrize("fused", [True, False])
+@pytest.mark.parametrize("steps", [200, 201, 203, 207])
+def test_a_node_holds_no_message_once_its_to_has_put_it_on_the_connection(
+        fused: bool, steps: int) -> None:
+    import gc
+    import weakref
+
+    # each stage makes a new frame: only the frames on places, and those of a run not yet
+    # ended (its input, its output until its to fires), may be held; each node kept its
+    # last output as well, until its next run (a camera frame a node, for nothing)
+    g = Graph("renewed")
+    prev = g.add(frames, "src").out
+    for i in range(3):
+        h = g.add(renew, f"n{i}")
+        g.connect(prev, h.x)
+        prev = h.out
+    g.connect(prev, g.add(drop, "sink").x)
+    made: list[weakref.ref[Frame]] = []
+    new = Frame.__init__
+
+    def tracked(self: Frame) -> None:
+        new(self)
+        made.append(weakref.ref(self))
+
+    Frame.__init__ = tracked  # type: ignore[method-assign]
+    try:
+        rt = Runtime(g, fused=fused, record=False)
+        rt.run(steps=steps)
+    finally:
+        Frame.__init__ = new  # type: ignore[method-assign]
+    gc.collect()
+    held = {id(v) for v in rt._vals if isinstance(v, Frame)}
+    for live in rt._live.values():
+        if live.armed >= 0 and isinstance(live.armed_value, dict):
+            held |= {id(v) for v in live.armed_value.values()}
+        if live.job is not None:
+            held |= {id(v) for v in (*live.job.args, live.job.result)}
+    alive = [ref() for ref in made if ref() is not None]
+    assert len(made) > 20
+    assert {id(frame) for frame in alive} <= held
