@@ -174,6 +174,7 @@ class Worker(threading.Thread):
             self.runtime._execute(job)
             self.busy = False
             self.runtime._finished(job)
+            del job  # waiting for the next one, the thread holds no message of this run
 
 
 #: Seconds a watchdog waits for the next run before its thread ends (a later run starts a

@@ -210,16 +210,18 @@ def renew(x: Frame) -> Frame:
     return Frame()
 
 
-@pytest.mark.parametrize("fused", [True, False])
+@pytest.mark.parametrize(("scheduler", "fused"), [("sequential", True), ("sequential", False),
+                                                  ("threaded", True)])
 @pytest.mark.parametrize("steps", [200, 201, 203, 207])
 def test_a_node_holds_no_message_once_its_to_has_put_it_on_the_connection(
-        fused: bool, steps: int) -> None:
+        scheduler: str, fused: bool, steps: int) -> None:
     import gc
     import weakref
 
     # each stage makes a new frame: only the frames on places, and those of a run not yet
     # ended (its input, its output until its to fires), may be held; each node kept its
-    # last output as well, until its next run (a camera frame a node, for nothing)
+    # last output as well, until its next run (a camera frame a node, for nothing), and a
+    # worker thread the last run it did
     g = Graph("renewed")
     prev = g.add(frames, "src").out
     for i in range(3):
@@ -236,7 +238,7 @@ def test_a_node_holds_no_message_once_its_to_has_put_it_on_the_connection(
 
     Frame.__init__ = tracked  # type: ignore[method-assign]
     try:
-        rt = Runtime(g, fused=fused, record=False)
+        rt = Runtime(g, scheduler=scheduler, fused=fused, record=False)  # type: ignore[arg-type]
         rt.run(steps=steps)
     finally:
         Frame.__init__ = new  # type: ignore[method-assign]
@@ -250,3 +252,4 @@ def test_a_node_holds_no_message_once_its_to_has_put_it_on_the_connection(
     alive = [ref() for ref in made if ref() is not None]
     assert len(made) > 20
     assert {id(frame) for frame in alive} <= held
+    rt.close()
