@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from typing import Any
 
 from petriflow.errors import ContractError, NodeError
@@ -85,7 +86,9 @@ class Jobs(NodeCalls):
                 for u in pn.starts:
                     self._disarm(u)
         else:
-            self._received.setdefault(port.name, []).append(job.args[0] if job.args else None)
+            # what the graph sends out waits at its port until taken (Runtime.take)
+            self._received.setdefault(port.name, deque()).append(
+                job.args[0] if job.args else None)
 
     def _execute(self, job: Job) -> None:
         """Run one handler (on whatever thread the scheduler chose)."""

@@ -7,6 +7,7 @@ longer fire fused (the choices and the record stay the same).
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from functools import partial
 from typing import Any, Literal
@@ -32,8 +33,33 @@ class Observing(Firing):
     """The public queries of a run (see the module)."""
 
     def received(self, port: str) -> list[Any]:
-        """The messages the graph sent out of its output or event port ``port``."""
-        return list(self._received.get(port, ()))
+        """The messages the graph sent out of its output or event port ``port``, in order,
+        that :meth:`take` has not taken (all of them, if it never has)."""
+        return list(self._outgoing(port))
+
+    def take(self, port: str) -> list[Any]:
+        """The messages the graph sent out of ``port`` since the last :meth:`take`, which
+        the runtime then forgets: what a program running for hours calls, since
+        :meth:`received` keeps every message until taken.  Thread-safe: a message that
+        leaves the graph while it runs is in this call's answer or in the next one's."""
+        queue = self._outgoing(port)
+        taken = []
+        while queue:
+            taken.append(queue.popleft())
+        return taken
+
+    def _outgoing(self, port: str) -> deque[Any]:
+        """The messages waiting at the graph's output or event port ``port``."""
+        queue = self._received.get(port)
+        if queue is None:
+            ports = self.graph.ports
+            if port not in ports or ports[port].kind not in ("*I", "*S"):
+                outputs = [p.name for p in ports.values() if p.kind in ("*I", "*S")]
+                raise GraphError(f"graph {self.graph.name!r} has no output port {port!r}; "
+                                 f"its outputs are: {', '.join(outputs) or 'none'}",
+                                 port=port, rule="unknown-port")
+            queue = self._received.setdefault(port, deque())
+        return queue
 
     @property
     def marking(self) -> Marking:

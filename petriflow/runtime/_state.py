@@ -98,7 +98,7 @@ class State:
     _incidents: list[Incident]
     # what is observed and recorded
     _taps: dict[str, list[Tap]]
-    _received: dict[str, list[Any]]
+    _received: dict[str, deque[Any]]
     _sink: RecordWriter | None
     _segments: list[Segment]
     _nets: list[Net]

@@ -427,6 +427,18 @@ def test_graph_ports_take_fed_values_and_hand_out_results() -> None:
     assert rt.received("alarm") == [3, 6]
     with pytest.raises(GraphError, match="no input port 'y'; its inputs are: x"):
         rt.feed("y", 1)
+    # a long run takes what left the graph: the runtime then forgets it (received kept
+    # every message of the run, without bound)
+    assert rt.take("y") == [1, 3] and rt.take("y") == [] and rt.received("y") == []
+    rt.feed("x", 8)
+    rt.run(steps=10_000)
+    assert rt.received("y") == [4] and rt.take("y") == [4] and rt.received("alarm") == [3, 6]
+    for wrong in ("x", "nope"):  # an input, or no port at all: not a silent empty list
+        with pytest.raises(GraphError, match=f"no output port '{wrong}'; its outputs are: "
+                                             f"y, alarm"):
+            rt.received(wrong)
+        with pytest.raises(GraphError, match=f"no output port '{wrong}'"):
+            rt.take(wrong)
 
 
 def test_taps_show_what_crosses_a_connection_and_snapshots_speak_graph_terms() -> None:
