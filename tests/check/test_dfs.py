@@ -19,7 +19,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 from deepdeadlock import deep_deadlock
 from philosophers import philosophers
 
-from tests.properties.test_explore import LIMIT, naive
+from tests.oracle import breadth_first
+from tests.properties.test_explore import LIMIT
 
 
 def replays(net: Net, search: DepthFirst) -> Marking:
@@ -94,7 +95,7 @@ def test_bad_goals_are_refused() -> None:
 @settings(max_examples=120, deadline=None)
 @given(st.one_of(nets(), safe_nets()), st.booleans())
 def test_dfs_deadlock_verdicts_equal_the_breadth_first_ones(net: Net, reduced: bool) -> None:
-    truth = naive(net)
+    truth = breadth_first(net, LIMIT)
     search = DepthFirst(net, "deadlock", reduced=reduced, max_states=4 * LIMIT)
     search.run()
     if search.trace is not None:
@@ -110,7 +111,7 @@ def test_dfs_deadlock_verdicts_equal_the_breadth_first_ones(net: Net, reduced: b
 @given(st.one_of(nets(), safe_nets()), st.integers(0, 2))
 def test_dfs_bound_and_predicate_verdicts_equal_the_breadth_first_ones(net: Net, k: int
                                                                         ) -> None:
-    truth = naive(net)
+    truth = breadth_first(net, LIMIT)
     over = DepthFirst(net, "bound", k=k, max_states=4 * LIMIT)
     over.run()
     small = DepthFirst(net, "predicate", predicate=lambda m: sum(m) <= 3, max_states=4 * LIMIT)

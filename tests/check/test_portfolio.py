@@ -13,8 +13,9 @@ from petriflow.check import Run, check_deadlock, check_safe, find_deadlock_por
 from petriflow.check._bounds import UNBOUNDED
 from petriflow.check._stubborn_bfs import reduced_search
 from petriflow.nets import Net, enabled, fire_sequence
+from tests.oracle import breadth_first
 from tests.properties.strategies import nets, safe_nets
-from tests.properties.test_explore import LIMIT, naive
+from tests.properties.test_explore import LIMIT
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 
@@ -104,7 +105,7 @@ def test_safety_from_the_portfolio() -> None:
 @settings(max_examples=100, deadline=None)
 @given(st.one_of(nets(), safe_nets()), st.booleans())
 def test_portfolio_verdicts_equal_the_full_search(net: Net, por: bool) -> None:
-    truth = naive(net)
+    truth = breadth_first(net, LIMIT)
     result = check_deadlock(net, por=por, max_states=4 * LIMIT, progress=False)
     safe = check_safe(net, max_states=4 * LIMIT, progress=False)
     for r in (result, safe):
@@ -116,7 +117,7 @@ def test_portfolio_verdicts_equal_the_full_search(net: Net, por: bool) -> None:
     assert result.violated is bool(dead) and result.holds is not bool(dead)
     if dead and result.shortest:
         assert result.trace is not None
-        assert len(result.trace) == min(truth[m] for m in dead)
+        assert len(result.trace) == min(len(truth[m]) for m in dead)
     assert safe.violated is any(not m.is_safe() for m in truth)
 
 

@@ -12,8 +12,9 @@ from hypothesis import strategies as st
 from petriflow.check import Verdict, check_deadlock, find_deadlock_por
 from petriflow.check._stubborn_bfs import _Tables, reduced_search
 from petriflow.nets import Net, enabled, fire_sequence
+from tests.oracle import breadth_first
 from tests.properties.strategies import nets, safe_nets
-from tests.properties.test_explore import LIMIT, naive
+from tests.properties.test_explore import LIMIT
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 
@@ -64,7 +65,7 @@ def test_an_unsafe_step_restarts_on_token_counts() -> None:
 @settings(max_examples=150, deadline=None)
 @given(st.one_of(nets(), safe_nets()))
 def test_verdicts_equal_the_full_search(net: Net) -> None:
-    truth = naive(net)
+    truth = breadth_first(net, LIMIT)
     result = reduced_search(net, max_states=4 * LIMIT)
     if result.trace is not None:
         assert fire_sequence(net, result.trace.transitions) == result.trace.final

@@ -1,9 +1,8 @@
-"""Hypothesis: the explorer agrees with a naive set-based search on random nets, and every
-trace a property returns replays to the marking it reports."""
+"""Hypothesis: the explorer agrees with the tests' breadth-first oracle on random nets, and
+every trace a property returns replays to the marking it reports."""
 
 from __future__ import annotations
 
-from collections import deque
 from unittest.mock import patch
 
 from hypothesis import assume, given, settings
@@ -22,30 +21,15 @@ from petriflow.check import (
 from petriflow.check._bounds import structural_bounds
 from petriflow.check._budget import Budget
 from petriflow.check._explore import Search
-from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
+from petriflow.nets import Net, enabled, fire_sequence
+from tests.oracle import breadth_first
 from tests.properties.strategies import nets, safe_nets
 
 LIMIT = 400
 
 
-def naive(net: Net, limit: int = LIMIT) -> dict[Marking, int] | None:
-    """Breadth-first depths of every reachable marking, or ``None`` past ``limit`` states."""
-    depth = {net.initial: 0}
-    todo = deque([net.initial])
-    while todo:
-        m = todo.popleft()
-        for t in enabled(net, m):
-            m2 = fire(net, m, t)
-            if m2 not in depth:
-                depth[m2] = depth[m] + 1
-                if len(depth) > limit:
-                    return None
-                todo.append(m2)
-    return depth
-
-
 def _agree(net: Net) -> None:
-    truth = naive(net)
+    truth = breadth_first(net, LIMIT)
     space = explore(net, max_states=4 * LIMIT, progress=False)
     if truth is None:
         assert not space.complete or space.states > LIMIT
@@ -56,10 +40,10 @@ def _agree(net: Net) -> None:
     assert space.deadlocks == sum(not enabled(net, m) for m in truth)
     assert space.max_tokens == max(max(m, default=0) for m in truth)
     assert space.safe is all(m.is_safe() for m in truth)
-    assert space.levels == max(truth.values()) + 1
+    assert space.levels == max(map(len, truth.values())) + 1
     graph = reachability_graph(net, progress=False)
     assert {graph.marking(i) for i in range(len(graph))} == set(truth)
-    assert all(truth[graph.marking(i)] == graph.depth[i] for i in range(len(graph)))
+    assert all(len(truth[graph.marking(i)]) == graph.depth[i] for i in range(len(graph)))
 
 
 @settings(max_examples=150, deadline=None)
@@ -126,7 +110,7 @@ def test_guessed_fields_agree_with_plain_counts(net: Net) -> None:
 @settings(max_examples=80, deadline=None)
 @given(st.one_of(nets(), safe_nets()), st.integers(0, 3))
 def test_property_traces_replay_and_are_shortest(net: Net, k: int) -> None:
-    truth = naive(net)
+    truth = breadth_first(net, LIMIT)
     budget = {"max_states": 4 * LIMIT}
     results = [
         check_deadlock(net, por=False, **budget),
@@ -143,19 +127,19 @@ def test_property_traces_replay_and_are_shortest(net: Net, k: int) -> None:
     deadlock, safe, bounded, small = results
     assert deadlock.violated is bool(dead) and deadlock.holds is not bool(dead)
     if dead and deadlock.trace is not None:
-        assert len(deadlock.trace) == min(truth[m] for m in dead)
+        assert len(deadlock.trace) == min(len(truth[m]) for m in dead)
     unsafe = [m for m in truth if not m.is_safe()]
     assert safe.violated is bool(unsafe)
     if safe.trace is not None:
-        assert len(safe.trace) == min(truth[m] for m in unsafe)
+        assert len(safe.trace) == min(len(truth[m]) for m in unsafe)
     over = [m for m in truth if max(m, default=0) > k]
     assert bounded.violated is bool(over)
     if bounded.trace is not None:
-        assert len(bounded.trace) == min(truth[m] for m in over)
+        assert len(bounded.trace) == min(len(truth[m]) for m in over)
     big = [m for m in truth if sum(m) > 3]
     assert small.violated is bool(big)
     if small.trace is not None:
-        assert len(small.trace) == min(truth[m] for m in big)
+        assert len(small.trace) == min(len(truth[m]) for m in big)
     fired = {t.name for m in truth for t in enabled(net, m)}
     r = find_dead_transitions(net, **budget)
     assert r.holds is (len(fired) == len(net.transitions))
