@@ -8,8 +8,6 @@ the original net once lifted, and end where the property says.
 
 from __future__ import annotations
 
-from collections import deque
-
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -27,32 +25,13 @@ from petriflow.check import (
 from petriflow.check.reductions import DEADLOCK, SAFE, reduce_net
 from petriflow.compile import compile_graph
 from petriflow.errors import CheckError
-from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
+from petriflow.nets import Net, enabled, fire_sequence
+from tests.oracle import breadth_first, dead
 from tests.properties.strategies import nets, safe_nets
 from tests.properties.test_compile import graphs
 
 pytestmark = pytest.mark.filterwarnings("ignore::petriflow.errors.GraphWarning")
 CAP = 600
-
-
-def reachable(net: Net) -> dict[Marking, tuple[int, ...]] | None:
-    """Every reachable marking with a shortest trace to it; ``None`` past ``CAP``."""
-    seen: dict[Marking, tuple[int, ...]] = {net.initial: ()}
-    queue = deque([net.initial])
-    while queue:
-        m = queue.popleft()
-        for t in enabled(net, m):
-            n = fire(net, m, t)
-            if n not in seen:
-                if len(seen) >= CAP:
-                    return None
-                seen[n] = (*seen[m], net.transition_id(t))
-                queue.append(n)
-    return seen
-
-
-def dead(net: Net, space: dict[Marking, tuple[int, ...]]) -> list[Marking]:
-    return [m for m in space if not enabled(net, m)]
 
 
 # -- the rules, one by one -------------------------------------------------------------
@@ -181,12 +160,12 @@ def _lifted_ends_dead(net: Net, r: object) -> None:
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.one_of(nets(max_places=6, max_transitions=6), safe_nets()))
 def test_reduction_keeps_deadlocks_and_safety_of_random_nets(net: Net) -> None:
-    space = reachable(net)
+    space = breadth_first(net, CAP)
     assume(space is not None)
     assert space is not None
     for goal in (DEADLOCK, SAFE):
         red = reduce_net(net, goal)
-        small = reachable(red.net)
+        small = breadth_first(red.net, CAP)
         assert small is not None  # the reduced net never has more markings
         assert len(small) <= len(space)
         for m, steps in small.items():
