@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import itertools
-from collections import deque
+from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -25,8 +25,9 @@ from petriflow.check.structural import (
     transition_invariants,
 )
 from petriflow.errors import CheckError, NetError
-from petriflow.nets import Marking, Net, enabled, fire
+from petriflow.nets import Marking, Net, enabled
 from petriflow.nets.pnml import read_pnml
+from tests.oracle import breadth_first, fireable
 
 if TYPE_CHECKING:
     from tests.conftest import MccModel
@@ -43,21 +44,6 @@ MUTEX = Net.from_arcs(
 
 def vector(net: Net, weights: dict[str, int]) -> tuple[int, ...]:
     return tuple(weights.get(p.name, 0) for p in net.places)
-
-
-def reachable(net: Net, cap: int = 400) -> set[Marking] | None:
-    seen = {net.initial}
-    queue = deque([net.initial])
-    while queue:
-        m = queue.popleft()
-        for t in enabled(net, m):
-            n = fire(net, m, t)
-            if n not in seen:
-                if len(seen) >= cap:
-                    return None
-                seen.add(n)
-                queue.append(n)
-    return seen
 
 
 @st.composite
@@ -232,7 +218,7 @@ def test_the_z3_query_agrees_with_enumerating_siphons(net: Net) -> None:
 def test_a_structural_deadlock_proof_is_sound(net: Net) -> None:
     if prove_deadlock_free(net) is None:
         return
-    markings = reachable(net)
+    markings = breadth_first(net, 400)
     if markings is None:
         return
     assert all(enabled(net, m) for m in markings)
@@ -276,20 +262,13 @@ def test_the_mcc_models(mcc_models: dict[str, MccModel]) -> None:
     assert prove_deadlock_free(erk) is not None
 
 
-def live_in(net: Net, markings: set[Marking]) -> bool:
+def live_in(net: Net, markings: Iterable[Marking]) -> bool:
     """Whether every transition can fire again from every marking of ``markings``."""
     everything = {t.name for t in net.transitions}
     for start in markings:
-        seen, queue, fired = {start}, deque([start]), set()
-        while queue:
-            m = queue.popleft()
-            for t in enabled(net, m):
-                fired.add(t.name)
-                n = fire(net, m, t)
-                if n not in seen:
-                    seen.add(n)
-                    queue.append(n)
-        if fired != everything:
+        after = breadth_first(net, start=start)
+        assert after is not None  # no cap (and few: all of them are among ``markings``)
+        if fireable(net, after) != everything:
             return False
     return True
 
@@ -310,7 +289,7 @@ def test_liveness_of_free_choice_nets() -> None:
 def test_a_structural_liveness_proof_is_sound(net: Net) -> None:
     if prove_live(net) is None:
         return
-    markings = reachable(net, cap=60)
+    markings = breadth_first(net, 60)
     if markings is None:
         return
     assert live_in(net, markings)
@@ -333,7 +312,7 @@ def test_safety_from_invariants() -> None:
 def test_a_safety_proof_is_sound(net: Net) -> None:
     if prove_safe(net) is None:
         return
-    markings = reachable(net)
+    markings = breadth_first(net, 400)
     assert markings is not None  # a safe net has at most 2 ** 5 markings
     assert all(m.is_safe() for m in markings)
 
@@ -364,8 +343,8 @@ def test_bad_markings_are_refused() -> None:
 @settings(max_examples=50, deadline=None)
 @given(nets())
 def test_reachable_markings_are_never_proved_unreachable(net: Net) -> None:
-    markings = reachable(net, cap=60)
+    markings = breadth_first(net, 60)
     assume(markings is not None)
     assert markings is not None
-    for m in list(markings)[:10]:
+    for m in markings:
         assert not is_unreachable_by_state_equation(net, m)
