@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Callable, Iterable
+from itertools import islice
 from typing import Any
 
 import pytest
@@ -14,32 +14,11 @@ from hypothesis import strategies as st
 from petriflow.check import Verdict
 from petriflow.check._stubborn import _Bits, _Counts, find_deadlock_por
 from petriflow.errors import CheckError
-from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
+from petriflow.nets import Marking, Net, fire_sequence
 from petriflow.nets.pnml import read_pnml
+from tests.oracle import breadth_first, dead, fireable, iter_breadth_first
 
 CAP = 400
-
-
-def full_graph(net: Net) -> tuple[set[Marking], set[Marking], set[str]] | None:
-    """Reachable markings, dead ones and transitions ever enabled; ``None`` past ``CAP``."""
-    seen = {net.initial}
-    queue = deque([net.initial])
-    dead: set[Marking] = set()
-    fireable: set[str] = set()
-    while queue:
-        m = queue.popleft()
-        ts = enabled(net, m)
-        if not ts:
-            dead.add(m)
-        for t in ts:
-            fireable.add(t.name)
-            n = fire(net, m, t)
-            if n not in seen:
-                if len(seen) >= CAP:
-                    return None
-                seen.add(n)
-                queue.append(n)
-    return seen, dead, fireable
 
 
 @st.composite
@@ -75,43 +54,41 @@ def dead_markings_por(net: Net, *, proviso: bool = False) -> tuple[set[Marking],
 @settings(max_examples=120, deadline=None)
 @given(nets(), st.booleans())
 def test_reduction_keeps_every_dead_marking_and_shrinks(net: Net, proviso: bool) -> None:
-    full = full_graph(net)
-    assume(full is not None)
-    assert full is not None
-    reachable, dead, _ = full
+    space = breadth_first(net, CAP)
+    assume(space is not None)
+    assert space is not None
     found, result = dead_markings_por(net, proviso=proviso)
-    assert found == dead
-    assert result.stats.states <= len(reachable)
+    assert found == set(dead(net, space))
+    assert result.stats.states <= len(space)
 
 
 @settings(max_examples=120, deadline=None)
 @given(nets())
 def test_deadlock_verdict_and_trace_agree_with_full_search(net: Net) -> None:
-    full = full_graph(net)
-    assume(full is not None)
-    assert full is not None
-    _, dead, _ = full
+    space = breadth_first(net, CAP)
+    assume(space is not None)
+    assert space is not None
+    stuck = dead(net, space)
     result = find_deadlock_por(net)
     assert result.property == "deadlock"
     assert result.stats.method == "explicit+por"
-    if not dead:
+    if not stuck:
         assert result.verdict is Verdict.HOLDS and result.trace is None
         return
     assert result.verdict is Verdict.VIOLATED and result.trace is not None
     final = fire_sequence(net, result.trace.transitions)
     assert final == result.trace.final
-    assert final in dead
+    assert final in stuck
 
 
 @settings(max_examples=120, deadline=None)
 @given(nets())
 def test_proviso_keeps_every_fireable_transition(net: Net) -> None:
-    full = full_graph(net)
-    assume(full is not None)
-    assert full is not None
-    _, _, fireable = full
+    space = breadth_first(net, CAP)
+    assume(space is not None)
+    assert space is not None
     result = find_deadlock_por(net, terminal=lambda m: True, proviso=True)
-    assert set(result.details["enabled"]) == fireable  # type: ignore[arg-type]
+    assert set(result.details["enabled"]) == fireable(net, space)  # type: ignore[arg-type]
 
 
 def components(n: int, *, cyclic: bool) -> Net:
@@ -295,19 +272,8 @@ def assert_engine_agrees(net: Net, markings: Iterable[Marking]) -> None:
 
 
 def reachable(net: Net, cap: int) -> list[Marking]:
-    """Up to ``cap`` reachable markings, breadth first."""
-    seen = {net.initial}
-    queue = deque([net.initial])
-    out = []
-    while queue and len(out) < cap:
-        m = queue.popleft()
-        out.append(m)
-        for t in enabled(net, m):
-            n = fire(net, m, t)
-            if n not in seen:
-                seen.add(n)
-                queue.append(n)
-    return out
+    """Up to ``cap`` reachable markings, breadth first (a prefix: the nets may be unbounded)."""
+    return [m for m, _ in islice(iter_breadth_first(net), cap)]
 
 
 @settings(max_examples=150, deadline=None)
