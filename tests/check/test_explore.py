@@ -25,6 +25,7 @@ from petriflow.check._budget import Budget, default_max_memory
 from petriflow.check._markings import fast_path_applies
 from petriflow.errors import CheckError
 from petriflow.nets import Net, NetBuilder, enabled, fire, fire_sequence
+from tests.oracle import breadth_first, dead
 
 
 def toggles(n: int, prefix: str = "") -> Net:
@@ -59,23 +60,12 @@ def ring(n: int, tokens: int) -> Net:
 
 
 def naive(net: Net, limit: int = 100_000) -> tuple[int, int, int, int]:
-    """States, edges, deadlocks and max tokens by a plain set-based search."""
-    seen = {net.initial}
-    todo = [net.initial]
-    edges = deadlocks = 0
-    while todo:
-        m = todo.pop()
-        ts = enabled(net, m)
-        edges += len(ts)
-        deadlocks += not ts
-        for t in ts:
-            m2 = fire(net, m, t)
-            if m2 not in seen:
-                seen.add(m2)
-                todo.append(m2)
-        if len(seen) > limit:
-            raise AssertionError("naive search over its limit")
-    return len(seen), edges, deadlocks, max(max(m, default=0) for m in seen)
+    """States, edges, deadlocks and max tokens by the tests' oracle."""
+    space = breadth_first(net, limit)
+    if space is None:
+        raise AssertionError("naive search over its limit")
+    edges = sum(len(enabled(net, m)) for m in space)
+    return len(space), edges, len(dead(net, space)), max(max(m, default=0) for m in space)
 
 
 def test_two_state_cycle() -> None:
