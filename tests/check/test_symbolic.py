@@ -9,8 +9,6 @@ let it decide where markings multiply, and that ``symbolic=False`` keeps it out.
 
 from __future__ import annotations
 
-from collections import deque
-
 import pytest
 from hypothesis import HealthCheck, given, settings
 
@@ -26,6 +24,7 @@ from petriflow.check import (
 from petriflow.check.symbolic import SymbolicSearch, available, symbolic_explore
 from petriflow.nets import Marking, Net, enabled, fire, fire_sequence
 from tests.check.test_reductions import CAP
+from tests.oracle import breadth_first, dead, iter_breadth_first
 from tests.properties.strategies import nets, safe_nets
 
 pytestmark = pytest.mark.skipif(not available(), reason="needs dd with CUDD (pip install dd)")
@@ -36,24 +35,11 @@ def brute(net: Net) -> tuple[set[Marking], bool, bool] | None:
     whether a dead marking is among them; ``None`` past ``CAP`` markings."""
     if not net.initial.is_safe():
         return {net.initial}, True, False
-    seen = {net.initial}
-    queue = deque([net.initial])
-    unsafe = dead = False
-    while queue:
-        m = queue.popleft()
-        moves = enabled(net, m)
-        dead |= not moves
-        for t in moves:
-            n = fire(net, m, t)
-            if not n.is_safe():
-                unsafe = True
-                continue
-            if n not in seen:
-                if len(seen) >= CAP:
-                    return None
-                seen.add(n)
-                queue.append(n)
-    return seen, unsafe, dead
+    space = breadth_first(net, CAP, follow=Marking.is_safe)
+    if space is None:
+        return None
+    unsafe = any(not fire(net, m, t).is_safe() for m in space for t in enabled(net, m))
+    return set(space), unsafe, bool(dead(net, space))
 
 
 def _agrees(net: Net) -> None:
@@ -225,17 +211,7 @@ def test_dead_transitions_of_astronomically_many_markings() -> None:
 
 def _returns(net: Net, start: Marking) -> bool:
     """Whether the initial marking of ``net`` is reachable from ``start`` (brute force)."""
-    seen, queue = {start}, deque([start])
-    while queue:
-        m = queue.popleft()
-        if m == net.initial:
-            return True
-        for t in enabled(net, m):
-            n = fire(net, m, t)
-            if n not in seen:
-                seen.add(n)
-                queue.append(n)
-    return False
+    return any(m == net.initial for m, _ in iter_breadth_first(net, start=start))
 
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
