@@ -1,10 +1,9 @@
-"""Small net helpers for the compiler's tests: arcs by name, firing by name, a tiny BFS."""
+"""Small net helpers for the compiler's tests: arcs by name, firing by name, the oracle's BFS."""
 
 from __future__ import annotations
 
-from collections import deque
-
 from petriflow.nets import Marking, Net, enabled, fire
+from tests.oracle import breadth_first, dead
 
 
 def arcs(net: Net, transition: str) -> tuple[set[str], set[str], set[str]]:
@@ -35,35 +34,19 @@ def can_fire(net: Net, marking: Marking) -> set[str]:
     return {t.name for t in enabled(net, marking)}
 
 
-def explore(net: Net, limit: int = 50_000) -> tuple[dict[Marking, tuple[Marking, str] | None],
+def explore(net: Net, limit: int = 50_000) -> tuple[dict[Marking, tuple[int, ...]],
                                                    list[Marking]]:
-    """Every reachable marking with its BFS parent, and the dead markings."""
-    parent: dict[Marking, tuple[Marking, str] | None] = {net.initial: None}
-    todo, dead = deque([net.initial]), []
-    while todo:
-        m = todo.popleft()
-        ts = enabled(net, m)
-        if not ts:
-            dead.append(m)
-        for t in ts:
-            nxt = fire(net, m, t)
-            if nxt not in parent:
-                parent[nxt] = (m, t.name)
-                todo.append(nxt)
-        if len(parent) > limit:
-            raise AssertionError(f"net {net.name!r} has more than {limit} markings")
-    return parent, dead
+    """Every reachable marking with a shortest trace to it, and the dead markings, both in
+    breadth-first order."""
+    space = breadth_first(net, limit)
+    if space is None:
+        raise AssertionError(f"net {net.name!r} has more than {limit} markings")
+    return space, dead(net, space)
 
 
-def trace_to(parent: dict[Marking, tuple[Marking, str] | None], m: Marking) -> list[str]:
-    """The BFS (shortest) firing sequence reaching ``m``."""
-    out = []
-    step = parent[m]
-    while step is not None:
-        m, t = step
-        out.append(t)
-        step = parent[m]
-    return out[::-1]
+def trace_to(net: Net, space: dict[Marking, tuple[int, ...]], m: Marking) -> list[str]:
+    """The names of the shortest firing sequence ``explore`` found to ``m``."""
+    return [net.transitions[t].name for t in space[m]]
 
 
 def step(net: Net, marking: Marking, name: str) -> Marking:

@@ -179,7 +179,7 @@ def test_figure_3_17_dropping_bottom_before_a_join_deadlocks() -> None:
     forced = compile_graph(g, colours=True, pruning={"r": True})
     reach, dead = explore(forced)
     assert len(dead) == 1
-    trace = trace_to(reach, dead[0])
+    trace = trace_to(forced, reach, dead[0])
     assert "r/to[⊥:pruned]" in trace
     # j waits at ti for the token the pruned node never sends
     assert {"s.b->j.y/out[B]", "j/enabled", "r.out->j.x/enabled"} <= marked(forced, dead[0])
