@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petriflow.errors import ExportError
-from petriflow.nets import Marking, Net, enabled, fire
+from petriflow.nets import Net, enabled
 from petriflow.nets import promela as promela_module
 from petriflow.nets.pnml import read_pnml
 from petriflow.nets.promela import (
@@ -24,6 +24,7 @@ from petriflow.nets.promela import (
 )
 from tests.conftest import MCC_DIR as MCC
 from tests.conftest import NO_SPIN
+from tests.oracle import breadth_first, dead
 
 KNOWN = {r["model"]: r for r in csv.DictReader((MCC / "known.csv").read_text().splitlines())}
 SMALL_MCC = ["Sudoku-PT-AN01", "ERK-PT-000001", "ShieldRVt-PT-001A", "Angiogenesis-PT-01",
@@ -36,23 +37,11 @@ needs_spin = pytest.mark.skipif(
 
 
 def reachable(net: Net) -> SpinResult:
-    """The oracle: a plain BFS over ``fire``: markings, firings, and a dead marking."""
-    seen: set[Marking] = {net.initial}
-    frontier = [net.initial]
-    firings, dead = 0, False
-    while frontier:
-        following = []
-        for marking in frontier:
-            ready = enabled(net, marking)
-            dead = dead or not ready
-            for transition in ready:
-                firings += 1
-                after = fire(net, marking, transition)
-                if after not in seen:
-                    seen.add(after)
-                    following.append(after)
-        frontier = following
-    return SpinResult(len(seen), firings, dead)
+    """Spin's counts by the tests' oracle: markings, firings, and whether one is dead."""
+    space = breadth_first(net)
+    assert space is not None  # no cap
+    firings = sum(len(enabled(net, m)) for m in space)
+    return SpinResult(len(space), firings, bool(dead(net, space)))
 
 
 # -- names and text --------------------------------------------------------------------
