@@ -7,8 +7,9 @@ from hypothesis import strategies as st
 
 from petriflow.check._bounds import structural_bounds
 from petriflow.nets import Net
+from tests.oracle import breadth_first
 from tests.properties.strategies import nets
-from tests.properties.test_explore import naive
+from tests.properties.test_explore import LIMIT
 
 
 def test_a_conserving_net_is_bounded_by_its_token_count() -> None:
@@ -42,7 +43,7 @@ def test_tightening_gives_each_place_its_own_bound() -> None:
 @given(nets(max_tokens=5), st.booleans())
 def test_no_reachable_marking_exceeds_its_bounds(net: Net, tighten: bool) -> None:
     bounds = structural_bounds(net, tighten_above_bits=0 if tighten else 64)
-    reach = naive(net)
+    reach = breadth_first(net, LIMIT)
     if bounds is None or reach is None:
         return
     for marking in reach:

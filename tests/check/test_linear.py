@@ -19,7 +19,8 @@ from petriflow.check import (
 from petriflow.check.structural import has_siphon_trap_property
 from petriflow.nets import Net, enabled
 from petriflow.nets.pnml import read_pnml
-from tests.check.test_structural import MUTEX, nets, reachable
+from tests.check.test_structural import MUTEX, nets
+from tests.oracle import breadth_first
 
 if TYPE_CHECKING:
     from tests.conftest import MccModel
@@ -55,7 +56,7 @@ def test_a_spent_time_budget_gives_no_proof() -> None:
 def test_a_state_equation_proof_is_sound(net: Net) -> None:
     if prove_deadlock_free_by_state_equation(net) is None:
         return
-    markings = reachable(net)
+    markings = breadth_first(net, 400)
     if markings is None:
         return
     assert all(enabled(net, m) for m in markings)
@@ -123,7 +124,7 @@ def test_the_queries_decide_what_the_basis_decides(net: Net) -> None:
                    for y in found)
     for y in found:
         assert min(y) >= 0 and not (net.incidence.T @ y).any()
-    markings = reachable(net)
+    markings = breadth_first(net, 400)
     assert markings is not None and all(m.is_safe() for m in markings)
 
 
@@ -148,7 +149,7 @@ def test_the_state_equation_bounds_what_no_invariant_does() -> None:
 def test_a_net_without_candidates_is_safe(net: Net) -> None:
     if find_unsafe_candidates(net) != ():
         return
-    markings = reachable(net)
+    markings = breadth_first(net, 400)
     if markings is None:
         return
     assert all(max(m, default=0) <= 1 for m in markings)
