@@ -150,19 +150,25 @@ def drop(x: Frame) -> None:
     return None
 
 
+def _frame_chain(name: str, stage: type) -> Graph:
+    """A source of frames, three ``stage`` nodes and a sink, in a chain."""
+    g = Graph(name)
+    prev = g.add(frames, "src").out
+    for i in range(3):
+        h = g.add(stage, f"n{i}")
+        g.connect(prev, h.x)
+        prev = h.out
+    g.connect(prev, g.add(drop, "sink").x)
+    return g
+
+
 @pytest.mark.parametrize(("scheduler", "fused"), [("sequential", True), ("sequential", False),
                                                   ("threaded", True)])
 def test_a_message_is_let_go_once_the_last_node_took_it(scheduler: str, fused: bool) -> None:
     import gc
     import weakref
 
-    g = Graph("frames")
-    prev = g.add(frames, "src").out
-    for i in range(3):
-        h = g.add(keep, f"n{i}")
-        g.connect(prev, h.x)
-        prev = h.out
-    g.connect(prev, g.add(drop, "sink").x)
+    g = _frame_chain("frames", keep)
     sent: list[weakref.ref[Frame]] = []
     made = frames.function
 
@@ -222,13 +228,7 @@ def test_a_node_holds_no_message_once_its_to_has_put_it_on_the_connection(
     # ended (its input, its output until its to fires), may be held; each node kept its
     # last output as well, until its next run (a camera frame a node, for nothing), and a
     # worker thread the last run it did
-    g = Graph("renewed")
-    prev = g.add(frames, "src").out
-    for i in range(3):
-        h = g.add(renew, f"n{i}")
-        g.connect(prev, h.x)
-        prev = h.out
-    g.connect(prev, g.add(drop, "sink").x)
+    g = _frame_chain("renewed", renew)
     made: list[weakref.ref[Frame]] = []
     new = Frame.__init__
 
