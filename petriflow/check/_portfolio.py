@@ -25,9 +25,10 @@ may hold ``1 / _DFS_MEMORY`` of the memory, the breadth-first ones the rest):
    state space is astronomic and a proof is what answers.  They take turns with z3
    timeouts from ``_FIRST_ROUND`` seconds up, doubled each round, so that a query z3
    cannot finish does not hold back one it finishes at once.  Before the reduced probe,
-   each proof round and the symbolic search's first slice, the depth-first search
-   catches up on its share of the time (as in step 3).  (A 1-safety check has no full
-   probe: its breadth-first search is the main one.)
+   the large net's proofs and the symbolic search's first slice, the depth-first search
+   catches up on its share of the time (as in step 3; a small net's proofs, which answer
+   in milliseconds, come first).  (A 1-safety check has no full probe: its breadth-first
+   search is the main one.)
 3. The main search is breadth-first: reduced when stubborn sets thin the space enough to
    pay for their cost per marking, full otherwise (:func:`_probe_reduction`).  After each
    of its chunks the other methods get their share of the time spent so far.  The
@@ -345,11 +346,11 @@ class _Portfolio:
         return self.dfs_answer()
 
     def catch_up(self) -> Result | None:
-        """Before a method of the probes' sequence (the reduced probe, the structural
-        proofs, the symbolic search's first slice): the depth-first search's share of the
-        time the check took so far, as the main search's ticks give it (``_DFS_SHARE``
-        and its first ``_DFS_GRACE`` seconds on top), and its answer.  Without it a deep
-        violation waited for every proof to run out first."""
+        """Before a method of the probes' sequence (the reduced probe, a large net's
+        structural proofs, the symbolic search's first slice): the depth-first search's
+        share of the time the check took so far, as the main search's ticks give it
+        (``_DFS_SHARE`` and its first ``_DFS_GRACE`` seconds on top), and its answer.
+        Without it a deep violation waited for every proof to run out first."""
         if self.dfs is None or self.dfs.done:
             return None
         spent = self.clock.elapsed()
@@ -803,15 +804,13 @@ def check_deadlock_portfolio(
         return _merge_runs(Result("deadlock", verdict, _stats(first), trace=trace,
                                   shortest=None if trace is None else True), p.runs)
     p.runs.append(Run("explicit", took, "stopped", first.states))
-    # Before each method that follows, the depth-first search catches up on its share.
-    if (answer := p.catch_up()) is not None:
-        return dfs_decided(answer)
     if p.small:  # before the reduced probe: on a small net z3 answers in milliseconds
         proof = p.structural_proof(_LARGE_DEADLOCK_PROOF)
         if proof is not None:
             return _merge_runs(proof, p.runs)
-        if (answer := p.catch_up()) is not None:
-            return dfs_decided(answer)
+    # Before each method that follows, the depth-first search catches up on its share.
+    if (answer := p.catch_up()) is not None:
+        return dfs_decided(answer)
     reduces = False
     if por:
         probe = _probe_reduction(net, terminal, clock, budget, first, p.runs)

@@ -323,3 +323,18 @@ def test_a_dead_initial_marking_is_a_shortest_trace_at_once() -> None:
     assert result.violated and result.trace is not None and not result.trace.transitions
     assert result.shortest is True and result.details["shortest"] is True
     assert [(r.method, r.outcome) for r in result.runs] == [("dfs+por", "violated")]
+
+
+def test_a_small_nets_proof_comes_before_the_depth_first_search_catches_up() -> None:
+    # 100,001 markings in a line: a slow full probe (a marking a level) once gave the
+    # depth-first search 0.27 s to catch up on, before a proof z3 finds in milliseconds
+    from petriflow.check._portfolio import _DFS_PROBE_STATES
+
+    n = 100_000
+    net = Net.from_arcs(pre={"make": ["free"], "use": ["made"]},
+                        post={"make": ["made"], "use": ["free"]},
+                        initial={"free": n}, name="pool")
+    result = check_deadlock(net, structural=True, progress=False)
+    assert result.holds and result.stats.method.startswith("structural:")
+    dfs = [r for r in result.runs if r.method == "dfs+por"]
+    assert len(dfs) == 1 and dfs[0].states <= _DFS_PROBE_STATES + 1
