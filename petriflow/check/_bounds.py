@@ -93,11 +93,10 @@ def _bounds_from(weights: list[Fraction], initial: list[int]) -> list[int]:
 def _positive_subinvariant(incidence: np.ndarray) -> list[Fraction] | None:
     import z3
 
-    from petriflow.check._linear import weights_of
+    from petriflow.check._linear import real_variables, weights_of
 
     n_places, n_transitions = incidence.shape
-    names = [f"y{p}" for p in range(n_places)]
-    y = [z3.Real(name) for name in names]
+    names, y = real_variables(n_places)
     solver = z3.Solver()
     solver.add(*(v >= 1 for v in y))
     for t in range(n_transitions):
@@ -116,12 +115,11 @@ def _tightened(incidence: np.ndarray, initial: list[int], bounds: list[int]) -> 
     already bounded by one token is not asked (stops after ``_TIGHTEN_SECONDS``)."""
     import z3
 
-    from petriflow.check._linear import weights_of
+    from petriflow.check._linear import real_variables, weights_of
 
     n_places, n_transitions = incidence.shape
     started = time.monotonic()
-    names = [f"y{p}" for p in range(n_places)]
-    y = [z3.Real(name) for name in names]
+    names, y = real_variables(n_places)
     opt = z3.Optimize()
     opt.add(*(v >= 0 for v in y))
     for t in range(n_transitions):

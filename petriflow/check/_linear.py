@@ -181,8 +181,7 @@ def _cover(net: Net, timeout: float | None, started: float,
     if solver is None:
         return None
     places = range(len(net.places))
-    names = [f"y{p}" for p in places]
-    y = [z3.Real(name) for name in names]
+    names, y = real_variables(len(net.places))
     solver.add(*(v >= 0 for v in y))
     for column in net.incidence.T.tolist():
         terms = [c * v for c, v in zip(column, y, strict=True) if c]
@@ -222,6 +221,13 @@ def _cover(net: Net, timeout: float | None, started: float,
         covered |= bounded
         found.append(invariant)
     return tuple(found), tuple(uncovered)
+
+
+def real_variables(count: int) -> tuple[list[str], list[z3.ArithRef]]:
+    """``count`` real z3 variables ``y0``, ``y1``, ... with their names (which
+    :func:`weights_of` reads the model by)."""
+    names = [f"y{p}" for p in range(count)]
+    return names, [z3.Real(name) for name in names]
 
 
 def weights_of(model: z3.ModelRef, names: Sequence[str]) -> list[Fraction]:
